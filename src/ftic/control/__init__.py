@@ -1,0 +1,20 @@
+"""Control laws: super-twisting term, mode laws, continuity term, the multi-modal controller."""
+
+from .admittance import AdmittanceModel
+from .continuity import Continuity, settling_time
+from .modes import ActiveInteraction, Mode, ModeLaw, PassiveTracking, SafetyStop
+from .multimodal import MultiModalController
+from .super_twisting import SuperTwisting
+
+__all__ = [
+    "ActiveInteraction",
+    "AdmittanceModel",
+    "Continuity",
+    "Mode",
+    "ModeLaw",
+    "MultiModalController",
+    "PassiveTracking",
+    "SafetyStop",
+    "SuperTwisting",
+    "settling_time",
+]

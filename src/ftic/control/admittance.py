@@ -1,0 +1,98 @@
+"""The admittance reference model of eq. (7), integrated exactly inside the controller.
+
+Eq. (7) reads ``M_d q̈_r + B_d q̇_r + K_d q_r = −f_h + l_d`` with
+``l_d = M_d q̈_d + B_d q̇_d + K_d q_d``. Written for the deviation ``δ = q_r − q_d`` it is the
+linear system
+
+    M_d δ̈ + B_d δ̇ + K_d δ = −σ·τ_h ,        q_r = q_d + δ
+
+which needs no second derivative of the force. Here ``τ_h = Jᵀ f_h`` is the human torque in
+joint space (``NOTES.md`` §2: ``f_h`` in (6)–(7) must have dimension n). ``σ = +1`` is the
+paper's sign as printed (the robot yields *against* the human force); ``σ = −1`` is the usual
+compliant convention (it yields *with* it). Over one control period ``τ_h`` is held and the state
+``x = [δ, δ̇]`` advances by the exact zero-order-hold discretisation ``x ← Φx + Γτ_h``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+Convention = Literal["paper", "compliant"]
+SIGN: dict[str, float] = {"paper": 1.0, "compliant": -1.0}
+
+
+def expm(A: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring of a Taylor series (small dense matrices)."""
+    norm = float(np.linalg.norm(A, 1))
+    s = max(0, int(np.ceil(np.log2(norm / 0.25))) if norm > 0.25 else 0)
+    X = A / 2.0**s
+    E = np.eye(A.shape[0])
+    term = np.eye(A.shape[0])
+    for k in range(1, 20):
+        term = term @ X / k
+        E = E + term
+    for _ in range(s):
+        E = E @ E
+    return E
+
+
+class AdmittanceModel:
+    """State ``(δ, δ̇)`` of the reference model (7) and its exact step.
+
+    Args:
+        M_d, B_d, K_d: desired inertia, damping, stiffness, ``(n, n)`` (validated SPD upstream).
+        dt: control period [s].
+        convention: ``"paper"`` (σ = +1) or ``"compliant"`` (σ = −1).
+    """
+
+    def __init__(
+        self,
+        M_d: np.ndarray,
+        B_d: np.ndarray,
+        K_d: np.ndarray,
+        dt: float,
+        convention: Convention = "paper",
+    ) -> None:
+        n = M_d.shape[0]
+        self.n = n
+        self.M_d, self.B_d, self.K_d = M_d, B_d, K_d
+        self.sigma = SIGN[convention]
+        M_inv = np.linalg.inv(M_d)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -M_inv @ K_d
+        A[n:, n:] = -M_inv @ B_d
+        B = np.zeros((2 * n, n))
+        B[n:] = -self.sigma * M_inv
+        # exp([[A, B], [0, 0]] dt) = [[Φ, Γ], [0, I]]: exact zero-order hold.
+        aug = np.zeros((3 * n, 3 * n))
+        aug[: 2 * n, : 2 * n] = A * dt
+        aug[: 2 * n, 2 * n :] = B * dt
+        E = expm(aug)
+        self.Phi = E[: 2 * n, : 2 * n].copy()
+        self.Gamma = E[: 2 * n, 2 * n :].copy()
+        self._A = A
+        self._B = B
+        self.x = np.zeros(2 * n)
+
+    @property
+    def delta(self) -> np.ndarray:
+        return self.x[: self.n]
+
+    @property
+    def delta_dot(self) -> np.ndarray:
+        return self.x[self.n :]
+
+    def reset(self, delta: np.ndarray, delta_dot: np.ndarray) -> None:
+        self.x[: self.n] = delta
+        self.x[self.n :] = delta_dot
+
+    def acceleration(self, tau_h: np.ndarray) -> np.ndarray:
+        """``δ̈ = M_d⁻¹(−σ τ_h − B_d δ̇ − K_d δ)`` at the current state."""
+        return self._A[self.n :] @ self.x + self._B[self.n :] @ tau_h
+
+    def step(self, tau_h: np.ndarray) -> None:
+        """Advance ``(δ, δ̇)`` by one control period with ``τ_h`` held."""
+        self.x = self.Phi @ self.x + self.Gamma @ tau_h

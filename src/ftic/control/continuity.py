@@ -1,0 +1,62 @@
+"""The continuity term ϕ of eq. (17).
+
+``ϕ̇ = −k1·ϕ − k2·sgn(ϕ)``, reset at each switch so that the joint torque does not jump
+(see :class:`ftic.control.multimodal.MultiModalController`). Per component, for ``ϕ ≠ 0``::
+
+    |ϕ(t)| = (|ϕ0| + k2/k1)·e^(−k1 t) − k2/k1 ,  until it reaches 0 at
+    T = ln(1 + k1|ϕ0|/k2) / k1
+
+and it stays at zero afterwards. :meth:`Continuity.step` applies this solution exactly over a
+step (clamped at zero), so ϕ does not chatter around zero as explicit Euler would
+(amplitude ≈ k2·h). The transition time after a switch is therefore known in advance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+
+def settling_time(phi0: ArrayLike, k1: float, k2: float) -> np.ndarray:
+    """Time [s] for each component of ϕ to reach zero from ``phi0``: ``ln(1 + k1|ϕ0|/k2)/k1``."""
+    return np.log1p(k1 * np.abs(np.asarray(phi0, dtype=float)) / k2) / k1
+
+
+class Continuity:
+    """ϕ of eq. (17) with exact integration.
+
+    Args:
+        k1: linear decay rate [1/s], > 0.
+        k2: constant decay rate [units of ϕ per s], > 0.
+        n: number of components.
+
+    Attributes:
+        phi: the current value, shape ``(n,)``, in the units of the commanded acceleration
+            [rad/s²] (the paper's ``τ`` is an acceleration, see ``NOTES.md`` §1).
+    """
+
+    def __init__(self, k1: float, k2: float, n: int) -> None:
+        self.k1 = float(k1)
+        self.k2 = float(k2)
+        self.phi = np.zeros(n)
+        self.active = False
+        self._c = self.k2 / self.k1
+
+    def reset(self, phi0: np.ndarray) -> None:
+        """Set ``ϕ(t_k) = phi0`` at a switch."""
+        self.phi[:] = phi0
+        self.active = bool(np.any(self.phi != 0.0))
+
+    def step(self, dt: float) -> None:
+        """Advance ϕ exactly by ``dt`` [s]."""
+        if not self.active:
+            return
+        mag = (np.abs(self.phi) + self._c) * np.exp(-self.k1 * dt) - self._c
+        np.copysign(np.maximum(mag, 0.0), self.phi, out=self.phi)
+        self.active = bool(np.any(mag > 0.0))
+        if not self.active:
+            self.phi[:] = 0.0
+
+    def settling_time(self) -> np.ndarray:
+        """Time [s] until each component reaches zero, from now."""
+        return settling_time(self.phi, self.k1, self.k2)

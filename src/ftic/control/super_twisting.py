@@ -1,0 +1,65 @@
+"""The modified super-twisting term of eqs. (13)–(15).
+
+For a sliding variable ``r`` (shape ``(n,)``), per component::
+
+    u = l1·|r|^½·sgn(r) + l2·r + z ,     ż = l3·sgn(r) + l4·r ,   z(entry) = 0
+
+Closed with ``ṙ = −u + δ`` (eq. (18)–(19) with ``ρ = −z + δ``), ``r`` reaches zero in finite time
+for a disturbance ``δ`` with bounded derivative when the gains satisfy eq. (16) (a sufficient
+condition, see ``../NOTES.md`` §4). In discrete time with period ``h`` and the output held over the
+period, ``r`` stays in a band of size ``O(h²)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+
+def per_joint(value: ArrayLike, n: int, name: str = "gain") -> np.ndarray:
+    """A scalar or an ``(n,)`` array as a fresh ``(n,)`` float array.
+
+    Raises:
+        ValueError: if the shape is neither.
+    """
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0 or a.shape == (1,):
+        return np.full(n, float(a.reshape(-1)[0]))
+    if a.shape != (n,):
+        raise ValueError(f"{name}: expected a scalar or {n} values, got shape {a.shape}")
+    return a.copy()
+
+
+class SuperTwisting:
+    """State and gains of one modified super-twisting term.
+
+    Args:
+        l1, l2, l3, l4: gains, scalars or per-joint arrays (eq. (13)–(15)).
+        n: number of joints.
+
+    Attributes:
+        z: the integral term, shape ``(n,)``; :meth:`reset` sets it to zero.
+    """
+
+    def __init__(self, l1: ArrayLike, l2: ArrayLike, l3: ArrayLike, l4: ArrayLike, n: int):
+        self.l1 = per_joint(l1, n, "l1")
+        self.l2 = per_joint(l2, n, "l2")
+        self.l3 = per_joint(l3, n, "l3")
+        self.l4 = per_joint(l4, n, "l4")
+        self.z = np.zeros(n)
+
+    def reset(self) -> None:
+        """Restart the integral at zero (mode entry)."""
+        self.z[:] = 0.0
+
+    def __call__(self, r: np.ndarray, dt: float) -> np.ndarray:
+        """The term ``u(r)`` at this tick; then advance ``z`` over the tick (explicit Euler).
+
+        Args:
+            r: sliding variable, shape ``(n,)``.
+            dt: control period [s] over which ``u`` is held.
+        """
+        s = np.sign(r)
+        u = self.l1 * np.sqrt(np.abs(r)) * s + self.l2 * r + self.z
+        self.z += dt * (self.l3 * s + self.l4 * r)
+        return u

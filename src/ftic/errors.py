@@ -1,0 +1,74 @@
+"""One exception family for ftic.
+
+Every error a user can cause derives from :class:`FticError`; each also subclasses the matching
+built-in so that generic handlers keep working (``ConfigError`` is a ``ValueError``).
+The command line turns any :class:`FticError` into one ``error: ...`` line and exit code 2,
+except :class:`SimulationDiverged`, which gives exit code 1.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class FticError(Exception):
+    """Root of all ftic errors."""
+
+
+class ConfigError(FticError, ValueError):
+    """A scenario (YAML, schema, value) is invalid.
+
+    Args:
+        message: what is wrong, naming the bad value, what was expected and the valid choices.
+        path: dotted path to the offending key (``controller.aim.l1``), if known.
+    """
+
+    def __init__(self, message: str, path: str | None = None) -> None:
+        self.path = path
+        super().__init__(f"{path}: {message}" if path else message)
+
+
+class RobotError(FticError, ValueError):
+    """A robot cannot be loaded or a joint/frame name is unknown."""
+
+
+class FrameNotFound(RobotError):
+    """A frame name is not in the model.
+
+    Args:
+        name: the name asked for.
+        robot: the robot's name.
+        choices: the frames the robot has.
+    """
+
+    def __init__(self, name: str, robot: str, choices: list[str]) -> None:
+        self.name = name
+        super().__init__(f"unknown frame {name!r}; frames of {robot} are: {', '.join(choices)}")
+
+
+class JointNotFound(RobotError):
+    """A joint name is not in the model."""
+
+    def __init__(self, name: str, robot: str, choices: list[str]) -> None:
+        self.name = name
+        super().__init__(f"unknown joint {name!r}; joints of {robot} are: {', '.join(choices)}")
+
+
+class OutputExists(FticError, FileExistsError):
+    """The output folder holds files ftic did not write."""
+
+
+class SimulationDiverged(FticError, ArithmeticError):
+    """The simulated state became non-finite or unbounded.
+
+    Args:
+        t: time [s] of the first bad tick.
+        mode: name of the mode active then.
+        result: the partial result up to (excluding) the bad tick.
+    """
+
+    def __init__(self, t: float, mode: str, result: Any = None) -> None:
+        self.t = t
+        self.mode = mode
+        self.result = result
+        super().__init__(f"simulation diverged at t = {t:.4f} s in mode {mode}")

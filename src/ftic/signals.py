@@ -1,0 +1,251 @@
+"""Time signals with analytic first and second derivatives.
+
+A signal maps a time ``t`` [s] to a vector of fixed dimension ``dim`` and gives its first two
+time derivatives in closed form: ``value, d1, d2 = signal(t)``. References ``q_d``, ``q̄_r`` and
+human forces ``f_h`` of the scenario are signals.
+
+Every signal evaluates on a scalar ``t`` (arrays of shape ``(dim,)``) or on a 1-D array of times
+(arrays of shape ``(N, dim)``), by NumPy broadcasting, so the simulator can sample a whole
+segment in one call.
+
+Signals are built from data (:func:`ftic.scenario` parses YAML into them), never from user text:
+there is no ``eval``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+Triple = tuple[Array, Array, Array]
+
+
+def _vec(x: ArrayLike, dim: int | None = None) -> Array:
+    a = np.atleast_1d(np.asarray(x, dtype=float))
+    if a.ndim != 1:
+        raise ValueError(f"expected a scalar or a 1-D list, got shape {a.shape}")
+    if dim is not None and a.size not in (1, dim):
+        raise ValueError(f"expected a scalar or {dim} values, got {a.size}")
+    return np.broadcast_to(a, (dim,)).copy() if dim is not None else a.copy()
+
+
+def _time(t: float | ArrayLike) -> tuple[float | Array, bool]:
+    """Scalar times stay floats; arrays get a trailing axis to broadcast over components."""
+    if np.ndim(t) == 0:
+        return float(t), False  # type: ignore[arg-type]
+    return np.asarray(t, dtype=float)[:, None], True
+
+
+class Signal(ABC):
+    """A vector signal ``s(t)`` of dimension :attr:`dim` with analytic derivatives."""
+
+    dim: int
+
+    def __call__(self, t: float | ArrayLike) -> Triple:
+        """Value, first and second derivative at ``t``.
+
+        Args:
+            t: a time [s] or a 1-D array of times.
+
+        Returns:
+            ``(s, ṡ, s̈)``, each of shape ``(dim,)`` for a scalar ``t``, ``(N, dim)`` for N times.
+        """
+        tt, is_array = _time(t)
+        s, ds, dds = self._eval(tt)
+        shape = (len(tt), self.dim) if is_array else (self.dim,)  # type: ignore[arg-type]
+        return (
+            np.broadcast_to(s, shape).astype(float, copy=False),
+            np.broadcast_to(ds, shape).astype(float, copy=False),
+            np.broadcast_to(dds, shape).astype(float, copy=False),
+        )
+
+    def value(self, t: float | ArrayLike) -> Array:
+        """The value alone, ``s(t)``."""
+        return self(t)[0]
+
+    @abstractmethod
+    def _eval(self, t: float | Array) -> Triple:
+        """Evaluate on a float or on an ``(N, 1)`` array; results broadcast to ``(…, dim)``."""
+
+
+class Constant(Signal):
+    """``s(t) = c``."""
+
+    def __init__(self, value: ArrayLike) -> None:
+        self.c = _vec(value)
+        self.dim = self.c.size
+        self._zero = np.zeros(self.dim)
+
+    def _eval(self, t: float | Array) -> Triple:
+        return self.c, self._zero, self._zero
+
+
+class Sine(Signal):
+    """``s(t) = offset + amplitude·sin(omega·t + phase)``, per component.
+
+    Args:
+        amplitude, omega [rad/s], phase [rad], offset: scalars or per-component lists.
+        dim: number of components (default: the longest parameter).
+    """
+
+    def __init__(
+        self,
+        amplitude: ArrayLike = 1.0,
+        omega: ArrayLike = 1.0,
+        phase: ArrayLike = 0.0,
+        offset: ArrayLike = 0.0,
+        dim: int | None = None,
+    ) -> None:
+        params = [amplitude, omega, phase, offset]
+        n = dim or max(np.size(p) for p in params)
+        self.dim = n
+        self.amplitude, self.omega, self.phase, self.offset = (_vec(p, n) for p in params)
+
+    def _eval(self, t: float | Array) -> Triple:
+        arg = self.omega * t + self.phase
+        s, c = np.sin(arg), np.cos(arg)
+        a, w = self.amplitude, self.omega
+        return self.offset + a * s, a * w * c, -a * w * w * s
+
+
+class Exponential(Signal):
+    """``s(t) = offset + amplitude·exp(rate·(t − t0))``, per component."""
+
+    def __init__(
+        self,
+        amplitude: ArrayLike = 1.0,
+        rate: ArrayLike = -1.0,
+        t0: float = 0.0,
+        offset: ArrayLike = 0.0,
+        dim: int | None = None,
+    ) -> None:
+        params = [amplitude, rate, offset]
+        n = dim or max(np.size(p) for p in params)
+        self.dim = n
+        self.amplitude, self.rate, self.offset = (_vec(p, n) for p in params)
+        self.t0 = float(t0)
+
+    def _eval(self, t: float | Array) -> Triple:
+        e = self.amplitude * np.exp(self.rate * (t - self.t0))
+        return self.offset + e, self.rate * e, self.rate * self.rate * e
+
+
+class Polynomial(Signal):
+    """``s(t) = Σ_i c_i·(t − t0)^i``; ``coefficients[i]`` is a scalar or per-component list."""
+
+    def __init__(self, coefficients: Sequence[ArrayLike], t0: float = 0.0, dim: int | None = None):
+        n = dim or max(np.size(c) for c in coefficients)
+        self.dim = n
+        self.c = np.array([_vec(c, n) for c in coefficients])  # (degree + 1, dim)
+        self.t0 = float(t0)
+        k = np.arange(len(self.c), dtype=float)[:, None]
+        self._c1 = (self.c * k)[1:]
+        self._c2 = (self.c * k * (k - 1))[2:]
+
+    @staticmethod
+    def _horner(c: Array, x: float | Array) -> Array:
+        out = np.zeros_like(c[0]) * x if len(c) else np.zeros(1) * x
+        for ci in c[::-1]:
+            out = out * x + ci
+        return np.asarray(out)
+
+    def _eval(self, t: float | Array) -> Triple:
+        x = t - self.t0
+        return self._horner(self.c, x), self._horner(self._c1, x), self._horner(self._c2, x)
+
+
+class Sum(Signal):
+    """Component-wise sum of signals of one dimension."""
+
+    def __init__(self, terms: Sequence[Signal]) -> None:
+        dims = {s.dim for s in terms}
+        if len(dims) != 1:
+            raise ValueError(f"sum of signals of different dimensions {sorted(dims)}")
+        self.terms = list(terms)
+        self.dim = dims.pop()
+
+    def _eval(self, t: float | Array) -> Triple:
+        parts = [s._eval(t) for s in self.terms]
+        return tuple(sum(p[i] for p in parts) for i in range(3))  # type: ignore[return-value]
+
+
+class Stack(Signal):
+    """Concatenation of the components of several signals: ``[s1(t), s2(t), …]``."""
+
+    def __init__(self, parts: Sequence[Signal]) -> None:
+        self.parts = list(parts)
+        self.dim = sum(p.dim for p in self.parts)
+
+    def _eval(self, t: float | Array) -> Triple:
+        shape = (t.shape[0], 1) if isinstance(t, np.ndarray) else ()
+        out = []
+        for i in range(3):
+            pieces = [np.broadcast_to(p._eval(t)[i], (*shape[:1], p.dim)) for p in self.parts]
+            out.append(np.concatenate(pieces, axis=-1))
+        return out[0], out[1], out[2]
+
+
+class Piecewise(Signal):
+    """``pieces[i]`` on ``[breaks[i-1], breaks[i])``; the last piece runs on to +∞.
+
+    Args:
+        breaks: increasing switch times [s], one fewer than ``pieces``.
+        pieces: signals of one dimension.
+    """
+
+    def __init__(self, breaks: Sequence[float], pieces: Sequence[Signal]) -> None:
+        if len(breaks) != len(pieces) - 1:
+            raise ValueError("piecewise needs one break fewer than pieces")
+        if any(b1 <= b0 for b0, b1 in zip(breaks, breaks[1:], strict=False)):
+            raise ValueError(f"piecewise breaks must increase, got {list(breaks)}")
+        dims = {p.dim for p in pieces}
+        if len(dims) != 1:
+            raise ValueError(f"piecewise signals of different dimensions {sorted(dims)}")
+        self.breaks = np.asarray(breaks, dtype=float)
+        self.pieces = list(pieces)
+        self.dim = dims.pop()
+
+    def _eval(self, t: float | Array) -> Triple:
+        if not isinstance(t, np.ndarray):
+            return self.pieces[int(np.searchsorted(self.breaks, t, side="right"))]._eval(t)
+        idx = np.searchsorted(self.breaks, t[:, 0], side="right")
+        out = [np.empty((t.shape[0], self.dim)) for _ in range(3)]
+        for k, piece in enumerate(self.pieces):
+            sel = idx == k
+            if sel.any():
+                vals = piece._eval(t[sel])
+                for o, v in zip(out, vals, strict=True):
+                    o[sel] = np.broadcast_to(v, (int(sel.sum()), self.dim))
+        return out[0], out[1], out[2]
+
+
+def simplify(signal: Signal) -> Signal:
+    """An equivalent signal that is cheaper to evaluate.
+
+    A :class:`Stack` whose parts are all sines or constants becomes one vector :class:`Sine`
+    (a constant is a sine of zero amplitude), so the paper's ``[0.6 + 0.3 cos(πt/10), …]`` costs
+    one vector expression per tick.
+    """
+    if isinstance(signal, Stack):
+        parts = [simplify(p) for p in signal.parts]
+        if all(isinstance(p, Sine | Constant) for p in parts):
+            cols: list[list[Array]] = [[], [], [], []]
+            for p in parts:
+                if isinstance(p, Constant):
+                    z = np.zeros(p.dim)
+                    vals = [z, z, z, p.c]
+                else:
+                    assert isinstance(p, Sine)
+                    vals = [p.amplitude, p.omega, p.phase, p.offset]
+                for col, v in zip(cols, vals, strict=True):
+                    col.append(v)
+            a, w, ph, off = (np.concatenate(c) for c in cols)
+            return Sine(a, w, ph, off, dim=signal.dim)
+        return Stack(parts)
+    if isinstance(signal, Sum):
+        return Sum([simplify(s) for s in signal.terms])
+    return signal
