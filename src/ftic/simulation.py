@@ -70,6 +70,8 @@ class Result:
         phi: continuity term in joint-torque units ``M0 ϕ`` [N·m], ``(N, nv)``.
         e_im: impedance error of Fig. 2, NaN outside AIM, ``(N, nv)``.
         e_p: PIM tracking error ``q̄_r − q`` [rad], NaN outside PIM, ``(N, nv)``.
+        q_ref: position reference of the active law (AIM ``q_r``, PIM ``q̄_r``; NaN in SSM),
+            ``(N, nv)``.
         joint_names: names of the ``nv`` joints.
         segments: the stretches of the run, in order.
         dt: control period [s].
@@ -89,12 +91,13 @@ class Result:
     phi: np.ndarray
     e_im: np.ndarray
     e_p: np.ndarray
+    q_ref: np.ndarray
     joint_names: list[str]
     dt: float
     segments: list[Segment] = field(default_factory=list)
     complete: bool = True
 
-    ARRAYS = ("t", "mode", "law", "q", "v", "a", "tau", "tau_h", "f_h", "r", "phi", "e_im", "e_p")
+    ARRAYS = ("t", "mode", "law", "q", "v", "a", "tau", "tau_h", "f_h", "r", "phi", "e_im", "e_p", "q_ref")
 
     def truncated(self, n: int) -> Result:
         """The first ``n`` ticks."""
@@ -168,10 +171,12 @@ def simulate(
     f_norm = np.linalg.norm(f_all[:, :3], axis=1)
     log = {
         name: np.full((N, nq if name == "q" else nv), np.nan)
-        for name in ("q", "v", "a", "tau", "tau_h", "r", "phi")
+        for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
     }
     law = np.zeros(N, dtype=np.int64)
-    lq, lv, la, ltau, ltau_h, lr, lphi = (log[k] for k in ("q", "v", "a", "tau", "tau_h", "r", "phi"))
+    lq, lv, la, ltau, ltau_h, lr, lphi, lref = (
+        log[k] for k in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
+    )
     every = max(N // 20, 1)
     n_done = N
     for k in range(N):
@@ -186,7 +191,8 @@ def simulate(
         plant.step(tau + tau_h, dt)
         lq[k], lv[k], la[k] = q, v, plant.a
         ltau[k], ltau_h[k] = tau, tau_h
-        lr[k], lphi[k] = controller.law.r, controller.tau_phi
+        current = controller.law
+        lr[k], lphi[k], lref[k] = current.r, controller.tau_phi, current.q_ref
         law[k] = controller.active
         if progress is not None and k % every == 0:
             progress(k / N)
@@ -233,4 +239,4 @@ def fill_errors(result: Result, controller: MultiModalController) -> None:
                 - adm.sigma * result.tau_h[sl]
             )
         elif isinstance(lw, PassiveTracking):
-            result.e_p[sl] = lw.q_ref(t)[0] - q
+            result.e_p[sl] = lw.trajectory(t)[0] - q

@@ -41,6 +41,8 @@ class ModeLaw(ABC):
         mode: which mode this law implements.
         sta: its super-twisting term.
         r: unified error after the last call, shape ``(n,)``.
+        q_ref: the position reference it tracked at the last call (``q_r``, ``q̄_r``; NaN for
+            SSM), shape ``(n,)``.
     """
 
     mode: Mode
@@ -49,6 +51,7 @@ class ModeLaw(ABC):
         self.sta = sta
         self.dt = float(dt)
         self.r = np.zeros(sta.z.shape)
+        self.q_ref = np.full(sta.z.shape, np.nan)
 
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         """Called once when the law becomes active: restart the STA integral at zero."""
@@ -87,7 +90,6 @@ class ActiveInteraction(ModeLaw):
         self.admittance = admittance
         self.k = k
         n = admittance.n
-        self.q_r = np.zeros(n)
         self.v_r = np.zeros(n)
         self.a_r = np.zeros(n)
         self.e = np.zeros(n)
@@ -108,10 +110,10 @@ class ActiveInteraction(ModeLaw):
     ) -> np.ndarray:
         adm = self.admittance
         qd, vd, ad = self.desired = self.q_d(t)
-        self.q_r = qd + adm.delta
+        self.q_ref = qd + adm.delta
         self.v_r = vd + adm.delta_dot
         self.a_r = ad + adm.acceleration(tau_h)
-        self.e = self.q_r - q
+        self.e = self.q_ref - q
         e_dot = self.v_r - v
         self.r = e_dot + self.k * self.e
         a = self.a_r + self.k * e_dot + self.sta(self.r, self.dt)
@@ -142,14 +144,15 @@ class PassiveTracking(ModeLaw):
 
     def __init__(self, q_ref: Signal, k: np.ndarray, sta: SuperTwisting, dt: float) -> None:
         super().__init__(sta, dt)
-        self.q_ref = q_ref
+        self.trajectory = q_ref
         self.k = k
         self.e = np.zeros(sta.z.shape)
 
     def acceleration(
         self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray
     ) -> np.ndarray:
-        qr, vr, ar = self.q_ref(t)
+        qr, vr, ar = self.trajectory(t)
+        self.q_ref = qr
         self.e = qr - q
         e_dot = vr - v
         self.r = e_dot + self.k * self.e
