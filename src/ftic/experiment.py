@@ -1,0 +1,163 @@
+"""From a validated :class:`~ftic.scenario.Scenario` to the objects that run it.
+
+:func:`build` loads the robot, checks every robot-dependent value (sizes per joint, joint names,
+frames, signal dimensions) and assembles the controller, the plant and the human force. The
+result, an :class:`Experiment`, runs with :meth:`Experiment.run`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import (
+    ActiveInteraction,
+    AdmittanceModel,
+    Continuity,
+    ModeLaw,
+    MultiModalController,
+    PassiveTracking,
+    SafetyStop,
+    SuperTwisting,
+)
+from .dynamics import InteractionJacobian, Plant
+from .errors import ConfigError
+from .robot import Perturbation, Robot, load_robot
+from .scenario import STASpec, Scenario, parse_signal, per_joint, spd_matrix
+from .signals import Constant, Piecewise, Signal
+from .simulation import Result, simulate
+from .supervisor import Supervisor
+
+
+@dataclass
+class Experiment:
+    """Everything a scenario describes, assembled.
+
+    Attributes:
+        scenario: the validated scenario.
+        robot: true and nominal models.
+        controller: the multi-modal controller (one law per segment + a forced-stop law).
+        plant: the simulated true arm, at the initial state.
+        interaction: ``τ_h = Jᵀ f_h`` on the true kinematics.
+        force: ``f_h(t)`` over the whole timeline.
+    """
+
+    scenario: Scenario
+    robot: Robot
+    controller: MultiModalController
+    plant: Plant
+    interaction: InteractionJacobian
+    force: Signal
+
+    def run(self, progress: Callable[[float], None] | None = None) -> Result:
+        """Simulate the scenario (see :func:`ftic.simulation.simulate`)."""
+        return simulate(
+            self.controller,
+            self.plant,
+            self.interaction,
+            self.force,
+            self.scenario.duration,
+            progress=progress,
+        )
+
+
+def _sta(spec: STASpec, names: list[str], path: str) -> SuperTwisting:
+    gains = [per_joint(getattr(spec, g), names, f"{path}.{g}", positive=True) for g in
+             ("l1", "l2", "l3", "l4")]
+    return SuperTwisting(*gains, n=len(names))
+
+
+def _robot(s: Scenario) -> Robot:
+    spec = s.robot
+    nominal: str | Perturbation | None = None
+    if spec.nominal.urdf is not None:
+        nominal = spec.nominal.urdf
+    elif spec.nominal.perturbation is not None:
+        p = spec.nominal.perturbation
+        nominal = Perturbation(
+            p.mass_scale, p.com_scale, p.inertia_scale, p.random, s.seed if p.seed is None else p.seed
+        )
+    return load_robot(
+        spec.urdf,
+        nominal=nominal,
+        frame=spec.interaction_frame,
+        locked=spec.locked_joints,
+        base=s.base,
+    )
+
+
+def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> Signal:
+    sig = parse_signal(spec, path)
+    dims = (dim,) if isinstance(dim, int) else dim
+    if isinstance(dim, int) and sig.dim == 1 and dim > 1:  # a scalar for every joint
+        sig = parse_signal({"stack": [spec] * dim}, path)
+    if sig.dim not in dims:
+        expected = " or ".join(str(d) for d in dims)
+        raise ConfigError(f"{what} has {sig.dim} components, expected {expected}", path)
+    return sig
+
+
+def build(s: Scenario) -> Experiment:
+    """Assemble a scenario. Raises :class:`ConfigError` or :class:`RobotError` on bad input."""
+    robot = _robot(s)
+    names = robot.joint_names
+    n = robot.nv
+    dt = s.sim.dt
+    c = s.controller
+    laws: list[ModeLaw] = []
+    force_pieces: list[Signal] = []
+    for i, seg in enumerate(s.timeline):
+        path = f"timeline.{i}"
+        if seg.mode == "aim":
+            aim = c.aim
+            adm = AdmittanceModel(
+                spd_matrix(aim.M_d, names, "controller.aim.M_d"),
+                spd_matrix(aim.B_d, names, "controller.aim.B_d"),
+                spd_matrix(aim.K_d, names, "controller.aim.K_d"),
+                dt,
+                c.convention,
+            )
+            q_d = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            k = per_joint(aim.k, names, "controller.aim.k", positive=True)
+            laws.append(ActiveInteraction(q_d, adm, k, _sta(aim, names, "controller.aim"), dt))
+        elif seg.mode == "pim":
+            q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            k = per_joint(c.pim.k, names, "controller.pim.k", positive=True)
+            laws.append(PassiveTracking(q_ref, k, _sta(c.pim, names, "controller.pim"), dt))
+        else:
+            laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))
+        if seg.force is None:
+            force_pieces.append(Constant(np.zeros(3)))
+        else:
+            force_pieces.append(_signal(seg.force, (3, 6), f"{path}.force", "the force"))
+    dims = {f.dim for f in force_pieces}
+    if len(dims) > 1:
+        raise ConfigError(
+            f"forces mix 3-D forces and 6-D wrenches ({sorted(dims)}); use one kind", "timeline"
+        )
+    fdim = dims.pop()
+    force_pieces = [
+        f if f.dim == fdim else Constant(np.zeros(fdim)) for f in force_pieces
+    ]
+    laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))  # force-triggered stop
+    supervisor = Supervisor(
+        [seg.start for seg in s.timeline],
+        c.R,
+        stop=len(laws) - 1,
+        is_stop=[seg.mode == "ssm" for seg in s.timeline],
+    )
+    controller = MultiModalController(
+        robot.nominal, laws, Continuity(c.phi.k1, c.phi.k2, n), supervisor, dt
+    )
+    q0 = (
+        robot.neutral()
+        if s.initial.q is None
+        else per_joint(s.initial.q, names, "initial.q")
+    )
+    v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
+    plant = Plant(robot, s.sim.integrator, s.sim.substeps, q0, v0)
+    force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)
+    interaction = InteractionJacobian(robot.model, robot.frame_id, fdim)
+    return Experiment(s, robot, controller, plant, interaction, force)

@@ -1,0 +1,555 @@
+"""Scenario files: a strict YAML schema, validated once, with clear errors.
+
+A scenario names the robot and its nominal model, the controller's gains per mode, the ϕ gains,
+the safety threshold ``R``, a timeline of segments (mode, start, end, reference, human force), the
+initial state and the simulation settings. See ``configs/paper_two_link.yaml`` and the README.
+
+Loading is two-phase: :func:`load_scenario` checks the structure (unknown keys, types, signs,
+timeline contiguity) without the robot; :mod:`ftic.experiment` then checks what depends on the
+robot (per-joint sizes, joint names, frames). Every error is a :class:`~ftic.errors.ConfigError`
+whose message starts with the dotted path of the bad key.
+
+YAML is read with a safe loader that also rejects duplicate keys; Python tags are refused.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from .errors import ConfigError
+from .signals import (
+    Constant,
+    Exponential,
+    Piecewise,
+    Polynomial,
+    Signal,
+    Sine,
+    Stack,
+    Sum,
+    simplify,
+)
+
+MODES = ("aim", "pim", "ssm")
+
+# Values that may be a scalar, a per-joint list, or a mapping {joint name: value}.
+PerJoint = float | list[float] | dict[str, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PerturbationSpec(_Strict):
+    """Nominal model = true model with scaled inertial parameters (see ``Perturbation``)."""
+
+    mass_scale: float = Field(1.0, gt=0)
+    com_scale: float = Field(1.0, gt=0)
+    inertia_scale: float = Field(1.0, gt=0)
+    random: float = Field(0.0, ge=0, lt=1)
+    seed: int | None = None
+
+
+class NominalSpec(_Strict):
+    """Exactly one of ``urdf`` (a second model) or ``perturbation``; neither: exact model."""
+
+    urdf: str | None = None
+    perturbation: PerturbationSpec | None = None
+
+
+class RobotSpec(_Strict):
+    urdf: str
+    nominal: NominalSpec = NominalSpec()
+    interaction_frame: str | None = None
+    locked_joints: dict[str, float] = {}
+
+
+class STASpec(_Strict):
+    """Gains of the modified super-twisting term, eqs. (13)–(15); scalars or per joint."""
+
+    l1: PerJoint = 3.0
+    l2: PerJoint = 5.0
+    l3: PerJoint = 8.0
+    l4: PerJoint = 4.0
+
+
+class AIMSpec(STASpec):
+    """Active interaction mode: ``k_a1`` and the desired impedance of eq. (6)."""
+
+    k: PerJoint = 2.0
+    M_d: PerJoint | list[list[float]] = 1.0
+    B_d: PerJoint | list[list[float]] = 8.0
+    K_d: PerJoint | list[list[float]] = 16.0
+
+
+class PIMSpec(STASpec):
+    k: PerJoint = 2.0
+
+
+class SSMSpec(STASpec):
+    pass
+
+
+class PhiSpec(_Strict):
+    """Gains of the continuity term, eq. (17). The paper gives none; see the README."""
+
+    k1: float = Field(5.0, gt=0)
+    k2: float = Field(5.0, gt=0)
+
+
+class ControllerSpec(_Strict):
+    R: float = Field(15.0, gt=0)
+    convention: Literal["paper", "compliant"] = "paper"
+    phi: PhiSpec = PhiSpec()
+    aim: AIMSpec = AIMSpec()
+    pim: PIMSpec = PIMSpec()
+    ssm: SSMSpec = SSMSpec()
+
+
+class SegmentSpec(_Strict):
+    mode: Literal["aim", "pim", "ssm"]
+    start: float
+    end: float
+    reference: Any = None
+    force: Any = None
+
+
+class InitialSpec(_Strict):
+    q: PerJoint | None = None
+    v: PerJoint | None = None
+
+
+class SimSpec(_Strict):
+    dt: float = Field(0.001, gt=0)
+    substeps: int = Field(1, ge=1)
+    integrator: Literal["rk4", "euler"] = "rk4"
+    duration: float | None = Field(None, gt=0)
+
+
+class Scenario(_Strict):
+    """A validated scenario. ``base`` is the folder relative paths are relative to."""
+
+    name: str = "scenario"
+    description: str = ""
+    seed: int = 0
+    robot: RobotSpec
+    controller: ControllerSpec = ControllerSpec()
+    timeline: list[SegmentSpec] = Field(min_length=1)
+    initial: InitialSpec = InitialSpec()
+    sim: SimSpec = SimSpec()
+    base: Path = Path(".")
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not v or any(c in v for c in "/\\") or v in (".", ".."):
+            raise ValueError(f"name {v!r} must be a plain file name (no slashes)")
+        return v
+
+    @property
+    def duration(self) -> float:
+        return self.sim.duration if self.sim.duration is not None else self.timeline[-1].end
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario, as plain data (paths made absolute)."""
+        d = self.model_dump(mode="json", exclude={"base"})
+        for key in ("urdf",):
+            d["robot"][key] = _absolute(self.robot.urdf, self.base)
+        if self.robot.nominal.urdf is not None:
+            d["robot"]["nominal"]["urdf"] = _absolute(self.robot.nominal.urdf, self.base)
+        d["sim"]["duration"] = self.duration
+        return d
+
+
+def _absolute(path: str, base: Path) -> str:
+    p = Path(path)
+    candidate = p if p.is_absolute() else base / p
+    return str(candidate.resolve()) if candidate.exists() else path  # an example-robot-data name
+
+
+# --------------------------------------------------------------------------- YAML
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses duplicate keys."""
+
+
+def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            line = key_node.start_mark.line + 1
+            raise ConfigError(f"duplicate key {key!r} at line {line}")
+        seen[key] = loader.construct_object(value_node, deep=deep)
+    return seen
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+
+
+def read_yaml(path: Path) -> Any:
+    """Parse a YAML file safely (no Python tags, no duplicate keys)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"scenario file {str(path)!r} not found") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc}") from None
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.constructor.ConstructorError as exc:
+        mark = exc.problem_mark
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(
+            f"{path.name}{where}: {exc.problem} (only plain YAML data is allowed)"
+        ) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path.name}{where}: invalid YAML: {problem}") from None
+
+
+# --------------------------------------------------------------------------- overrides
+
+
+def apply_override(data: dict[str, Any], assignment: str) -> None:
+    """Apply ``key.path=value`` to the raw scenario data (``value`` parsed as YAML).
+
+    List items are addressed by index: ``timeline.0.end=9``.
+    """
+    if "=" not in assignment:
+        raise ConfigError(f"--set {assignment!r}: expected key.path=value")
+    key, _, raw = assignment.partition("=")
+    parts = key.strip().split(".")
+    if not all(parts):
+        raise ConfigError(f"--set {assignment!r}: empty key in {key!r}")
+    try:
+        value = yaml.load(raw, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({exc})") from None
+    node: Any = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        here = ".".join(parts[: i + 1])
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise ConfigError(
+                    f"--set {key}: {here!r} is not an index of a list of {len(node)} items"
+                )
+            if last:
+                node[int(part)] = value
+            else:
+                node = node[int(part)]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                node = node.setdefault(part, {})
+        else:
+            raise ConfigError(f"--set {key}: {'.'.join(parts[:i])!r} is a value, not a section")
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _loc(loc: tuple[Any, ...]) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The schema class that holds the key at ``loc`` (to list valid keys)."""
+    cls: Any = Scenario
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = cls.model_fields.get(part) if isinstance(cls, type) else None
+        if field is None:
+            return None
+        ann = field.annotation
+        args = getattr(ann, "__args__", ())
+        cands = [a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not cands:
+            return None
+        cls = cands[0]
+    return cls if isinstance(cls, type) and issubclass(cls, BaseModel) else None
+
+
+def _first_error(exc: ValidationError) -> ConfigError:
+    err = exc.errors()[0]
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-"))))
+    # Drop union branch names like 'float', 'list[float]' from the location.
+    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("float", "int"))))
+    path = _loc(loc)
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        cls = _model_at(loc)
+        valid = ", ".join(f for f in cls.model_fields if f != "base") if cls else "?"
+        return ConfigError(f"unknown key {loc[-1]!r}; valid keys here: {valid}", path)
+    if kind == "missing":
+        return ConfigError("required key is missing", path)
+    if kind == "literal_error":
+        expected = err.get("ctx", {}).get("expected", "")
+        return ConfigError(f"got {err['input']!r}, expected one of {expected}", path)
+    return ConfigError(f"{err['msg']} (got {err['input']!r})", path)
+
+
+def _check_timeline(s: Scenario) -> None:
+    tl = s.timeline
+    if abs(tl[0].start) > 1e-12:
+        raise ConfigError(f"the first segment must start at 0, got {tl[0].start}", "timeline.0.start")
+    for i, seg in enumerate(tl):
+        if not (math.isfinite(seg.start) and math.isfinite(seg.end)) or seg.end <= seg.start:
+            raise ConfigError(
+                f"end {seg.end} must be finite and after start {seg.start}", f"timeline.{i}.end"
+            )
+        if i and abs(seg.start - tl[i - 1].end) > 1e-9:
+            what = "overlaps" if seg.start < tl[i - 1].end else "leaves a gap after"
+            raise ConfigError(
+                f"start {seg.start} {what} the previous segment, which ends at {tl[i - 1].end}; "
+                "segments must be contiguous",
+                f"timeline.{i}.start",
+            )
+        if seg.mode == "ssm" and seg.reference is not None:
+            raise ConfigError("an ssm segment takes no reference", f"timeline.{i}.reference")
+        if seg.mode != "ssm" and seg.reference is None:
+            raise ConfigError(f"an {seg.mode} segment needs a reference", f"timeline.{i}.reference")
+    if s.sim.duration is not None and s.sim.duration > tl[-1].end + 1e-12:
+        raise ConfigError(
+            f"duration {s.sim.duration} runs past the timeline's end {tl[-1].end}", "sim.duration"
+        )
+    if s.sim.dt > s.duration:
+        raise ConfigError(f"dt {s.sim.dt} is longer than the run ({s.duration} s)", "sim.dt")
+    nominal = s.robot.nominal
+    if nominal.urdf is not None and nominal.perturbation is not None:
+        raise ConfigError("give either urdf or perturbation, not both", "robot.nominal")
+
+
+def validate(data: Any, base: Path = Path(".")) -> Scenario:
+    """Validate raw scenario data (a dict from YAML) into a :class:`Scenario`."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"a scenario is a mapping of keys, got {type(data).__name__}")
+    if "base" in data:
+        raise ConfigError("unknown key 'base'", "base")
+    try:
+        s = Scenario.model_validate({**data, "base": base})
+    except ValidationError as exc:
+        raise _first_error(exc) from None
+    _check_timeline(s)
+    for i, seg in enumerate(s.timeline):  # parse signals now: structure errors surface early
+        if seg.reference is not None:
+            parse_signal(seg.reference, f"timeline.{i}.reference")
+        if seg.force is not None:
+            parse_signal(seg.force, f"timeline.{i}.force")
+    return s
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read, override and validate a scenario file.
+
+    Args:
+        path: the YAML file.
+        overrides: ``key.path=value`` assignments applied before validation.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    if data is None:
+        data = {}
+    for assignment in overrides or []:
+        if not isinstance(data, dict):
+            break
+        apply_override(data, assignment)
+    return validate(data, base=path.resolve().parent)
+
+
+# --------------------------------------------------------------------------- signals
+
+SIGNAL_KINDS = ("constant", "sin", "cos", "exp", "poly", "sum", "stack", "piecewise")
+
+
+def _numbers(x: Any, path: str) -> np.ndarray:
+    if isinstance(x, bool) or not (
+        isinstance(x, int | float) or (isinstance(x, list) and x and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in x))
+    ):
+        raise ConfigError(f"expected a number or a list of numbers, got {x!r}", path)
+    a = np.atleast_1d(np.asarray(x, dtype=float))
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(f"values must be finite, got {x!r}", path)
+    return a
+
+
+def _params(spec: Any, path: str, allowed: dict[str, float | None]) -> dict[str, Any]:
+    if not isinstance(spec, dict):
+        raise ConfigError(f"expected a mapping with keys {', '.join(allowed)}, got {spec!r}", path)
+    unknown = [k for k in spec if k not in allowed]
+    if unknown:
+        raise ConfigError(
+            f"unknown key {unknown[0]!r}; valid keys here: {', '.join(allowed)}", f"{path}.{unknown[0]}"
+        )
+    out = {}
+    for k, default in allowed.items():
+        if k in spec:
+            out[k] = _numbers(spec[k], f"{path}.{k}")
+        elif default is not None:
+            out[k] = np.array([default])
+    return out
+
+
+def _dims(params: dict[str, np.ndarray], path: str) -> int:
+    sizes = {v.size for v in params.values()} - {1}
+    if len(sizes) > 1:
+        raise ConfigError(f"parameters have different lengths {sorted(sizes)}", path)
+    return sizes.pop() if sizes else 1
+
+
+def parse_signal(spec: Any, path: str) -> Signal:
+    """Build a :class:`~ftic.signals.Signal` from scenario data.
+
+    Forms: a number or list (constant); ``{constant: x}``; ``{sin: {amplitude, omega | period,
+    phase, offset}}``, ``{cos: …}``; ``{exp: {amplitude, rate, t0, offset}}``;
+    ``{poly: {coefficients: [c0, c1, …], t0}}``; ``{sum: [s, …]}``; ``{stack: [s, …]}``;
+    ``{piecewise: [{until: t1, signal: s}, …, {signal: s}]}``.
+    """
+    if not isinstance(spec, dict):
+        return Constant(_numbers(spec, path))
+    if len(spec) != 1:
+        raise ConfigError(
+            f"a signal is a single key, one of {', '.join(SIGNAL_KINDS)}; got keys {list(spec)}",
+            path,
+        )
+    kind, body = next(iter(spec.items()))
+    here = f"{path}.{kind}"
+    if kind == "constant":
+        return Constant(_numbers(body, here))
+    if kind in ("sin", "cos"):
+        p = _params(body, here, {"amplitude": 1.0, "omega": None, "period": None, "phase": 0.0,
+                                 "offset": 0.0})
+        if ("omega" in p) == ("period" in p):
+            raise ConfigError("give exactly one of omega [rad/s] or period [s]", here)
+        if "period" in p and np.any(p["period"] <= 0):
+            raise ConfigError(f"period must be > 0, got {p['period'].tolist()}", f"{here}.period")
+        omega = p.pop("omega") if "omega" in p else 2.0 * np.pi / p.pop("period")
+        n = _dims({**p, "omega": omega}, here)
+        phase = p["phase"] + (np.pi / 2 if kind == "cos" else 0.0)
+        return Sine(p["amplitude"], omega, phase, p["offset"], dim=n)
+    if kind == "exp":
+        p = _params(body, here, {"amplitude": 1.0, "rate": None, "t0": 0.0, "offset": 0.0})
+        if "rate" not in p:
+            raise ConfigError("required key is missing", f"{here}.rate")
+        if p["t0"].size != 1:
+            raise ConfigError("t0 is one number", f"{here}.t0")
+        n = _dims({k: v for k, v in p.items() if k != "t0"}, here)
+        return Exponential(p["amplitude"], p["rate"], float(p["t0"][0]), p["offset"], dim=n)
+    if kind == "poly":
+        if not isinstance(body, dict) or "coefficients" not in body:
+            raise ConfigError("expected {coefficients: [c0, c1, ...], t0: ...}", here)
+        unknown = [k for k in body if k not in ("coefficients", "t0")]
+        if unknown:
+            raise ConfigError(f"unknown key {unknown[0]!r}; valid keys here: coefficients, t0",
+                              f"{here}.{unknown[0]}")
+        coeffs = body["coefficients"]
+        if not isinstance(coeffs, list) or not coeffs:
+            raise ConfigError("expected a non-empty list", f"{here}.coefficients")
+        cs = [_numbers(c, f"{here}.coefficients.{i}") for i, c in enumerate(coeffs)]
+        n = _dims({str(i): c for i, c in enumerate(cs)}, here)
+        t0 = float(_numbers(body.get("t0", 0.0), f"{here}.t0")[0])
+        return Polynomial(cs, t0, dim=n)
+    if kind in ("sum", "stack"):
+        if not isinstance(body, list) or not body:
+            raise ConfigError("expected a non-empty list of signals", here)
+        parts = [parse_signal(s, f"{here}.{i}") for i, s in enumerate(body)]
+        if kind == "stack":
+            return simplify(Stack(parts))
+        dims = {p.dim for p in parts}
+        if len(dims - {1}) > 1:
+            raise ConfigError(f"terms have different dimensions {sorted(dims)}", here)
+        n = max(dims)
+        return Sum([_broadcast(p, n) for p in parts])
+    if kind == "piecewise":
+        return _piecewise(body, here)
+    raise ConfigError(f"unknown signal kind {kind!r}; valid kinds: {', '.join(SIGNAL_KINDS)}", path)
+
+
+def _broadcast(s: Signal, n: int) -> Signal:
+    return s if s.dim == n else simplify(Stack([s] * n))
+
+
+def _piecewise(body: Any, here: str) -> Signal:
+    if not isinstance(body, list) or not body:
+        raise ConfigError("expected a list of {until: t, signal: s}, the last without until", here)
+    breaks, pieces = [], []
+    for i, item in enumerate(body):
+        p = f"{here}.{i}"
+        if not isinstance(item, dict) or "signal" not in item:
+            raise ConfigError("expected {until: t, signal: s}", p)
+        unknown = [k for k in item if k not in ("until", "signal")]
+        if unknown:
+            raise ConfigError(f"unknown key {unknown[0]!r}; valid keys here: until, signal",
+                              f"{p}.{unknown[0]}")
+        last = i == len(body) - 1
+        if last == ("until" in item):
+            raise ConfigError("every piece but the last needs until; the last has none", p)
+        if not last:
+            breaks.append(float(_numbers(item["until"], f"{p}.until")[0]))
+        pieces.append(parse_signal(item["signal"], f"{p}.signal"))
+    try:
+        return Piecewise(breaks, pieces)
+    except ValueError as exc:
+        raise ConfigError(str(exc), here) from None
+
+
+# --------------------------------------------------------------------------- per-joint values
+
+
+def per_joint(value: Any, names: list[str], path: str, positive: bool = False) -> np.ndarray:
+    """A scalar, an n-list or a ``{joint: value}`` mapping as an ``(n,)`` array."""
+    n = len(names)
+    if isinstance(value, Mapping):
+        unknown = [k for k in value if k not in names]
+        if unknown:
+            raise ConfigError(
+                f"unknown joint {unknown[0]!r}; joints are: {', '.join(names)}", f"{path}.{unknown[0]}"
+            )
+        missing = [k for k in names if k not in value]
+        if missing:
+            raise ConfigError(f"missing joints {', '.join(missing)}", path)
+        a = np.array([float(value[k]) for k in names])
+    else:
+        a = np.atleast_1d(np.asarray(value, dtype=float))
+        if a.ndim != 1 or a.size not in (1, n):
+            raise ConfigError(
+                f"expected a scalar, {n} values (one per joint: {', '.join(names)}) or a mapping "
+                f"by joint name, got {value!r}",
+                path,
+            )
+        a = np.broadcast_to(a, (n,)).copy()
+    if positive and not np.all(a > 0):
+        raise ConfigError(f"must be > 0, got {a.tolist()}", path)
+    return a
+
+
+def spd_matrix(value: Any, names: list[str], path: str) -> np.ndarray:
+    """A scalar (× I), a diagonal (list or mapping) or a full symmetric positive definite matrix."""
+    n = len(names)
+    if isinstance(value, list) and value and isinstance(value[0], list):
+        M = np.asarray(value, dtype=float)
+        if M.shape != (n, n):
+            raise ConfigError(f"expected a {n}×{n} matrix, got shape {M.shape}", path)
+        if not np.allclose(M, M.T, atol=1e-12):
+            raise ConfigError("matrix must be symmetric", path)
+    else:
+        M = np.diag(per_joint(value, names, path))
+    eig = np.linalg.eigvalsh(M)
+    if eig.min() <= 0:
+        raise ConfigError(
+            f"must be positive definite, smallest eigenvalue is {eig.min():.6g}", path
+        )
+    return M
