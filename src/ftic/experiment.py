@@ -25,7 +25,7 @@ from .control import (
 from .dynamics import InteractionJacobian, Plant
 from .errors import ConfigError
 from .robot import Perturbation, Robot, load_robot
-from .scenario import STASpec, Scenario, parse_signal, per_joint, spd_matrix
+from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
 from .supervisor import Supervisor
@@ -64,9 +64,11 @@ class Experiment:
 
 
 def _sta(spec: STASpec, names: list[str], path: str) -> SuperTwisting:
-    gains = [per_joint(getattr(spec, g), names, f"{path}.{g}", positive=True) for g in
-             ("l1", "l2", "l3", "l4")]
-    return SuperTwisting(*gains, n=len(names))
+    l1, l2, l3, l4 = (
+        per_joint(getattr(spec, g), names, f"{path}.{g}", positive=True)
+        for g in ("l1", "l2", "l3", "l4")
+    )
+    return SuperTwisting(l1, l2, l3, l4, n=len(names))
 
 
 def _robot(s: Scenario) -> Robot:
@@ -77,7 +79,11 @@ def _robot(s: Scenario) -> Robot:
     elif spec.nominal.perturbation is not None:
         p = spec.nominal.perturbation
         nominal = Perturbation(
-            p.mass_scale, p.com_scale, p.inertia_scale, p.random, s.seed if p.seed is None else p.seed
+            p.mass_scale,
+            p.com_scale,
+            p.inertia_scale,
+            p.random,
+            s.seed if p.seed is None else p.seed,
         )
     return load_robot(
         spec.urdf,
@@ -138,9 +144,7 @@ def build(s: Scenario) -> Experiment:
             f"forces mix 3-D forces and 6-D wrenches ({sorted(dims)}); use one kind", "timeline"
         )
     fdim = dims.pop()
-    force_pieces = [
-        f if f.dim == fdim else Constant(np.zeros(fdim)) for f in force_pieces
-    ]
+    force_pieces = [f if f.dim == fdim else Constant(np.zeros(fdim)) for f in force_pieces]
     laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))  # force-triggered stop
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
@@ -151,11 +155,7 @@ def build(s: Scenario) -> Experiment:
     controller = MultiModalController(
         robot.nominal, laws, Continuity(c.phi.k1, c.phi.k2, n), supervisor, dt
     )
-    q0 = (
-        robot.neutral()
-        if s.initial.q is None
-        else per_joint(s.initial.q, names, "initial.q")
-    )
+    q0 = robot.neutral() if s.initial.q is None else per_joint(s.initial.q, names, "initial.q")
     v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
     plant = Plant(robot, s.sim.integrator, s.sim.substeps, q0, v0)
     force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)

@@ -95,19 +95,22 @@ class Robot:
         return pin.neutral(self.model)
 
 
-
 def example_robot_data_dir() -> Path:
     """The ``share/example-robot-data`` folder of the installed ``example-robot-data`` wheel."""
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:  # pragma: no cover - a dependency
-        raise RobotError("example-robot-data is not installed (pip install example-robot-data)") from exc
+        raise RobotError(
+            "example-robot-data is not installed (pip install example-robot-data)"
+        ) from exc
     for f in dist.files or []:
         parts = Path(str(f)).parts
         if "example-robot-data" in parts and "robots" in parts:
             i = parts.index("example-robot-data")
             return Path(str(dist.locate_file(Path(*parts[: i + 1]))))
-    raise RobotError("example-robot-data is installed but ships no robots folder")  # pragma: no cover
+    raise RobotError(
+        "example-robot-data is installed but ships no robots folder"
+    )  # pragma: no cover
 
 
 @cache

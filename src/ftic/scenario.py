@@ -203,7 +203,7 @@ def read_yaml(path: Path) -> Any:
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
         raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc}") from None
     try:
-        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_StrictLoader)
     except yaml.constructor.ConstructorError as exc:
         mark = exc.problem_mark
         where = f" at line {mark.line + 1}" if mark else ""
@@ -232,7 +232,7 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
     if not all(parts):
         raise ConfigError(f"--set {assignment!r}: empty key in {key!r}")
     try:
-        value = yaml.load(raw, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        value = yaml.load(raw, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
         raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({exc})") from None
     node: Any = data
@@ -270,7 +270,7 @@ def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
     for part in loc[:-1]:
         if isinstance(part, int):
             continue
-        field = cls.model_fields.get(part) if isinstance(cls, type) else None
+        field = cls.model_fields.get(part)
         if field is None:
             return None
         ann = field.annotation
@@ -284,7 +284,7 @@ def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
 
 def _first_error(exc: ValidationError) -> ConfigError:
     err = exc.errors()[0]
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-"))))
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
     # Drop union branch names like 'float', 'list[float]' from the location.
     loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("float", "int"))))
     path = _loc(loc)
@@ -304,7 +304,9 @@ def _first_error(exc: ValidationError) -> ConfigError:
 def _check_timeline(s: Scenario) -> None:
     tl = s.timeline
     if abs(tl[0].start) > 1e-12:
-        raise ConfigError(f"the first segment must start at 0, got {tl[0].start}", "timeline.0.start")
+        raise ConfigError(
+            f"the first segment must start at 0, got {tl[0].start}", "timeline.0.start"
+        )
     for i, seg in enumerate(tl):
         if not (math.isfinite(seg.start) and math.isfinite(seg.end)) or seg.end <= seg.start:
             raise ConfigError(
@@ -376,8 +378,12 @@ SIGNAL_KINDS = ("constant", "sin", "cos", "exp", "poly", "sum", "stack", "piecew
 
 def _numbers(x: Any, path: str) -> np.ndarray:
     if isinstance(x, bool) or not (
-        isinstance(x, int | float) or (isinstance(x, list) and x and all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in x))
+        isinstance(x, int | float)
+        or (
+            isinstance(x, list)
+            and x
+            and all(isinstance(v, int | float) and not isinstance(v, bool) for v in x)
+        )
     ):
         raise ConfigError(f"expected a number or a list of numbers, got {x!r}", path)
     a = np.atleast_1d(np.asarray(x, dtype=float))
@@ -392,7 +398,8 @@ def _params(spec: Any, path: str, allowed: dict[str, float | None]) -> dict[str,
     unknown = [k for k in spec if k not in allowed]
     if unknown:
         raise ConfigError(
-            f"unknown key {unknown[0]!r}; valid keys here: {', '.join(allowed)}", f"{path}.{unknown[0]}"
+            f"unknown key {unknown[0]!r}; valid keys here: {', '.join(allowed)}",
+            f"{path}.{unknown[0]}",
         )
     out = {}
     for k, default in allowed.items():
@@ -430,8 +437,11 @@ def parse_signal(spec: Any, path: str) -> Signal:
     if kind == "constant":
         return Constant(_numbers(body, here))
     if kind in ("sin", "cos"):
-        p = _params(body, here, {"amplitude": 1.0, "omega": None, "period": None, "phase": 0.0,
-                                 "offset": 0.0})
+        p = _params(
+            body,
+            here,
+            {"amplitude": 1.0, "omega": None, "period": None, "phase": 0.0, "offset": 0.0},
+        )
         if ("omega" in p) == ("period" in p):
             raise ConfigError("give exactly one of omega [rad/s] or period [s]", here)
         if "period" in p and np.any(p["period"] <= 0):
@@ -453,8 +463,10 @@ def parse_signal(spec: Any, path: str) -> Signal:
             raise ConfigError("expected {coefficients: [c0, c1, ...], t0: ...}", here)
         unknown = [k for k in body if k not in ("coefficients", "t0")]
         if unknown:
-            raise ConfigError(f"unknown key {unknown[0]!r}; valid keys here: coefficients, t0",
-                              f"{here}.{unknown[0]}")
+            raise ConfigError(
+                f"unknown key {unknown[0]!r}; valid keys here: coefficients, t0",
+                f"{here}.{unknown[0]}",
+            )
         coeffs = body["coefficients"]
         if not isinstance(coeffs, list) or not coeffs:
             raise ConfigError("expected a non-empty list", f"{here}.coefficients")
@@ -492,8 +504,9 @@ def _piecewise(body: Any, here: str) -> Signal:
             raise ConfigError("expected {until: t, signal: s}", p)
         unknown = [k for k in item if k not in ("until", "signal")]
         if unknown:
-            raise ConfigError(f"unknown key {unknown[0]!r}; valid keys here: until, signal",
-                              f"{p}.{unknown[0]}")
+            raise ConfigError(
+                f"unknown key {unknown[0]!r}; valid keys here: until, signal", f"{p}.{unknown[0]}"
+            )
         last = i == len(body) - 1
         if last == ("until" in item):
             raise ConfigError("every piece but the last needs until; the last has none", p)
@@ -516,7 +529,8 @@ def per_joint(value: Any, names: list[str], path: str, positive: bool = False) -
         unknown = [k for k in value if k not in names]
         if unknown:
             raise ConfigError(
-                f"unknown joint {unknown[0]!r}; joints are: {', '.join(names)}", f"{path}.{unknown[0]}"
+                f"unknown joint {unknown[0]!r}; joints are: {', '.join(names)}",
+                f"{path}.{unknown[0]}",
             )
         missing = [k for k in names if k not in value]
         if missing:

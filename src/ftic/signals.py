@@ -14,6 +14,7 @@ there is no ``eval``.
 
 from __future__ import annotations
 
+import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
@@ -200,7 +201,7 @@ class Piecewise(Signal):
     def __init__(self, breaks: Sequence[float], pieces: Sequence[Signal]) -> None:
         if len(breaks) != len(pieces) - 1:
             raise ValueError("piecewise needs one break fewer than pieces")
-        if any(b1 <= b0 for b0, b1 in zip(breaks, breaks[1:], strict=False)):
+        if any(b1 <= b0 for b0, b1 in itertools.pairwise(breaks)):
             raise ValueError(f"piecewise breaks must increase, got {list(breaks)}")
         dims = {p.dim for p in pieces}
         if len(dims) != 1:

@@ -20,6 +20,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -97,11 +98,26 @@ class Result:
     segments: list[Segment] = field(default_factory=list)
     complete: bool = True
 
-    ARRAYS = ("t", "mode", "law", "q", "v", "a", "tau", "tau_h", "f_h", "r", "phi", "e_im", "e_p", "q_ref")
+    ARRAYS: ClassVar[tuple[str, ...]] = (
+        "t",
+        "mode",
+        "law",
+        "q",
+        "v",
+        "a",
+        "tau",
+        "tau_h",
+        "f_h",
+        "r",
+        "phi",
+        "e_im",
+        "e_p",
+        "q_ref",
+    )
 
     def truncated(self, n: int) -> Result:
         """The first ``n`` ticks."""
-        kw = {name: getattr(self, name)[:n] for name in self.ARRAYS}
+        kw: dict[str, Any] = {name: getattr(self, name)[:n] for name in self.ARRAYS}
         return Result(**kw, joint_names=self.joint_names, dt=self.dt)
 
     def save(self, path: str | Path) -> None:
@@ -119,10 +135,17 @@ def write_atomic(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def find_segments(law: np.ndarray, t: np.ndarray, modes: list[Mode], forced: int) -> list[Segment]:
@@ -164,12 +187,12 @@ def simulate(
             holds the run up to the bad tick.
     """
     dt = controller.dt
-    N = int(round(duration / dt))
+    N = round(duration / dt)
     nv, nq = plant.model.nv, plant.model.nq
     t = np.arange(N) * dt
     f_all = force(t)[0]
     f_norm = np.linalg.norm(f_all[:, :3], axis=1)
-    log = {
+    log: dict[str, Any] = {
         name: np.full((N, nq if name == "q" else nv), np.nan)
         for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
     }

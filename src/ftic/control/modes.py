@@ -58,9 +58,7 @@ class ModeLaw(ABC):
         self.sta.reset()
 
     @abstractmethod
-    def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray
-    ) -> np.ndarray:
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         """Commanded acceleration at this tick, then advance the law's state by ``dt``."""
 
 
@@ -105,9 +103,7 @@ class ActiveInteraction(ModeLaw):
         qd, vd, _ = self.q_d(t)
         self.admittance.reset(q - qd, v - vd)
 
-    def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray
-    ) -> np.ndarray:
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         adm = self.admittance
         qd, vd, ad = self.desired = self.q_d(t)
         self.q_ref = qd + adm.delta
@@ -148,9 +144,7 @@ class PassiveTracking(ModeLaw):
         self.k = k
         self.e = np.zeros(sta.z.shape)
 
-    def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray
-    ) -> np.ndarray:
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         qr, vr, ar = self.trajectory(t)
         self.q_ref = qr
         self.e = qr - q
@@ -169,8 +163,6 @@ class SafetyStop(ModeLaw):
 
     mode = Mode.SSM
 
-    def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray
-    ) -> np.ndarray:
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         self.r = v.copy()
         return -self.sta(v, self.dt)

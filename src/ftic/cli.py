@@ -1,0 +1,177 @@
+"""The ``ftic`` command line.
+
+``ftic run [CONFIG] [--out DIR] [--set key=value …]`` runs a scenario (default: the paper's
+Section 4) and writes ``log.npz``, ``metrics.json``, ``scenario.yaml`` and ``figures/`` into
+``DIR`` (default ``results/<scenario name>/``).
+
+Exit codes: 0 success; 1 the simulation diverged (the partial log is still written); 2 bad input
+(one ``error: …`` line, no traceback unless ``--debug``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import yaml
+
+from .errors import FticError, OutputExists, SimulationDiverged
+
+MARKER = ".ftic-run"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
+    )
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario and write its log, metrics and figures")
+    run.add_argument(
+        "config",
+        nargs="?",
+        help="scenario YAML file or the name of a shipped scenario (default: paper_two_link)",
+    )
+    run.add_argument("--out", type=Path, help="output folder (default: results/<name>/)")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+    )
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into an output folder even if it holds files ftic did not write",
+    )
+    run.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors"
+    )
+    return p
+
+
+def _config_path(config: str | None) -> Path:
+    from .resources import default_scenario, shipped_configs
+
+    if config is None:
+        return default_scenario()
+    path = Path(config)
+    if path.exists() or path.suffix in (".yaml", ".yml") or "/" in config:
+        return path
+    shipped = shipped_configs()
+    if config in shipped:
+        return shipped[config]
+    from .errors import ConfigError
+
+    raise ConfigError(
+        f"scenario {config!r} not found: expected a YAML file or one of the shipped scenarios: "
+        + ", ".join(shipped)
+    )
+
+
+def _prepare_out(out: Path, overwrite: bool) -> bool:
+    """Create ``out``; refuse a non-empty folder ftic did not write. True if replacing a run."""
+    if out.exists() and not out.is_dir():
+        raise OutputExists(f"output {str(out)!r} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        if (out / MARKER).is_file():
+            return True
+        if not overwrite:
+            raise OutputExists(
+                f"output folder {str(out)!r} is not empty and was not written by ftic; "
+                "choose another --out or pass --overwrite"
+            )
+    out.mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text("written by ftic run; its files may be replaced by the next run\n")
+    return False
+
+
+def _progress(name: str):
+    if not sys.stderr.isatty():
+        return None
+
+    def show(fraction: float) -> None:
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\rrunning {name}: {fraction:4.0%}", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _write_outputs(result, experiment, out: Path, figures: bool) -> list[Path]:
+    from .metrics import save_metrics, segment_metrics
+    from .simulation import write_atomic
+
+    s = experiment.scenario
+    result.save(out / "log.npz")
+    metrics = segment_metrics(result)
+    save_metrics(
+        metrics,
+        out / "metrics.json",
+        scenario=s.name,
+        complete=result.complete,
+        dt=s.sim.dt,
+        duration=float(result.t[-1] + result.dt) if len(result.t) else 0.0,
+    )
+    text = yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True)
+    write_atomic(out / "scenario.yaml", text.encode())
+    written = [out / "log.npz", out / "metrics.json", out / "scenario.yaml"]
+    if figures and len(result.t) > 1:
+        from .plots import save_figures
+
+        written += save_figures(result, out / "figures")
+    return written
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .experiment import build
+    from .metrics import segment_metrics, summary_table
+    from .scenario import load_scenario
+
+    path = _config_path(args.config)
+    scenario = load_scenario(path, args.overrides)
+    experiment = build(scenario)
+    out = args.out if args.out is not None else Path("results") / scenario.name
+    replacing = _prepare_out(out, args.overwrite)
+    if replacing:
+        print(f"replacing the previous run in {out}/", file=sys.stderr)
+    start = time.perf_counter()
+    try:
+        result = experiment.run(progress=_progress(scenario.name))
+    except SimulationDiverged as exc:
+        _write_outputs(exc.result, experiment, out, figures=not args.no_figures)
+        print(f"error: {exc}; partial log written to {out}/log.npz", file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - start
+    _write_outputs(result, experiment, out, figures=not args.no_figures)
+    print(summary_table(segment_metrics(result)))
+    steps = len(result.t)
+    print(
+        f"{scenario.name}: {scenario.duration:g} s simulated in {wall:.2f} s "
+        f"({scenario.duration / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"outputs in {out}/"
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ftic`` console script."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return cmd_run(args)
+    except FticError as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 2  # pragma: no cover - argparse requires a command
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
