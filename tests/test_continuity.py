@@ -1,0 +1,53 @@
+"""The continuity term ϕ of eq. (17): exact step, settling time, no chattering."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ftic.control import Continuity, settling_time
+
+
+def test_exact_solution_and_settling_time():
+    k1, k2, dt = 5.0, 5.0, 1e-3
+    phi0 = np.array([30.0, -10.0, 0.2, 0.0])
+    phi = Continuity(k1, k2, n=4)
+    phi.reset(phi0)
+    T = settling_time(phi0, k1, k2)
+    np.testing.assert_allclose(T, np.log1p(k1 * np.abs(phi0) / k2) / k1, rtol=1e-15)
+    np.testing.assert_allclose(phi.settling_time(), T)
+    c = k2 / k1
+    history = []
+    for k in range(1, 1500):
+        phi.step(dt)
+        t = k * dt
+        expected = np.sign(phi0) * np.maximum((np.abs(phi0) + c) * np.exp(-k1 * t) - c, 0.0)
+        np.testing.assert_allclose(phi.phi, expected, atol=1e-12)
+        history.append(phi.phi.copy())
+    history = np.array(history)
+    times = np.arange(1, 1500) * dt
+    for j in range(4):
+        nonzero = times[history[:, j] != 0.0]
+        last = nonzero[-1] if len(nonzero) else 0.0
+        assert last <= T[j] < last + dt + 1e-12, (j, last, T[j])
+    # the sign never flips and zero is absorbing: no chattering around zero
+    assert np.all(history * np.sign(phi0) >= 0.0)
+    assert not phi.active
+    np.testing.assert_array_equal(history[-1], 0.0)
+
+
+def test_explicit_euler_would_chatter():
+    # The reason for the exact step: Euler on ϕ̇ = −k1 ϕ − k2 sgn ϕ oscillates around 0 with
+    # amplitude ≈ k2·dt, the exact step stays at zero.
+    k1, k2, dt = 5.0, 5.0, 1e-3
+    x = 1.0
+    tail = []
+    for k in range(3000):
+        x += dt * (-k1 * x - k2 * np.sign(x))
+        if k > 2000:
+            tail.append(x)
+    assert 0.5 * k2 * dt < np.abs(tail).max() < 2 * k2 * dt
+    phi = Continuity(k1, k2, n=1)
+    phi.reset(np.array([1.0]))
+    for _ in range(3000):
+        phi.step(dt)
+    assert phi.phi[0] == 0.0

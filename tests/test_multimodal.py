@@ -1,0 +1,116 @@
+"""The multi-modal controller: torque composition (NOTES §1) and continuity at switches (§3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ftic.control import (
+    Continuity,
+    ModeLaw,
+    MultiModalController,
+    PassiveTracking,
+    SafetyStop,
+    SuperTwisting,
+)
+from ftic.robot import load_robot
+from ftic.signals import Sine
+from ftic.supervisor import Supervisor
+
+ROBOTS = Path(__file__).resolve().parents[1] / "robots"
+
+
+class FixedAcceleration(ModeLaw):
+    """A test double: the law asks for a given acceleration."""
+
+    def __init__(self, a, n):
+        super().__init__(SuperTwisting(1, 1, 1, 1, n), 1e-3)
+        self.a = np.asarray(a, dtype=float)
+
+    def acceleration(self, t, q, v, tau_h):
+        return self.a.copy()
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load_robot(
+        ROBOTS / "two_link.urdf", nominal=ROBOTS / "two_link_nominal.urdf", frame="tool"
+    )
+
+
+def controller(arm, laws, starts, R=np.inf, k1=5.0, k2=5.0):
+    sup = Supervisor(starts, R, stop=len(laws) - 1)
+    return MultiModalController(arm.nominal, laws, Continuity(k1, k2, 2), sup, 1e-3)
+
+
+def test_torque_is_nominal_inverse_dynamics_minus_tau_h(arm):
+    a = np.array([0.7, -1.3])
+    ctrl = controller(arm, [FixedAcceleration(a, 2)], [0.0])
+    data = arm.nominal.createData()
+    rng = np.random.default_rng(2)
+    for k in range(5):
+        q, v, tau_h = rng.normal(size=2), rng.normal(size=2), rng.normal(size=2)
+        tau = ctrl.step(k * 1e-3, q, v, tau_h)
+        M0 = pin.crba(arm.nominal, data, q)
+        n0 = pin.nonLinearEffects(arm.nominal, data, q, v)
+        np.testing.assert_allclose(tau, M0 @ a + n0 - tau_h, atol=1e-10)
+
+
+def test_switch_keeps_the_torque_and_phi_settles_on_time(arm):
+    # Switch at t = 0.5 between two laws asking for very different accelerations, while τ_h
+    # jumps by 10 N·m at the same tick: the torque does not move at the switch, then ϕ decays
+    # to zero at the predicted settling time and the new law's torque is applied.
+    dt = 1e-3
+    a1, a2 = np.array([1.0, 2.0]), np.array([-20.0, 15.0])
+    ctrl = controller(
+        arm,
+        [
+            FixedAcceleration(a1, 2),
+            FixedAcceleration(a2, 2),
+            SafetyStop(SuperTwisting(3, 5, 8, 4, 2), dt),
+        ],
+        [0.0, 0.5],
+    )
+    q, v = np.array([0.3, 0.2]), np.array([0.0, 0.0])
+    taus, phis = [], []
+    T = None
+    for k in range(2500):
+        t = k * dt
+        tau_h = np.array([1.0, 0.5]) if t < 0.5 - 1e-9 else np.array([11.0, -9.5])
+        taus.append(ctrl.step(t, q, v, tau_h))
+        if k == 500:
+            T = ctrl.continuity.settling_time().max()
+        phis.append(ctrl.tau_phi.copy())
+    taus, phis = np.array(taus), np.array(phis)
+    np.testing.assert_allclose(taus[500], taus[499], atol=1e-10)
+    without_phi = taus[500] - phis[500]
+    assert np.abs(without_phi - taus[499]).max() > 10.0  # what ϕ absorbed
+    settle = 500 + int(np.ceil(T / dt))
+    assert 0.05 < T < 1.8
+    assert np.abs(phis[settle - 2]).max() > 0.0
+    np.testing.assert_array_equal(phis[settle + 1 :], 0.0)
+    data = arm.nominal.createData()
+    expected = pin.rnea(arm.nominal, data, q, v, a2) - np.array([11.0, -9.5])
+    np.testing.assert_allclose(taus[-1], expected, atol=1e-10)
+
+
+def test_force_threshold_latches_the_stop(arm):
+    dt = 1e-3
+    track = PassiveTracking(
+        Sine(0.1, 1.0, 0.0, 0.0, dim=2), np.full(2, 2.0), SuperTwisting(3, 5, 8, 4, 2), dt
+    )
+    stop = SafetyStop(SuperTwisting(3, 5, 8, 4, 2), dt)
+    ctrl = controller(arm, [track, stop], [0.0], R=15.0)
+    q, v = np.zeros(2), np.zeros(2)
+    modes = []
+    for k, f in enumerate([1.0, 14.9, 15.0, 3.0, 0.0]):
+        ctrl.step(k * dt, q, v, np.zeros(2), force_norm=f)
+        modes.append(ctrl.mode.name)
+    assert modes == ["PIM", "PIM", "SSM", "SSM", "SSM"]
+    assert ctrl.supervisor.latched_at == pytest.approx(2 * dt)
+    ctrl.reset()
+    ctrl.step(0.0, q, v, np.zeros(2), force_norm=0.0)
+    assert ctrl.mode.name == "PIM"

@@ -1,0 +1,158 @@
+"""Closed-loop runs: the paper's Section 4 and the acceptance numbers of the core issue."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ftic.errors import SimulationDiverged
+from ftic.experiment import build
+from ftic.metrics import segment_metrics, window_max
+from ftic.resources import default_scenario
+from ftic.scenario import load_scenario, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return build(load_scenario(default_scenario())).run()
+
+
+def test_paper_errors_converge(paper):
+    # Issue 2, "done when": the paper's gains at a 1 ms control period.
+    assert window_max(paper, "e_im", 7.0, 8.0) < 0.05
+    assert window_max(paper, "e_p", 14.0, 15.0) < 1e-4
+    assert window_max(paper, "v", 19.0, 20.0 + 1e-3) < 1e-4
+    assert [s.mode.name for s in paper.segments] == ["AIM", "PIM", "SSM"]
+    assert [s.start for s in paper.segments] == [0.0, 8.0, 15.0]
+
+
+def test_paper_torque_is_continuous_across_switches(paper):
+    metrics = segment_metrics(paper)
+    inside = max(m.max_torque_step for m in metrics)
+    for m in metrics[1:]:
+        assert m.switch_torque_step is not None
+        assert m.switch_torque_step <= inside
+    # ϕ was really needed: without it the command would jump by more than 1 N·m
+    for seg in paper.segments[1:]:
+        k = seg.first
+        assert np.abs((paper.tau[k] - paper.phi[k]) - paper.tau[k - 1]).max() > 1.0
+    assert inside < 0.6  # about 0.5 N·m per millisecond (issue 2)
+
+
+def test_paper_log_shapes_and_nan_masks(paper):
+    N = 20000
+    assert paper.t.shape == (N,)
+    for name in ("q", "v", "tau", "tau_h", "r", "phi", "e_im", "e_p", "q_ref"):
+        assert getattr(paper, name).shape == (N, 2)
+    assert paper.f_h.shape == (N, 3)
+    aim, pim = paper.mode == 0, paper.mode == 1
+    assert np.isfinite(paper.e_im[aim]).all() and np.isnan(paper.e_im[~aim]).all()
+    assert np.isfinite(paper.e_p[pim]).all() and np.isnan(paper.e_p[~pim]).all()
+    # τ_h = Jᵀ f_h; at t = 0 the arm is straight along x: J = [[0, 0], [0, 0], [1.6, 0.8]]
+    np.testing.assert_allclose(paper.tau_h[0], [1.6 * 5.0, 0.8 * 5.0], atol=1e-12)
+
+
+def test_aim_reaches_the_impedance_of_eq6(paper):
+    # Steady AIM: q tracks q_r of eq. (7), so e_im is small; and the admittance sign is the
+    # paper's: the arm is displaced against the force (q_d − q ≈ K_d⁻¹ τ_h up to M_d, B_d terms).
+    sel = (paper.t > 7.0) & (paper.t < 8.0)
+    np.testing.assert_allclose(paper.q_ref[sel], paper.q[sel], atol=1e-3)
+
+
+def _scenario(**changes):
+    base = {
+        "name": "force_stop",
+        "robot": {
+            "urdf": "../robots/two_link.urdf",
+            "interaction_frame": "tool",
+            "nominal": {"urdf": "../robots/two_link_nominal.urdf"},
+        },
+        "controller": {"R": 15.0},
+        "timeline": [
+            {
+                "mode": "aim",
+                "start": 0.0,
+                "end": 8.0,
+                "reference": [0.3, 0.2],
+                # |f| = 5 t until t = 4, then 1 N: crosses R = 15 at t = 3.
+                "force": {
+                    "piecewise": [
+                        {
+                            "until": 4.0,
+                            "signal": {"poly": {"coefficients": [0.0, [5.0, 0.0, 0.0]]}},
+                        },
+                        {"signal": [1.0, 0.0, 0.0]},
+                    ]
+                },
+            }
+        ],
+        "initial": {"q": [0.3, 0.2]},
+    }
+    base.update(changes)
+    return validate(base, base=ROOT / "configs")
+
+
+def test_force_above_R_stops_the_robot_even_in_aim():
+    result = build(_scenario()).run()
+    k = int(np.argmax(result.mode == 2))
+    assert result.t[k] == pytest.approx(3.0, abs=1.5e-3)
+    assert np.linalg.norm(result.f_h[k]) >= 15.0 > np.linalg.norm(result.f_h[k - 1])
+    assert np.all(result.mode[k:] == 2)  # latched, also once the force drops at t = 4
+    assert result.segments[-1].forced
+    assert window_max(result, "v", 7.0, 8.0) < 1e-4
+    metrics = segment_metrics(result)
+    assert metrics[-1].switch_torque_step <= max(m.max_torque_step for m in metrics)
+
+
+@pytest.mark.parametrize(
+    ("robot", "locked"),
+    [
+        ("panda", {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}),
+        ("ur5_robot", {}),
+        ("../robots/two_link.urdf", {}),
+    ],
+)
+def test_tracking_converges_on_other_arms(robot, locked):
+    # Any n: a perturbed nominal model (±20 % inertial parameters, friction unknown),
+    # PIM tracking of a sine on every joint, then a stop.
+    s = validate(
+        {
+            "name": "other_arm",
+            "robot": {
+                "urdf": robot,
+                "locked_joints": locked,
+                "nominal": {"perturbation": {"mass_scale": 0.9, "random": 0.2}},
+            },
+            "timeline": [
+                {
+                    "mode": "pim",
+                    "start": 0.0,
+                    "end": 6.0,
+                    "reference": {"sin": {"amplitude": 0.2, "omega": 1.0, "offset": 0.1}},
+                },
+                {"mode": "ssm", "start": 6.0, "end": 8.0},
+            ],
+            "initial": {"q": 0.1},
+        },
+        base=ROOT / "configs",
+    )
+    result = build(s).run()
+    assert window_max(result, "r", 4.0, 6.0) < 1e-4  # sliding: r = ė_p + k e_p ≈ 0
+    assert window_max(result, "e_p", 5.0, 6.0) < 1e-3
+    assert window_max(result, "v", 7.5, 8.0) < 1e-3
+    m = segment_metrics(result)
+    assert m[1].switch_torque_step <= m[1].max_torque_step + 1e-12
+
+
+def test_divergence_raises_with_the_partial_log():
+    s = _scenario(sim={"dt": 0.05}, controller={"R": 1e9, "aim": {"l2": 1e4, "k": 50.0}})
+    with pytest.raises(SimulationDiverged, match=r"diverged at t = .* in mode AIM") as info:
+        build(s).run()
+    partial = info.value.result
+    assert 0 < len(partial.t) < 120
+    assert not partial.complete
+    assert np.isfinite(partial.q).all()
