@@ -54,7 +54,10 @@ class Signal(ABC):
 
         Returns:
             ``(s, ṡ, s̈)``, each of shape ``(dim,)`` for a scalar ``t``, ``(N, dim)`` for N times.
+            Treat them as read-only: a constant signal returns its own arrays.
         """
+        if isinstance(t, float | int):  # the controller's hot path: no broadcasting needed
+            return self._eval(float(t))
         tt, is_array = _time(t)
         s, ds, dds = self._eval(tt)
         shape = (len(tt), self.dim) if is_array else (self.dim,)  # type: ignore[arg-type]
@@ -80,6 +83,8 @@ class Constant(Signal):
         self.c = _vec(value)
         self.dim = self.c.size
         self._zero = np.zeros(self.dim)
+        self.c.flags.writeable = False
+        self._zero.flags.writeable = False
 
     def _eval(self, t: float | Array) -> Triple:
         return self.c, self._zero, self._zero
@@ -105,12 +110,13 @@ class Sine(Signal):
         n = dim or max(np.size(p) for p in params)
         self.dim = n
         self.amplitude, self.omega, self.phase, self.offset = (_vec(p, n) for p in params)
+        self._aw = self.amplitude * self.omega
+        self._minus_aww = -self._aw * self.omega
 
     def _eval(self, t: float | Array) -> Triple:
         arg = self.omega * t + self.phase
-        s, c = np.sin(arg), np.cos(arg)
-        a, w = self.amplitude, self.omega
-        return self.offset + a * s, a * w * c, -a * w * w * s
+        s = np.sin(arg)
+        return self.offset + self.amplitude * s, self._aw * np.cos(arg), self._minus_aww * s
 
 
 class Exponential(Signal):

@@ -73,9 +73,11 @@ class AdmittanceModel:
         E = expm(aug)
         self.Phi = E[: 2 * n, : 2 * n].copy()
         self.Gamma = E[: 2 * n, 2 * n :].copy()
-        self._A = A
-        self._B = B
-        self.x = np.zeros(2 * n)
+        # One matrix-vector product per tick gives δ̈ and the next state from [δ, δ̇, τ_h].
+        self._W = np.vstack([np.hstack([A[n:], B[n:]]), np.hstack([self.Phi, self.Gamma])])
+        self._xu = np.zeros(3 * n)
+        self._out = np.zeros(3 * n)
+        self.x = self._xu[: 2 * n]
 
     @property
     def delta(self) -> np.ndarray:
@@ -90,9 +92,20 @@ class AdmittanceModel:
         self.x[self.n :] = delta_dot
 
     def acceleration(self, tau_h: np.ndarray) -> np.ndarray:
-        """``δ̈ = M_d⁻¹(−σ τ_h − B_d δ̇ − K_d δ)`` at the current state."""
-        return self._A[self.n :] @ self.x + self._B[self.n :] @ tau_h
+        """``δ̈ = M_d⁻¹(−σ τ_h − B_d δ̇ − K_d δ)`` at the current state (a new array)."""
+        n = self.n
+        self._xu[2 * n :] = tau_h
+        return self._W[:n] @ self._xu
+
+    def advance(self, tau_h: np.ndarray) -> np.ndarray:
+        """``δ̈`` at the current state, then advance ``(δ, δ̇)`` by one control period with
+        ``τ_h`` held. One matrix-vector product for both."""
+        n = self.n
+        self._xu[2 * n :] = tau_h
+        np.dot(self._W, self._xu, out=self._out)
+        self.x[:] = self._out[n:]
+        return self._out[:n].copy()
 
     def step(self, tau_h: np.ndarray) -> None:
         """Advance ``(δ, δ̇)`` by one control period with ``τ_h`` held."""
-        self.x = self.Phi @ self.x + self.Gamma @ tau_h
+        self.advance(tau_h)

@@ -108,13 +108,11 @@ class ActiveInteraction(ModeLaw):
         qd, vd, ad = self.desired = self.q_d(t)
         self.q_ref = qd + adm.delta
         self.v_r = vd + adm.delta_dot
-        self.a_r = ad + adm.acceleration(tau_h)
+        self.a_r = ad + adm.advance(tau_h)  # δ̈ now; (δ, δ̇) move on to the next tick
         self.e = self.q_ref - q
         e_dot = self.v_r - v
         self.r = e_dot + self.k * self.e
-        a = self.a_r + self.k * e_dot + self.sta(self.r, self.dt)
-        adm.step(tau_h)
-        return a
+        return self.a_r + self.k * e_dot + self.sta(self.r, self.dt)
 
     def impedance_error(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau_h: np.ndarray

@@ -59,7 +59,6 @@ class SuperTwisting:
             r: sliding variable, shape ``(n,)``.
             dt: control period [s] over which ``u`` is held.
         """
-        s = np.sign(r)
-        u = self.l1 * np.sqrt(np.abs(r)) * s + self.l2 * r + self.z
-        self.z += dt * (self.l3 * s + self.l4 * r)
+        u = self.l1 * np.copysign(np.sqrt(np.abs(r)), r) + self.l2 * r + self.z
+        self.z += dt * (self.l3 * np.sign(r) + self.l4 * r)
         return u
