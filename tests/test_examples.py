@@ -1,0 +1,30 @@
+"""Every script in examples/ runs and prints what it promises."""
+
+from __future__ import annotations
+
+import re
+import runpy
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"))
+
+
+def test_there_are_examples():
+    assert {p.name for p in EXAMPLES} >= {"own_loop.py", "panda_perturbed.py"}
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_runs(path, capsys):
+    runpy.run_path(str(path), run_name="__main__")
+    out = capsys.readouterr().out
+    if path.name == "own_loop.py":
+        speed = float(re.search(r"\|q̇\| = (\S+) rad/s", out).group(1))
+        step = float(re.search(r"largest torque step between ticks: (\S+) N·m", out).group(1))
+        assert "final mode SSM" in out
+        assert speed < 1e-4 and step < 0.6
+    else:
+        rows = [line.split() for line in out.splitlines() if line[:3] in ("AIM", "PIM", "SSM")]
+        assert [r[0] for r in rows] == ["AIM", "PIM", "SSM"]
+        assert all(r[3] != "never" for r in rows)  # every segment converged
