@@ -87,8 +87,15 @@ def _prepare_out(out: Path, overwrite: bool) -> bool:
                 f"output folder {str(out)!r} is not empty and was not written by ftic; "
                 "choose another --out or pass --overwrite"
             )
-    out.mkdir(parents=True, exist_ok=True)
-    (out / MARKER).write_text("written by ftic run; its files may be replaced by the next run\n")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / MARKER).write_text(
+            "written by ftic run; its files may be replaced by the next run\n"
+        )
+    except OSError as exc:
+        raise FticError(
+            f"cannot create output folder {str(out)!r}: {exc.strerror or exc}"
+        ) from None
     return False
 
 

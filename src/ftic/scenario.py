@@ -184,8 +184,13 @@ def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) 
     seen: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        line = key_node.start_mark.line + 1
+        try:
+            hash(key)
+        except TypeError:
+            kind = type(key).__name__
+            raise ConfigError(f"a key must be a plain value, got a {kind} at line {line}") from None
         if key in seen:
-            line = key_node.start_mark.line + 1
             raise ConfigError(f"duplicate key {key!r} at line {line}")
         seen[key] = loader.construct_object(value_node, deep=deep)
     return seen
@@ -234,7 +239,10 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
     try:
         value = yaml.load(raw, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({exc})") from None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({problem})") from None
+    except ConfigError as exc:  # a duplicate or unhashable key in the value
+        raise ConfigError(f"--set {assignment!r}: {exc}") from None
     node: Any = data
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
@@ -386,7 +394,10 @@ def _numbers(x: Any, path: str) -> np.ndarray:
         )
     ):
         raise ConfigError(f"expected a number or a list of numbers, got {x!r}", path)
-    a = np.atleast_1d(np.asarray(x, dtype=float))
+    try:
+        a = np.atleast_1d(np.asarray(x, dtype=float))
+    except OverflowError:
+        raise ConfigError(f"values must be finite, got {x!r}", path) from None
     if not np.all(np.isfinite(a)):
         raise ConfigError(f"values must be finite, got {x!r}", path)
     return a
@@ -511,7 +522,10 @@ def _piecewise(body: Any, here: str) -> Signal:
         if last == ("until" in item):
             raise ConfigError("every piece but the last needs until; the last has none", p)
         if not last:
-            breaks.append(float(_numbers(item["until"], f"{p}.until")[0]))
+            until = _numbers(item["until"], f"{p}.until")
+            if until.size != 1:
+                raise ConfigError(f"until is one time [s], got {item['until']!r}", f"{p}.until")
+            breaks.append(float(until[0]))
         pieces.append(parse_signal(item["signal"], f"{p}.signal"))
     try:
         return Piecewise(breaks, pieces)
@@ -545,6 +559,8 @@ def per_joint(value: Any, names: list[str], path: str, positive: bool = False) -
                 path,
             )
         a = np.broadcast_to(a, (n,)).copy()
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(f"values must be finite, got {a.tolist()}", path)
     if positive and not np.all(a > 0):
         raise ConfigError(f"must be > 0, got {a.tolist()}", path)
     return a
@@ -554,9 +570,15 @@ def spd_matrix(value: Any, names: list[str], path: str) -> np.ndarray:
     """A scalar (× I), a diagonal (list or mapping) or a full symmetric positive definite matrix."""
     n = len(names)
     if isinstance(value, list) and value and isinstance(value[0], list):
+        if not all(isinstance(row, list) and len(row) == n for row in value):
+            raise ConfigError(
+                f"expected a {n}×{n} matrix (rows of {n} numbers), got {value!r}", path
+            )
         M = np.asarray(value, dtype=float)
         if M.shape != (n, n):
             raise ConfigError(f"expected a {n}×{n} matrix, got shape {M.shape}", path)
+        if not np.all(np.isfinite(M)):
+            raise ConfigError(f"values must be finite, got {value!r}", path)
         if not np.allclose(M, M.T, atol=1e-12):
             raise ConfigError("matrix must be symmetric", path)
     else:

@@ -1,0 +1,48 @@
+"""Shared fixtures: the paper's scenario as a file, as raw data, and a way to write variants."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from ftic.resources import default_scenario
+
+PAPER = default_scenario()
+_PAPER_DATA = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+
+
+@pytest.fixture
+def paper_path() -> Path:
+    """The shipped paper scenario (``configs/paper_two_link.yaml``)."""
+    return PAPER
+
+
+@pytest.fixture
+def paper_data() -> dict[str, Any]:
+    """A fresh copy of the paper scenario's raw data, URDF paths made absolute.
+
+    Absolute paths let a variant be written to, and validated from, any folder.
+    """
+    data = copy.deepcopy(_PAPER_DATA)
+    robot = data["robot"]
+    robot["urdf"] = str((PAPER.parent / robot["urdf"]).resolve())
+    robot["nominal"]["urdf"] = str((PAPER.parent / robot["nominal"]["urdf"]).resolve())
+    return data
+
+
+@pytest.fixture
+def write_scenario(tmp_path: Path) -> Callable[[Any, str], Path]:
+    """Write data (dumped as YAML) or text (verbatim) to ``tmp_path/<name>``; returns the path."""
+
+    def write(content: Any, name: str = "scenario.yaml") -> Path:
+        path = tmp_path / name
+        text = content if isinstance(content, str) else yaml.safe_dump(content, sort_keys=False)
+        path.write_text(text, encoding="utf-8")
+        return path
+
+    return write
