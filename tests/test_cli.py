@@ -192,7 +192,8 @@ def test_every_shipped_config_runs(name: str, tmp_path: Path) -> None:
         ),
         (
             ["--set", "robot.interaction_frame=hand"],
-            "error: unknown frame 'hand'; frames of two_link are: universe, base_link, joint1, "
+            "error: robot.interaction_frame: unknown frame 'hand'; frames of two_link are: "
+            "universe, base_link, joint1, "
             "link1, joint2, link2, tool_joint, tool",
         ),
     ],
@@ -307,6 +308,26 @@ def test_rerun_replaces_a_previous_ftic_run(
     assert json.loads((out / "metrics.json").read_text())["duration"] == pytest.approx(0.2)
 
 
+def test_rerun_leaves_no_stale_outputs(tmp_path: Path) -> None:
+    # A first run with figures, a second without: the old figures must not sit beside the new log.
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--set", "sim.duration=0.1"]) == 0
+    assert sorted(p.name for p in (out / "figures").iterdir()) == ["aim.png", "torque.png"]
+    user_note = out / "figures" / "notes.txt"  # not ours: stays
+    user_note.write_text("mine")
+    assert main(["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures"]) == 0
+    assert [p.name for p in (out / "figures").iterdir()] == ["notes.txt"]
+    assert user_note.read_text() == "mine"
+
+
+def test_usage_errors_are_one_line() -> None:
+    proc = run_cli("run", "--bogus")
+    assert proc.returncode == 2
+    assert (
+        one_error_line(proc.stderr) == "error: unrecognized arguments: --bogus (see 'ftic --help')"
+    )
+
+
 def test_output_that_is_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     target = tmp_path / "result.txt"
     target.write_text("keep")
@@ -362,11 +383,6 @@ def test_divergence_from_the_command_line(tmp_path: Path) -> None:
     assert np.load(tmp_path / "boom" / "log.npz")["t"].shape[0] < N_SHORT
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="simulation.simulate names the mode of law[bad], a tick never logged (always law 0, "
-    "AIM), instead of the mode active when the state went bad",
-)
 def test_divergence_names_the_mode_it_happened_in(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -332,7 +332,8 @@ def test_unknown_interaction_frame_lists_the_frames(paper_data: dict) -> None:
     with pytest.raises(FrameNotFound) as info:
         build(validate(set_at(paper_data, "robot.interaction_frame", "hand")))
     msg = str(info.value)
-    assert msg.startswith("unknown frame 'hand'; frames of two_link are: ")
+    assert info.value.path == "robot.interaction_frame"
+    assert msg.startswith("robot.interaction_frame: unknown frame 'hand'; frames of two_link are: ")
     frames = msg.split("are: ", 1)[1].split(", ")
     assert {"tool", "link1", "link2"} <= set(frames)
     assert "hand" not in frames
@@ -344,7 +345,8 @@ def test_unknown_robot_lists_the_choices(paper_data: dict, urdf: str) -> None:
         build(validate(set_at(paper_data, "robot.urdf", urdf)))
     msg = str(info.value)
     assert msg.startswith(
-        f"robot {urdf!r} not found: expected a URDF file or one of example-robot-data's robots: "
+        f"robot: robot {urdf!r} not found: expected a URDF file or one of example-robot-data's "
+        "robots: "
     )
     assert {"panda", "ur5_robot"} <= set(msg.split("robots: ", 1)[1].split(", "))
 
@@ -547,8 +549,8 @@ def test_override_values_are_parsed_as_yaml(paper_data: dict) -> None:
 
 def test_override_creates_missing_sections(paper_data: dict) -> None:
     del paper_data["sim"]
-    apply_override(paper_data, "sim.dt=1e-3")  # YAML reads 1e-3 as text; the schema as a number
-    assert paper_data["sim"] == {"dt": "1e-3"}
+    apply_override(paper_data, "sim.dt=1e-3")  # exponent floats are numbers (not YAML 1.1 text)
+    assert paper_data["sim"] == {"dt": 0.001}
     assert validate(paper_data).sim.dt == 0.001
 
 
@@ -789,3 +791,19 @@ def test_spd_matrix_forms() -> None:
     with pytest.raises(ConfigError) as info:
         spd_matrix([[1.0, 0.0], [0.0, math.inf]], JOINTS, "M")
     assert str(info.value) == "M: values must be finite, got [[1.0, 0.0], [0.0, inf]]"
+
+
+def test_exponent_floats_are_numbers(paper_path: Path) -> None:
+    # YAML 1.1 would read 1e-3 as a string; scenarios read it as the number.
+    s = load_scenario(paper_path, ["sim.dt=5e-4", "controller.phi.k1=2E1"])
+    assert s.sim.dt == 5e-4 and s.controller.phi.k1 == 20.0
+    sig = parse_signal({"sin": {"amplitude": 1e-3, "omega": 2.0}}, "x")
+    assert sig.value(np.pi / 4)[0] == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("key", ["controller.phi.k1", "controller.phi.k2", "sim.dt"])
+def test_infinite_settings_are_refused(key: str, paper_path: Path) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_scenario(paper_path, [f"{key}=.inf"])
+    assert info.value.path == key
+    assert "finite" in str(info.value)

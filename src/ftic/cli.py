@@ -21,14 +21,23 @@ import yaml
 from .errors import FticError, OutputExists, SimulationDiverged
 
 MARKER = ".ftic-run"
+#: What a run writes into its folder (figures/ holds PNGs only); a rerun removes these first.
+OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "replay.html")
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one ``error: …`` line, exit code 2, like every other bad input."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a scenario and write its log, metrics and figures")
     run.add_argument(
         "config",
@@ -81,6 +90,7 @@ def _prepare_out(out: Path, overwrite: bool) -> bool:
         raise OutputExists(f"output {str(out)!r} exists and is not a folder")
     if out.is_dir() and any(out.iterdir()):
         if (out / MARKER).is_file():
+            _remove_previous_outputs(out)
             return True
         if not overwrite:
             raise OutputExists(
@@ -97,6 +107,16 @@ def _prepare_out(out: Path, overwrite: bool) -> bool:
             f"cannot create output folder {str(out)!r}: {exc.strerror or exc}"
         ) from None
     return False
+
+
+def _remove_previous_outputs(out: Path) -> None:
+    """Delete what an earlier run wrote, so no stale file sits beside the new ones."""
+    for name in OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    figures = out / "figures"
+    if figures.is_dir():
+        for png in figures.glob("*.png"):
+            png.unlink()
 
 
 def _progress(name: str):

@@ -12,7 +12,19 @@ from typing import Any
 
 
 class FticError(Exception):
-    """Root of all ftic errors."""
+    """Root of all ftic errors.
+
+    Attributes:
+        path: dotted path of the scenario key the error is about, if known.
+    """
+
+    path: str | None = None
+
+    def at(self, path: str) -> FticError:
+        """Prefix the message with the scenario key ``path`` it is about; returns ``self``."""
+        self.path = path
+        self.args = (f"{path}: {self.args[0]}" if self.args else path, *self.args[1:])
+        return self
 
 
 class ConfigError(FticError, ValueError):

@@ -23,7 +23,7 @@ from .control import (
     SuperTwisting,
 )
 from .dynamics import InteractionJacobian, Plant
-from .errors import ConfigError
+from .errors import ConfigError, FrameNotFound, JointNotFound, RobotError
 from .robot import Perturbation, Robot, load_robot
 from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
@@ -85,13 +85,20 @@ def _robot(s: Scenario) -> Robot:
             p.random,
             s.seed if p.seed is None else p.seed,
         )
-    return load_robot(
-        spec.urdf,
-        nominal=nominal,
-        frame=spec.interaction_frame,
-        locked=spec.locked_joints,
-        base=s.base,
-    )
+    try:
+        return load_robot(
+            spec.urdf,
+            nominal=nominal,
+            frame=spec.interaction_frame,
+            locked=spec.locked_joints,
+            base=s.base,
+        )
+    except FrameNotFound as exc:
+        raise exc.at("robot.interaction_frame") from None
+    except JointNotFound as exc:
+        raise exc.at("robot.locked_joints") from None
+    except RobotError as exc:
+        raise exc.at("robot") from None
 
 
 def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> Signal:

@@ -15,6 +15,7 @@ YAML is read with a safe loader that also rejects duplicate keys; Python tags ar
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
@@ -49,9 +50,9 @@ class _Strict(BaseModel):
 class PerturbationSpec(_Strict):
     """Nominal model = true model with scaled inertial parameters (see ``Perturbation``)."""
 
-    mass_scale: float = Field(1.0, gt=0)
-    com_scale: float = Field(1.0, gt=0)
-    inertia_scale: float = Field(1.0, gt=0)
+    mass_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
+    com_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
+    inertia_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
     random: float = Field(0.0, ge=0, lt=1)
     seed: int | None = None
 
@@ -99,12 +100,12 @@ class SSMSpec(STASpec):
 class PhiSpec(_Strict):
     """Gains of the continuity term, eq. (17). The paper gives none; see the README."""
 
-    k1: float = Field(5.0, gt=0)
-    k2: float = Field(5.0, gt=0)
+    k1: float = Field(5.0, gt=0, allow_inf_nan=False)
+    k2: float = Field(5.0, gt=0, allow_inf_nan=False)
 
 
 class ControllerSpec(_Strict):
-    R: float = Field(15.0, gt=0)
+    R: float = Field(15.0, gt=0)  # .inf disables the force-triggered stop
     convention: Literal["paper", "compliant"] = "paper"
     phi: PhiSpec = PhiSpec()
     aim: AIMSpec = AIMSpec()
@@ -126,10 +127,10 @@ class InitialSpec(_Strict):
 
 
 class SimSpec(_Strict):
-    dt: float = Field(0.001, gt=0)
+    dt: float = Field(0.001, gt=0, allow_inf_nan=False)
     substeps: int = Field(1, ge=1)
     integrator: Literal["rk4", "euler"] = "rk4"
-    duration: float | None = Field(None, gt=0)
+    duration: float | None = Field(None, gt=0, allow_inf_nan=False)
 
 
 class Scenario(_Strict):
@@ -197,6 +198,12 @@ def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) 
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+# YAML 1.1 reads ``1e-3`` as a string (it wants ``1.0e-3``); read it as the number users mean.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def read_yaml(path: Path) -> Any:

@@ -240,8 +240,8 @@ def simulate(
     if progress is not None:
         progress(1.0)
     if not result.complete:
-        bad = n_done
-        mode = modes[int(law[bad])] if bad < N else modes[-1]
+        bad = n_done  # the state at this tick is the first bad one; the last law ran before it
+        mode = modes[int(law[bad - 1])] if bad > 0 else modes[0]
         raise SimulationDiverged(float(t[bad]), mode.name, result)
     return result
 
