@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import yaml
 
@@ -28,7 +29,7 @@ OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "replay.html")
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one ``error: …`` line, exit code 2, like every other bad input."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
 
 
