@@ -55,15 +55,47 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-replay", action="store_true", help="skip replay.html")
     run.add_argument(
         "--overwrite",
         action="store_true",
         help="write into an output folder even if it holds files ftic did not write",
     )
-    run.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors"
-    )
+    _viewer_options(run)
+    run.add_argument("--view", action="store_true", help="animate the run in a live Meshcat viewer")
+    view = sub.add_parser("view", help="replay a finished run in a live Meshcat viewer")
+    view.add_argument("folder", type=Path, help="output folder of an ftic run")
+    _viewer_options(view)
+    for command in (run, view):
+        command.add_argument(
+            "--debug",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="show tracebacks on errors",
+        )
     return p
+
+
+def _viewer_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--zmq-url", help="connect to a running meshcat server (default: start one on localhost)"
+    )
+    p.add_argument(
+        "--rate",
+        type=_positive,
+        default=1.0,
+        help="viewer speed, simulated seconds per second (default 1: real time; inf: no pacing)",
+    )
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
 
 
 def _config_path(config: str | None) -> Path:
@@ -131,7 +163,7 @@ def _progress(name: str):
     return show
 
 
-def _write_outputs(result, experiment, out: Path, figures: bool) -> list[Path]:
+def _write_outputs(result, experiment, out: Path, figures: bool, replay: bool) -> list[Path]:
     from .metrics import save_metrics, segment_metrics
     from .simulation import write_atomic
 
@@ -153,7 +185,21 @@ def _write_outputs(result, experiment, out: Path, figures: bool) -> list[Path]:
         from .plots import save_figures
 
         written += save_figures(result, out / "figures")
+    if replay and len(result.t) > 0:
+        from .viz import write_replay
+
+        written.append(write_replay(out / "replay.html", experiment.robot, result.arrays()))
     return written
+
+
+def _wait_then_close(viewer) -> None:
+    """Keep a viewer we started open until the user is done (never waits without a terminal)."""
+    if sys.stdin.isatty():
+        try:
+            input(f"viewer at {viewer.url()}; press Enter to close it ")
+        except (EOFError, KeyboardInterrupt):
+            pass
+    viewer.close()
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -168,15 +214,30 @@ def cmd_run(args: argparse.Namespace) -> int:
     replacing = _prepare_out(out, args.overwrite)
     if replacing:
         print(f"replacing the previous run in {out}/", file=sys.stderr)
+    kwargs: dict = {}
+    viewer = None
+    if args.view:
+        from .viz import LiveViewer
+
+        viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+        print(f"viewer at {viewer.url()}", file=sys.stderr)
+        kwargs = {
+            "on_frame": viewer.update,
+            "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+        }
+    outputs = {"figures": not args.no_figures, "replay": not args.no_replay}
     start = time.perf_counter()
     try:
-        result = experiment.run(progress=_progress(scenario.name))
+        result = experiment.run(progress=_progress(scenario.name), **kwargs)
     except SimulationDiverged as exc:
-        _write_outputs(exc.result, experiment, out, figures=not args.no_figures)
+        _write_outputs(exc.result, experiment, out, **outputs)
         print(f"error: {exc}; partial log written to {out}/log.npz", file=sys.stderr)
         return 1
+    finally:
+        if viewer is not None:
+            _wait_then_close(viewer)
     wall = time.perf_counter() - start
-    _write_outputs(result, experiment, out, figures=not args.no_figures)
+    _write_outputs(result, experiment, out, **outputs)
     print(summary_table(segment_metrics(result)))
     steps = len(result.t)
     print(
@@ -187,12 +248,38 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .errors import ConfigError
+    from .experiment import scenario_robot
+    from .scenario import load_scenario
+    from .viz import replay_live
+
+    folder: Path = args.folder
+    log_path, scenario_path = folder / "log.npz", folder / "scenario.yaml"
+    for p in (log_path, scenario_path):
+        if not p.is_file():
+            raise ConfigError(f"{str(folder)!r} is not an ftic run folder: {p.name} is missing")
+    robot = scenario_robot(load_scenario(scenario_path))
+    try:
+        with np.load(log_path) as data:
+            log = {name: data[name] for name in data.files}
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"cannot read {str(log_path)!r}: {exc}") from None
+    viewer = replay_live(robot, log, args.zmq_url, args.rate)
+    _wait_then_close(viewer)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ftic`` console script."""
     args = _parser().parse_args(argv)
     try:
         if args.command == "run":
             return cmd_run(args)
+        if args.command == "view":
+            return cmd_view(args)
     except FticError as exc:
         if args.debug:
             raise

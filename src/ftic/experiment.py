@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,8 +52,8 @@ class Experiment:
     interaction: InteractionJacobian
     force: Signal
 
-    def run(self, progress: Callable[[float], None] | None = None) -> Result:
-        """Simulate the scenario (see :func:`ftic.simulation.simulate`)."""
+    def run(self, progress: Callable[[float], None] | None = None, **kwargs: Any) -> Result:
+        """Simulate the scenario; keyword arguments go to :func:`ftic.simulation.simulate`."""
         return simulate(
             self.controller,
             self.plant,
@@ -60,6 +61,7 @@ class Experiment:
             self.force,
             self.scenario.duration,
             progress=progress,
+            **kwargs,
         )
 
 
@@ -71,7 +73,8 @@ def _sta(spec: STASpec, names: list[str], path: str) -> SuperTwisting:
     return SuperTwisting(l1, l2, l3, l4, n=len(names))
 
 
-def _robot(s: Scenario) -> Robot:
+def scenario_robot(s: Scenario) -> Robot:
+    """The robot a scenario names (errors carry the scenario key they are about)."""
     spec = s.robot
     nominal: str | Perturbation | None = None
     if spec.nominal.urdf is not None:
@@ -114,7 +117,7 @@ def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> S
 
 def build(s: Scenario) -> Experiment:
     """Assemble a scenario. Raises :class:`ConfigError` or :class:`RobotError` on bad input."""
-    robot = _robot(s)
+    robot = scenario_robot(s)
     names = robot.joint_names
     n = robot.nv
     dt = s.sim.dt

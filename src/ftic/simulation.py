@@ -120,11 +120,16 @@ class Result:
         kw: dict[str, Any] = {name: getattr(self, name)[:n] for name in self.ARRAYS}
         return Result(**kw, joint_names=self.joint_names, dt=self.dt)
 
+    def arrays(self) -> dict[str, Any]:
+        """The per-tick arrays by name (the content of ``log.npz``, without ``joint_names``)."""
+        return {name: getattr(self, name) for name in self.ARRAYS}
+
     def save(self, path: str | Path) -> None:
         """Write ``log.npz`` atomically (a temporary file renamed into place)."""
-        arrays = {name: getattr(self, name) for name in self.ARRAYS}
         buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays, joint_names=np.array(self.joint_names), dt=self.dt)
+        np.savez_compressed(
+            buf, **self.arrays(), joint_names=np.array(self.joint_names), dt=self.dt
+        )
         write_atomic(Path(path), buf.getvalue())
 
 
@@ -171,6 +176,8 @@ def simulate(
     force: Signal,
     duration: float,
     progress: Callable[[float], None] | None = None,
+    on_frame: Callable[[float, np.ndarray, np.ndarray, int, np.ndarray], object] | None = None,
+    frame_every: int = 1,
 ) -> Result:
     """Run the closed loop from the plant's current state for ``duration`` [s].
 
@@ -181,6 +188,9 @@ def simulate(
         force: ``f_h(t)`` in the world frame (dimension 3 or 6).
         duration: simulated time [s].
         progress: called with the fraction done, about 20 times a run.
+        on_frame: called every ``frame_every`` ticks, after the tick, with
+            ``(t, q, f_h, mode, q_ref)`` (a live viewer); the loop does not wait otherwise.
+        frame_every: ticks between two ``on_frame`` calls.
 
     Raises:
         SimulationDiverged: the state became non-finite or ``‖q̇‖² ≥ V_LIMIT``; its ``result``
@@ -219,6 +229,8 @@ def simulate(
         law[k] = controller.active
         if progress is not None and k % every == 0:
             progress(k / N)
+        if on_frame is not None and k % frame_every == 0:
+            on_frame(tk, lq[k], f_all[k], int(current.mode), lref[k])
     modes = [lw.mode for lw in controller.laws]
     result = Result(
         t=t,
