@@ -86,3 +86,14 @@ def test_per_joint_rejects_wrong_shapes():
     np.testing.assert_array_equal(per_joint(2.0, 3), [2.0, 2.0, 2.0])
     with pytest.raises(ValueError, match=r"l1: expected a scalar or 3 values, got shape \(2,\)"):
         per_joint([1.0, 2.0], 3, "l1")
+
+
+def test_changing_a_gain_takes_effect_at_once():
+    # The loop caches dt·l3 and dt·l4; setting a gain must not leave a stale cache behind.
+    sta = SuperTwisting(1.0, 1.0, 2.0, 3.0, n=1)
+    r = np.array([0.5])
+    sta(r, 0.01)
+    sta.l3, sta.l4 = 20.0, 30.0
+    z0 = sta.z.copy()
+    sta(r, 0.01)
+    np.testing.assert_allclose(sta.z - z0, 0.01 * (20.0 * 1.0 + 30.0 * 0.5), atol=1e-15)

@@ -71,6 +71,13 @@ class Signal(ABC):
         """The value alone, ``s(t)``."""
         return self(t)[0]
 
+    def stacked(self, t: float) -> Array:
+        """``[s(t), ṡ(t), s̈(t)]`` as one array of shape ``(3·dim,)``, at a scalar time.
+
+        The controller's hot path: one array, so later arithmetic runs on all three at once.
+        """
+        return np.concatenate(self._eval(float(t)))
+
     @abstractmethod
     def _eval(self, t: float | Array) -> Triple:
         """Evaluate on a float or on an ``(N, 1)`` array; results broadcast to ``(…, dim)``."""
@@ -85,9 +92,14 @@ class Constant(Signal):
         self._zero = np.zeros(self.dim)
         self.c.flags.writeable = False
         self._zero.flags.writeable = False
+        self._stacked = np.concatenate([self.c, self._zero, self._zero])
+        self._stacked.flags.writeable = False
 
     def _eval(self, t: float | Array) -> Triple:
         return self.c, self._zero, self._zero
+
+    def stacked(self, t: float) -> Array:
+        return self._stacked
 
 
 class Sine(Signal):
@@ -112,11 +124,19 @@ class Sine(Signal):
         self.amplitude, self.omega, self.phase, self.offset = (_vec(p, n) for p in params)
         self._aw = self.amplitude * self.omega
         self._minus_aww = -self._aw * self.omega
+        # [s, ṡ, s̈] = offset3 + gain3 · sin(omega3·t + phase3): one sine for all three.
+        self._omega3 = np.tile(self.omega, 3)
+        self._phase3 = np.concatenate([self.phase, self.phase + np.pi / 2, self.phase])
+        self._gain3 = np.concatenate([self.amplitude, self._aw, self._minus_aww])
+        self._offset3 = np.concatenate([self.offset, np.zeros(2 * n)])
 
     def _eval(self, t: float | Array) -> Triple:
         arg = self.omega * t + self.phase
         s = np.sin(arg)
         return self.offset + self.amplitude * s, self._aw * np.cos(arg), self._minus_aww * s
+
+    def stacked(self, t: float) -> Array:
+        return self._offset3 + self._gain3 * np.sin(self._omega3 * t + self._phase3)
 
 
 class Exponential(Signal):

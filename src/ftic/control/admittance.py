@@ -73,10 +73,15 @@ class AdmittanceModel:
         E = expm(aug)
         self.Phi = E[: 2 * n, : 2 * n].copy()
         self.Gamma = E[: 2 * n, 2 * n :].copy()
-        # One matrix-vector product per tick gives δ̈ and the next state from [δ, δ̇, τ_h].
-        self._W = np.vstack([np.hstack([A[n:], B[n:]]), np.hstack([self.Phi, self.Gamma])])
+        # One matrix-vector product per tick: from [δ, δ̇, τ_h] to
+        # [δ, δ̇, δ̈] (now) and [δ, δ̇] (next tick).
+        W = np.zeros((5 * n, 3 * n))
+        W[: 2 * n, : 2 * n] = np.eye(2 * n)
+        W[2 * n : 3 * n] = np.hstack([A[n:], B[n:]])
+        W[3 * n :] = np.hstack([self.Phi, self.Gamma])
+        self._W = W
         self._xu = np.zeros(3 * n)
-        self._out = np.zeros(3 * n)
+        self._out = np.zeros(5 * n)
         self.x = self._xu[: 2 * n]
 
     @property
@@ -95,16 +100,19 @@ class AdmittanceModel:
         """``δ̈ = M_d⁻¹(−σ τ_h − B_d δ̇ − K_d δ)`` at the current state (a new array)."""
         n = self.n
         self._xu[2 * n :] = tau_h
-        return self._W[:n] @ self._xu
+        return self._W[2 * n : 3 * n] @ self._xu
 
     def advance(self, tau_h: np.ndarray) -> np.ndarray:
-        """``δ̈`` at the current state, then advance ``(δ, δ̇)`` by one control period with
-        ``τ_h`` held. One matrix-vector product for both."""
+        """``[δ, δ̇, δ̈]`` now, shape ``(3n,)``; then advance ``(δ, δ̇)`` by one control period
+        with ``τ_h`` held. One matrix-vector product for both.
+
+        The result is a view of an internal buffer, valid until the next call.
+        """
         n = self.n
         self._xu[2 * n :] = tau_h
         np.dot(self._W, self._xu, out=self._out)
-        self.x[:] = self._out[n:]
-        return self._out[:n].copy()
+        self.x[:] = self._out[3 * n :]
+        return self._out[: 3 * n]
 
     def step(self, tau_h: np.ndarray) -> None:
         """Advance ``(δ, δ̇)`` by one control period with ``τ_h`` held."""

@@ -62,7 +62,24 @@ class ModeLaw(ABC):
         """Commanded acceleration at this tick, then advance the law's state by ``dt``."""
 
 
-class ActiveInteraction(ModeLaw):
+class _Tracking(ModeLaw):
+    """A law that tracks a reference ``ref = [q_r, q̇_r, q̈_r]`` through ``r = ė + k·e``."""
+
+    n: int
+    k: np.ndarray
+    e: np.ndarray
+
+    def _track(self, ref: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``a = q̈_r + k·ė + STA(r)``, ``e = q_r − q``, ``r = ė + k·e``: eqs. (8)–(9), (13)–(14)."""
+        n = self.n
+        self.q_ref = ref[:n]
+        self.e = ref[:n] - q
+        e_dot = ref[n : 2 * n] - v
+        self.r = e_dot + self.k * self.e
+        return ref[2 * n :] + self.k * e_dot + self.sta(self.r, self.dt)
+
+
+class ActiveInteraction(_Tracking):
     """AIM: finite-time admittance, eqs. (7), (8), (13).
 
     Args:
@@ -71,6 +88,9 @@ class ActiveInteraction(ModeLaw):
         k: ``k_a1`` of ``r_a = ė_a + k_a1·e_a``, scalar or ``(n,)``.
         sta: super-twisting term with gains ``l_a1..l_a4``.
         dt: control period [s].
+
+    Attributes:
+        e: admittance error ``e_a = q_r − q`` after the last call.
     """
 
     mode = Mode.AIM
@@ -87,15 +107,8 @@ class ActiveInteraction(ModeLaw):
         self.q_d = q_d
         self.admittance = admittance
         self.k = k
-        n = admittance.n
-        self.v_r = np.zeros(n)
-        self.a_r = np.zeros(n)
-        self.e = np.zeros(n)
-        self.desired: tuple[np.ndarray, np.ndarray, np.ndarray] = (
-            np.zeros(n),
-            np.zeros(n),
-            np.zeros(n),
-        )
+        self.n = admittance.n
+        self.e = np.zeros(self.n)
 
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         """Start the reference at the robot's state: ``q_r = q``, ``q̇_r = q̇`` (bumpless)."""
@@ -104,27 +117,11 @@ class ActiveInteraction(ModeLaw):
         self.admittance.reset(q - qd, v - vd)
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
-        adm = self.admittance
-        qd, vd, ad = self.desired = self.q_d(t)
-        self.q_ref = qd + adm.delta
-        self.v_r = vd + adm.delta_dot
-        self.a_r = ad + adm.advance(tau_h)  # δ̈ now; (δ, δ̇) move on to the next tick
-        self.e = self.q_ref - q
-        e_dot = self.v_r - v
-        self.r = e_dot + self.k * self.e
-        return self.a_r + self.k * e_dot + self.sta(self.r, self.dt)
-
-    def impedance_error(
-        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau_h: np.ndarray
-    ) -> np.ndarray:
-        """``e_im = M_d(q̈_d − q̈) + B_d(q̇_d − q̇) + K_d(q_d − q) − σ·τ_h`` (Fig. 2), at the
-        desired trajectory of the last call and the given actual ``q, q̇, q̈``."""
-        qd, vd, ad = self.desired
-        adm = self.admittance
-        return adm.M_d @ (ad - a) + adm.B_d @ (vd - v) + adm.K_d @ (qd - q) - adm.sigma * tau_h
+        # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick
+        return self._track(self.q_d.stacked(t) + self.admittance.advance(tau_h), q, v)
 
 
-class PassiveTracking(ModeLaw):
+class PassiveTracking(_Tracking):
     """PIM: finite-time tracking of ``q̄_r``, eqs. (9), (14).
 
     Args:
@@ -132,6 +129,9 @@ class PassiveTracking(ModeLaw):
         k: ``k_p1``, scalar or ``(n,)``.
         sta: super-twisting term with gains ``l_p1..l_p4``.
         dt: control period [s].
+
+    Attributes:
+        e: tracking error ``e_p = q̄_r − q`` after the last call.
     """
 
     mode = Mode.PIM
@@ -140,15 +140,11 @@ class PassiveTracking(ModeLaw):
         super().__init__(sta, dt)
         self.trajectory = q_ref
         self.k = k
-        self.e = np.zeros(sta.z.shape)
+        self.n = q_ref.dim
+        self.e = np.zeros(self.n)
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
-        qr, vr, ar = self.trajectory(t)
-        self.q_ref = qr
-        self.e = qr - q
-        e_dot = vr - v
-        self.r = e_dot + self.k * self.e
-        return ar + self.k * e_dot + self.sta(self.r, self.dt)
+        return self._track(self.trajectory.stacked(t), q, v)  # ref = [q̄_r, q̄̇_r, q̄̈_r]
 
 
 class SafetyStop(ModeLaw):

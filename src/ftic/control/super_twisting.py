@@ -44,9 +44,30 @@ class SuperTwisting:
     def __init__(self, l1: ArrayLike, l2: ArrayLike, l3: ArrayLike, l4: ArrayLike, n: int):
         self.l1 = per_joint(l1, n, "l1")
         self.l2 = per_joint(l2, n, "l2")
-        self.l3 = per_joint(l3, n, "l3")
-        self.l4 = per_joint(l4, n, "l4")
+        self._l3 = per_joint(l3, n, "l3")
+        self._l4 = per_joint(l4, n, "l4")
         self.z = np.zeros(n)
+        self._dt = 0.0  # the period the cached dt·l3, dt·l4 are for
+        self._l3_dt = np.zeros(n)
+        self._l4_dt = np.zeros(n)
+
+    @property
+    def l3(self) -> np.ndarray:
+        return self._l3
+
+    @l3.setter
+    def l3(self, value: ArrayLike) -> None:
+        self._l3 = per_joint(value, self.z.size, "l3")
+        self._dt = 0.0
+
+    @property
+    def l4(self) -> np.ndarray:
+        return self._l4
+
+    @l4.setter
+    def l4(self, value: ArrayLike) -> None:
+        self._l4 = per_joint(value, self.z.size, "l4")
+        self._dt = 0.0
 
     def reset(self) -> None:
         """Restart the integral at zero (mode entry)."""
@@ -59,6 +80,8 @@ class SuperTwisting:
             r: sliding variable, shape ``(n,)``.
             dt: control period [s] over which ``u`` is held.
         """
+        if dt != self._dt:  # the period is fixed in a control loop: scale the gains once
+            self._dt, self._l3_dt, self._l4_dt = dt, dt * self._l3, dt * self._l4
         u = self.l1 * np.copysign(np.sqrt(np.abs(r)), r) + self.l2 * r + self.z
-        self.z += dt * (self.l3 * np.sign(r) + self.l4 * r)
+        self.z += self._l3_dt * np.sign(r) + self._l4_dt * r
         return u
