@@ -63,45 +63,18 @@ def test_aim_reaches_the_impedance_of_eq6(paper):
     np.testing.assert_allclose(paper.q_ref[sel], paper.q[sel], atol=1e-3)
 
 
-def _scenario(**changes):
-    base = {
-        "name": "force_stop",
-        "robot": {
-            "urdf": "../robots/two_link.urdf",
-            "interaction_frame": "tool",
-            "nominal": {"urdf": "../robots/two_link_nominal.urdf"},
-        },
-        "controller": {"R": 15.0},
-        "timeline": [
-            {
-                "mode": "aim",
-                "start": 0.0,
-                "end": 8.0,
-                "reference": [0.3, 0.2],
-                # |f| = 5 t until t = 4, then 1 N: crosses R = 15 at t = 3.
-                "force": {
-                    "piecewise": [
-                        {
-                            "until": 4.0,
-                            "signal": {"poly": {"coefficients": [0.0, [5.0, 0.0, 0.0]]}},
-                        },
-                        {"signal": [1.0, 0.0, 0.0]},
-                    ]
-                },
-            }
-        ],
-        "initial": {"q": [0.3, 0.2]},
-    }
-    base.update(changes)
-    return validate(base, base=ROOT / "configs")
+FORCE_STOP = ROOT / "configs" / "force_triggered_stop.yaml"
 
 
 def test_force_above_R_stops_the_robot_even_in_aim():
-    result = build(_scenario()).run()
+    # configs/force_triggered_stop.yaml: AIM only, |f| = 5t crosses R = 15 at t = 3 s, then
+    # fades from 20 N to 1 N after t = 4 s.
+    result = build(load_scenario(FORCE_STOP)).run()
     k = int(np.argmax(result.mode == 2))
     assert result.t[k] == pytest.approx(3.0, abs=1.5e-3)
     assert np.linalg.norm(result.f_h[k]) >= 15.0 > np.linalg.norm(result.f_h[k - 1])
-    assert np.all(result.mode[k:] == 2)  # latched, also once the force drops at t = 4
+    assert np.all(result.mode[k:] == 2)  # latched, also once the force fades after t = 4
+    assert np.linalg.norm(result.f_h[-1]) < 1.1
     assert result.segments[-1].forced
     assert window_max(result, "v", 7.0, 8.0) < 1e-4
     metrics = segment_metrics(result)
@@ -149,7 +122,10 @@ def test_tracking_converges_on_other_arms(robot, locked):
 
 
 def test_divergence_raises_with_the_partial_log():
-    s = _scenario(sim={"dt": 0.05}, controller={"R": 1e9, "aim": {"l2": 1e4, "k": 50.0}})
+    s = load_scenario(
+        FORCE_STOP,
+        ["sim.dt=0.05", "controller.R=1e9", "controller.aim.l2=1e4", "controller.aim.k=50"],
+    )
     with pytest.raises(SimulationDiverged, match=r"diverged at t = .* in mode AIM") as info:
         build(s).run()
     partial = info.value.result
