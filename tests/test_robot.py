@@ -132,3 +132,20 @@ def test_nominal_with_other_joints_is_refused(tmp_path):
     other.write_text(text)
     with pytest.raises(RobotError, match=r"has joints \['joint1', 'elbow'\], expected"):
         load_robot(ROBOTS / "two_link.urdf", nominal=other)
+
+
+def test_perturbation_per_link():
+    exact = load_robot(ROBOTS / "two_link.urdf")
+    scaled = load_robot(
+        ROBOTS / "two_link.urdf",
+        nominal=Perturbation(mass_scale={"link2": 0.5}, inertia_scale={"link1": 3.0}),
+    )
+    (m1, m2), (s1, s2) = list(exact.model.inertias)[1:], list(scaled.nominal.inertias)[1:]
+    assert (s1.mass, s2.mass) == (pytest.approx(m1.mass), pytest.approx(0.5 * m2.mass))
+    np.testing.assert_allclose(s1.inertia, 3.0 * m1.inertia, atol=1e-12)
+    np.testing.assert_allclose(s2.inertia, m2.inertia, atol=1e-12)
+
+
+def test_perturbation_of_an_unknown_link_names_the_links():
+    with pytest.raises(RobotError, match=r"unknown link 'tool'; moving links are: link1, link2"):
+        load_robot(ROBOTS / "two_link.urdf", nominal=Perturbation(com_scale={"tool": 2.0}))

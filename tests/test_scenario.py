@@ -807,3 +807,18 @@ def test_infinite_settings_are_refused(key: str, paper_path: Path) -> None:
         load_scenario(paper_path, [f"{key}=.inf"])
     assert info.value.path == key
     assert "finite" in str(info.value)
+
+
+def test_perturbation_factor_errors_name_the_key(paper_data: dict) -> None:
+    paper_data["robot"]["nominal"] = {"perturbation": {"mass_scale": {"link2": -1.0}}}
+    err = config_error(paper_data)
+    assert str(err) == (
+        "robot.nominal.perturbation.mass_scale.link2: Input should be greater than 0 (got -1.0)"
+    )
+    paper_data["robot"]["nominal"] = {"perturbation": {"mass_scale": {"link9": 0.5}}}
+    with pytest.raises(RobotError) as info:
+        build(validate(paper_data))
+    assert str(info.value) == (
+        "robot.nominal.perturbation.mass_scale: unknown link 'link9'; moving links are: "
+        "link1, link2"
+    )

@@ -66,6 +66,19 @@ class JointNotFound(RobotError):
         super().__init__(f"unknown joint {name!r}; joints of {robot} are: {', '.join(choices)}")
 
 
+class PerturbationError(RobotError):
+    """A perturbation names a link the robot does not have.
+
+    Args:
+        field: the :class:`~ftic.robot.Perturbation` field (``mass_scale``…).
+        message: what is wrong.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        super().__init__(message)
+
+
 class OutputExists(FticError, FileExistsError):
     """The output folder holds files ftic did not write."""
 

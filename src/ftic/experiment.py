@@ -24,7 +24,7 @@ from .control import (
     SuperTwisting,
 )
 from .dynamics import InteractionJacobian, Plant
-from .errors import ConfigError, FrameNotFound, JointNotFound, RobotError
+from .errors import ConfigError, FrameNotFound, JointNotFound, PerturbationError, RobotError
 from .robot import Perturbation, Robot, load_robot
 from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
@@ -100,6 +100,8 @@ def scenario_robot(s: Scenario) -> Robot:
         raise exc.at("robot.interaction_frame") from None
     except JointNotFound as exc:
         raise exc.at("robot.locked_joints") from None
+    except PerturbationError as exc:
+        raise exc.at(f"robot.nominal.perturbation.{exc.field}") from None
     except RobotError as exc:
         raise exc.at("robot") from None
 

@@ -24,29 +24,33 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import FrameNotFound, JointNotFound, RobotError
+from .errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
 
 
 @dataclass(frozen=True)
 class Perturbation:
     """How the nominal model differs from the true one, link by link.
 
-    Each link's mass, centre-of-mass position (in the link frame) and rotational inertia about
-    the centre of mass are multiplied by the given factors, then, if ``random > 0``, by an extra
-    factor ``1 + random·u`` with ``u ~ U(−1, 1)`` drawn per link and per quantity from
+    Each moving link's mass, centre-of-mass position (in the link frame) and rotational inertia
+    about the centre of mass are multiplied by the given factors, then, if ``random > 0``, by an
+    extra factor ``1 + random·u`` with ``u ~ U(−1, 1)`` drawn per link and per quantity from
     ``np.random.default_rng(seed)``. Friction is always unknown to the nominal model.
 
+    A factor is one number for every link, or a mapping ``{link name: factor}`` (links left out
+    keep 1). The links are the child links of the joints (:func:`moving_links`); links fixed to
+    them are merged into them by Pinocchio and scale with them.
+
     Args:
-        mass_scale: factor on every link mass.
-        com_scale: factor on every centre-of-mass position.
-        inertia_scale: factor on every rotational inertia.
+        mass_scale: factor on link masses.
+        com_scale: factor on centre-of-mass positions.
+        inertia_scale: factor on rotational inertias.
         random: size of the random relative perturbation, in [0, 1).
         seed: seed of the random perturbation.
     """
 
-    mass_scale: float = 1.0
-    com_scale: float = 1.0
-    inertia_scale: float = 1.0
+    mass_scale: float | Mapping[str, float] = 1.0
+    com_scale: float | Mapping[str, float] = 1.0
+    inertia_scale: float | Mapping[str, float] = 1.0
     random: float = 0.0
     seed: int = 0
 
@@ -180,16 +184,48 @@ def _lock(model: pin.Model, locked: Mapping[str, float], robot: str) -> pin.Mode
     return pin.buildReducedModel(model, ids, q_ref)
 
 
+def moving_links(model: pin.Model) -> dict[str, int]:
+    """The child link of each joint, by name, with the joint's index (whose body it is)."""
+    joint_frames = {i for i, f in enumerate(model.frames) if f.type == pin.FrameType.JOINT}
+    return {
+        f.name: int(f.parentJoint)
+        for f in model.frames
+        if f.type == pin.FrameType.BODY and f.parentFrame in joint_frames
+    }
+
+
+def _factors(
+    scale: float | Mapping[str, float], links: dict[str, int], n: int, what: str
+) -> np.ndarray:
+    if not isinstance(scale, Mapping):
+        return np.full(n + 1, float(scale))
+    out = np.ones(n + 1)
+    for name, value in scale.items():
+        if name not in links:
+            raise PerturbationError(
+                what, f"unknown link {name!r}; moving links are: {', '.join(links)}"
+            )
+        out[links[name]] = float(value)
+    return out
+
+
 def perturbed(model: pin.Model, p: Perturbation) -> pin.Model:
     """A copy of ``model`` with every link's inertial parameters scaled as ``p`` says."""
     nominal = pin.Model(model)
     rng = np.random.default_rng(p.seed)
+    links = moving_links(model)
+    n = model.njoints - 1
+    scales = [
+        _factors(s, links, n, what)
+        for s, what in (
+            (p.mass_scale, "mass_scale"),
+            (p.com_scale, "com_scale"),
+            (p.inertia_scale, "inertia_scale"),
+        )
+    ]
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
-        f_m, f_c, f_i = (
-            s * (1.0 + p.random * rng.uniform(-1.0, 1.0))
-            for s in (p.mass_scale, p.com_scale, p.inertia_scale)
-        )
+        f_m, f_c, f_i = (s[i] * (1.0 + p.random * rng.uniform(-1.0, 1.0)) for s in scales)
         nominal.inertias[i] = pin.Inertia(
             inertia.mass * f_m, inertia.lever * f_c, inertia.inertia * f_i
         )

@@ -18,7 +18,7 @@ import math
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
@@ -47,12 +47,17 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+# A perturbation factor: one positive number, or {link name: positive number}.
+_Factor = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Scale = _Factor | dict[str, _Factor]
+
+
 class PerturbationSpec(_Strict):
     """Nominal model = true model with scaled inertial parameters (see ``Perturbation``)."""
 
-    mass_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
-    com_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
-    inertia_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
+    mass_scale: Scale = 1.0
+    com_scale: Scale = 1.0
+    inertia_scale: Scale = 1.0
     random: float = Field(0.0, ge=0, lt=1)
     seed: int | None = None
 
@@ -297,11 +302,23 @@ def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
     return cls if isinstance(cls, type) and issubclass(cls, BaseModel) else None
 
 
+_BRANCH_NAMES = ("float", "int", "str", "bool", "dict", "list")
+
+
+def _is_branch(part: Any) -> bool:
+    """Union branch names that pydantic puts in locations ('list[float]', 'constrained-float')."""
+    return isinstance(part, str) and (
+        "[" in part or part in _BRANCH_NAMES or part.startswith(("function-", "constrained-"))
+    )
+
+
 def _first_error(exc: ValidationError) -> ConfigError:
-    err = exc.errors()[0]
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-    # Drop union branch names like 'float', 'list[float]' from the location.
-    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("float", "int"))))
+    # Of the errors of the first bad key, the deepest is the most specific (for a union, the
+    # branch that got furthest: {link2: -1} fails inside the mapping, not as "not a number").
+    errors = exc.errors()
+    first = errors[0]["loc"][:1]
+    err = max((e for e in errors if e["loc"][:1] == first), key=lambda e: len(e["loc"]))
+    loc = tuple(p for p in err["loc"] if not _is_branch(p))
     path = _loc(loc)
     kind = err["type"]
     if kind == "extra_forbidden":
