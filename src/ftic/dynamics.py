@@ -74,16 +74,20 @@ class Plant:
         return a
 
     def _rk4(self, h: float, tau: np.ndarray) -> np.ndarray:
-        q, v, f, step = self.q, self.v, self.acceleration, self._integrate
-        a1 = f(q, v, tau)
-        v2 = v + 0.5 * h * a1
-        a2 = f(step(q, 0.5 * h * v), v2, tau)
-        v3 = v + 0.5 * h * a2
-        a3 = f(step(q, 0.5 * h * v2), v3, tau)
+        # The four stages of ``acceleration`` written out: a method call per stage costs as
+        # much as the arithmetic at this size.
+        model, data, F, step, aba = self.model, self.data, self.friction, self._integrate, pin.aba
+        q, v, hh = self.q, self.v, 0.5 * h
+        a1 = aba(model, data, q, v, tau - F * v)
+        v2 = v + hh * a1
+        a2 = aba(model, data, step(q, hh * v), v2, tau - F * v2)
+        v3 = v + hh * a2
+        a3 = aba(model, data, step(q, hh * v2), v3, tau - F * v3)
         v4 = v + h * a3
-        a4 = f(step(q, h * v3), v4, tau)
-        self.q = step(q, (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
-        self.v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        a4 = aba(model, data, step(q, h * v3), v4, tau - F * v4)
+        h6 = h / 6.0
+        self.q = step(q, h6 * (v + v4 + 2.0 * (v2 + v3)))
+        self.v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
         return a1
 
 
