@@ -19,7 +19,7 @@ for k in range(round(experiment.scenario.duration / controller.dt)):
     t = k * controller.dt
     f_h = experiment.force.value(t)  # the force sensor, world frame [N]
     tau_h = experiment.interaction.torque(plant.q, f_h)  # Jᵀ f_h
-    tau = controller.step(t, plant.q, plant.v, tau_h, force_norm=float(np.linalg.norm(f_h)))
+    tau = controller.step(t, plant.q, plant.v, tau_h, force_norm=float(np.linalg.norm(f_h[:3])))
     if previous is not None:
         largest_step = max(largest_step, float(np.abs(tau - previous).max()))
     previous = tau

@@ -402,3 +402,22 @@ def test_divergence_names_the_mode_it_happened_in(
     log = np.load(tmp_path / "boom" / "log.npz")
     assert log["mode"][-1] == 1  # the log itself says PIM was active
     assert "in mode PIM" in capsys.readouterr().err
+
+
+def test_a_run_never_replaces_its_own_input(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures"]) == 0
+    scenario = out / "scenario.yaml"
+    before = scenario.read_bytes()
+    capsys.readouterr()
+    assert main(["run", str(scenario), "--out", str(out), "--set", "sim.duration=0.2"]) == 2
+    assert "is an output of the run folder" in capsys.readouterr().err
+    assert scenario.read_bytes() == before
+
+
+def test_summary_reports_the_time_actually_simulated(tmp_path: Path, capsys) -> None:
+    # 1.5 ms at dt = 1 ms takes 2 ticks: the summary says 0.002 s, not 0.0015 s.
+    args = ["run", "--out", str(tmp_path / "r"), "--no-figures", "--no-replay"]
+    assert main([*args, "--set", "sim.duration=0.0015"]) == 0
+    assert "paper_two_link: 0.002 s simulated" in capsys.readouterr().out
+    assert np.load(tmp_path / "r" / "log.npz")["t"].shape == (2,)

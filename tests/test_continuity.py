@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ftic.control import Continuity, settling_time
 
@@ -51,3 +52,33 @@ def test_explicit_euler_would_chatter():
     for _ in range(3000):
         phi.step(dt)
     assert phi.phi[0] == 0.0
+
+
+def test_exact_step_matches_a_fine_integration_of_eq17():
+    # Independent reference: RK4 with a 1 µs step on ϕ̇ = −k1 ϕ − k2 sgn ϕ while ϕ ≠ 0.
+    k1, k2, dt = 3.0, 7.0, 1e-3
+    phi = Continuity(k1, k2, n=1)
+    phi.reset(np.array([4.0]))
+    x, h = 4.0, 1e-6
+
+    def f(y):
+        return -k1 * y - k2 * np.sign(y)
+
+    for _ in range(200):  # 0.2 s, well before it settles (T ≈ 0.28 s)
+        phi.step(dt)
+        for _ in range(round(dt / h)):
+            a = f(x)
+            b = f(x + 0.5 * h * a)
+            c = f(x + 0.5 * h * b)
+            d = f(x + h * c)
+            x += h / 6 * (a + 2 * b + 2 * c + d)
+        assert phi.phi[0] == pytest.approx(x, abs=1e-9)
+
+
+def test_tiny_k1_loses_no_precision():
+    # k1 → 0 is ϕ̇ = −k2 sgn ϕ: a linear decay, not an instant jump to zero.
+    phi = Continuity(1e-300, 5.0, n=1)
+    phi.reset(np.array([2.0]))
+    phi.step(0.1)
+    assert phi.phi[0] == pytest.approx(1.5, rel=1e-12)
+    assert phi.settling_time()[0] == pytest.approx(0.3, rel=1e-9)

@@ -9,6 +9,8 @@ import pinocchio as pin
 import pytest
 
 from ftic.control import (
+    ActiveInteraction,
+    AdmittanceModel,
     Continuity,
     ModeLaw,
     MultiModalController,
@@ -114,3 +116,41 @@ def test_force_threshold_latches_the_stop(arm):
     ctrl.reset()
     ctrl.step(0.0, q, v, np.zeros(2), force_norm=0.0)
     assert ctrl.mode.name == "PIM"
+
+
+def test_supervisor_counts_a_tick_a_hair_below_a_start_as_past_it():
+    sup = Supervisor([0.0, 15.0], R=np.inf, stop=2)
+    assert sup.select(25000 * 0.0006) == 1  # = 14.999999999999998
+    assert sup.select(15.0 - 1e-6) == 0
+
+
+def test_mode_entry_is_bumpless_and_restarts_z(arm):
+    # Entering AIM at any state (q, q̇): q_r = q and q̇_r = q̇, so r = 0 exactly, and the STA
+    # integral starts from zero; re-entering a law restarts its integral again.
+    dt = 1e-3
+    aim = ActiveInteraction(
+        Sine([0.3, 0.2], [1.0, 2.0], [0.1, 0.4], [0.5, 0.2]),
+        AdmittanceModel(np.eye(2), 8 * np.eye(2), 16 * np.eye(2), dt),
+        np.full(2, 2.0),
+        SuperTwisting(3, 5, 8, 4, 2),
+        dt,
+    )
+    track = PassiveTracking(
+        Sine(0.2, 1.0, 0.0, 0.1, dim=2), np.full(2, 2.0), SuperTwisting(3, 5, 8, 4, 2), dt
+    )
+    ctrl = controller(
+        arm, [aim, track, SafetyStop(SuperTwisting(3, 5, 8, 4, 2), dt)], [0.0, 0.2, 0.4]
+    )
+    q, v, tau_h = np.array([0.7, -0.3]), np.array([0.4, -1.1]), np.array([1.0, 2.0])
+    ctrl.step(0.0, q, v, tau_h)
+    np.testing.assert_array_equal(aim.r, 0.0)
+    np.testing.assert_array_equal(aim.sta.z, 0.0)  # sgn(0) = 0: nothing integrated yet
+    for k in range(1, 200):
+        ctrl.step(k * dt, q, v, tau_h)
+    assert np.abs(aim.sta.z).max() > 0.1
+    ctrl.step(0.2, q, v, tau_h)  # enter PIM
+    r = track.r
+    np.testing.assert_allclose(track.sta.z, dt * (8 * np.sign(r) + 4 * r), atol=1e-15)
+    ctrl.reset()
+    ctrl.step(0.0, q, v, tau_h)  # enter AIM again: its old integral is gone
+    np.testing.assert_array_equal(aim.sta.z, 0.0)

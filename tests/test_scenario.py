@@ -622,8 +622,11 @@ def test_signal_forms_match_closed_forms(spec: Any, closed_form) -> None:
 
 def test_piecewise_switches_at_the_break() -> None:
     spec = {"piecewise": [{"until": 1.0, "signal": 0.0}, {"signal": 5.0}]}
-    assert _value(spec, np.nextafter(1.0, 0.0))[0] == 0.0
-    assert _value(spec, 1.0)[0] == 5.0  # pieces are [t_{i-1}, t_i)
+    # pieces are [t_{i-1}, t_i), up to TIME_TOLERANCE = 1e-9 s: a tick that floating point puts
+    # a hair below the break (k·dt) already belongs to the next piece, as for the supervisor.
+    assert _value(spec, 1.0 - 2e-9)[0] == 0.0
+    assert _value(spec, np.nextafter(1.0, 0.0))[0] == 5.0
+    assert _value(spec, 1.0)[0] == 5.0
 
 
 def test_paper_reference_and_force(paper_path: Path) -> None:
@@ -821,4 +824,29 @@ def test_perturbation_factor_errors_name_the_key(paper_data: dict) -> None:
     assert str(info.value) == (
         "robot.nominal.perturbation.mass_scale: unknown link 'link9'; moving links are: "
         "link1, link2"
+    )
+
+
+def test_too_many_ticks_is_refused_before_anything_runs(paper_data: dict) -> None:
+    paper_data["sim"]["dt"] = 1e-12
+    err = config_error(paper_data)
+    assert err.path == "sim.dt"
+    assert str(err).startswith("sim.dt: dt 1e-12 gives 2e+13 control ticks over 20.0 s, more than")
+    paper_data["sim"] = {"substeps": 100_000}
+    assert config_error(paper_data).path == "sim.substeps"
+
+
+def test_singular_nominal_mass_matrix_is_refused(paper_data: dict, tmp_path: Path) -> None:
+    text = Path(paper_data["robot"]["nominal"]["urdf"]).read_text()
+    massless = (
+        text.replace('<mass value="1.4"/>', '<mass value="0.0"/>')
+        .replace('iyy="0.035" iyz="0" izz="0.035"', 'iyy="0" iyz="0" izz="0"')
+        .replace('ixx="0.001" ixy="0" ixz="0" iyy="0"', 'ixx="0" ixy="0" ixz="0" iyy="0"')
+    )
+    (tmp_path / "massless.urdf").write_text(massless)
+    paper_data["robot"]["nominal"]["urdf"] = str(tmp_path / "massless.urdf")
+    with pytest.raises(RobotError) as info:
+        build(validate(paper_data))
+    assert str(info.value).startswith(
+        "robot.nominal: the nominal model's mass matrix M0(q0) is singular (smallest eigenvalue"
     )

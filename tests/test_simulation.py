@@ -5,12 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ftic.errors import SimulationDiverged
 from ftic.experiment import build
 from ftic.metrics import segment_metrics, window_max
 from ftic.resources import default_scenario
+from ftic.robot import load_robot
 from ftic.scenario import load_scenario, validate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +38,7 @@ def test_paper_torque_is_continuous_across_switches(paper):
     for m in metrics[1:]:
         assert m.switch_torque_step is not None
         assert m.switch_torque_step <= inside
+        assert m.switch_torque_step < 1e-9  # the same torque, up to rounding
     # ϕ was really needed: without it the command would jump by more than 1 N·m
     for seg in paper.segments[1:]:
         k = seg.first
@@ -132,3 +135,62 @@ def test_divergence_raises_with_the_partial_log():
     assert 0 < len(partial.t) < 120
     assert not partial.complete
     assert np.isfinite(partial.q).all()
+
+
+@pytest.mark.parametrize("dt", [6e-4, 1.2e-3])
+def test_switches_stay_continuous_when_ticks_round_below_the_start(dt):
+    # 25000 × 0.0006 = 14.999999999999998: the mode and the force must switch on the same tick,
+    # or the force jump at 15 s goes straight into the torque (23.6 N·m once, at dt = 0.6 ms).
+    result = build(load_scenario(default_scenario(), [f"sim.dt={dt}"])).run()
+    assert [s.start for s in result.segments] == pytest.approx([0.0, 8.0, 15.0], abs=dt)
+    for seg in result.segments[1:]:
+        k = seg.first
+        assert np.linalg.norm(result.f_h[k]) != pytest.approx(np.linalg.norm(result.f_h[k - 1]))
+    metrics = segment_metrics(result)
+    for m in metrics[1:]:
+        assert m.switch_torque_step < 1e-9
+    assert max(m.max_torque_step for m in metrics) < 1.0
+
+
+def test_logged_acceleration_is_the_plant_at_the_logged_state(paper):
+    # a[k] = ABA(q_k, v_k, τ_k + τ_h,k − F v_k) on the true model, computed here independently.
+    robot = load_robot(ROOT / "robots/two_link.urdf")
+    data = robot.model.createData()
+    for k in (0, 7999, 8000, 12345, 19999):
+        q, v = paper.q[k], paper.v[k]
+        M = pin.crba(robot.model, data, q)
+        nle = pin.nonLinearEffects(robot.model, data, q, v)
+        a = np.linalg.solve(M, paper.tau[k] + paper.tau_h[k] - 0.3 * v - nle)
+        np.testing.assert_allclose(paper.a[k], a, atol=1e-9)
+
+
+@pytest.mark.parametrize(("convention", "sign"), [("paper", -1.0), ("compliant", 1.0)])
+def test_admittance_sign_convention_at_steady_state(convention, sign):
+    # Constant desired position and force: the arm settles at q = q_d + sign·K_d⁻¹ τ_h, so
+    # eq. (6) as printed yields against the force (sign −1) and "compliant" with it.
+    s = validate(
+        {
+            "name": "sign",
+            "robot": {
+                "urdf": "../robots/two_link.urdf",
+                "interaction_frame": "tool",
+                "nominal": {"urdf": "../robots/two_link_nominal.urdf"},
+            },
+            "controller": {"convention": convention, "aim": {"K_d": 16.0}},
+            "timeline": [
+                {
+                    "mode": "aim",
+                    "start": 0.0,
+                    "end": 6.0,
+                    "reference": [0.5, 0.4],
+                    "force": [2.0, 0.0, 3.0],
+                }
+            ],
+            "initial": {"q": [0.5, 0.4]},
+        },
+        base=ROOT / "configs",
+    )
+    result = build(s).run()
+    expected = np.array([0.5, 0.4]) + sign * result.tau_h[-1] / 16.0
+    np.testing.assert_allclose(result.q[-1], expected, atol=1e-4)
+    assert np.abs(result.tau_h[-1]).max() > 0.5  # the displacement is not trivially zero

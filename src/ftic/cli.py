@@ -211,6 +211,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(path, args.overrides)
     experiment = build(scenario)
     out = args.out if args.out is not None else Path("results") / scenario.name
+    if path.resolve().parent == out.resolve() and path.name in OUTPUTS:
+        raise OutputExists(
+            f"the scenario {str(path)!r} is an output of the run folder {str(out)!r}, which this "
+            "run would replace; copy it elsewhere or choose another --out"
+        )
     replacing = _prepare_out(out, args.overwrite)
     if replacing:
         print(f"replacing the previous run in {out}/", file=sys.stderr)
@@ -240,9 +245,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     _write_outputs(result, experiment, out, **outputs)
     print(summary_table(segment_metrics(result)))
     steps = len(result.t)
+    simulated = steps * result.dt
     print(
-        f"{scenario.name}: {scenario.duration:g} s simulated in {wall:.2f} s "
-        f"({scenario.duration / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"{scenario.name}: {simulated:g} s simulated in {wall:.2f} s "
+        f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
         f"outputs in {out}/"
     )
     return 0

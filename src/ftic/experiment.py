@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from .control import (
     ActiveInteraction,
@@ -117,6 +118,17 @@ def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> S
     return sig
 
 
+def _check_nominal_inertia(robot: Robot, q0: np.ndarray) -> None:
+    """The controller inverts ``M0(q)`` at switches: it must be positive definite."""
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q0)
+    smallest = float(np.linalg.eigvalsh(M0).min())
+    if not smallest > 1e-12 * max(float(np.abs(M0).max()), 1.0):
+        raise RobotError(
+            f"the nominal model's mass matrix M0(q0) is singular (smallest eigenvalue "
+            f"{smallest:.3g}): every moving link needs mass and rotational inertia"
+        ).at("robot.nominal")
+
+
 def build(s: Scenario) -> Experiment:
     """Assemble a scenario. Raises :class:`ConfigError` or :class:`RobotError` on bad input."""
     robot = scenario_robot(s)
@@ -169,6 +181,7 @@ def build(s: Scenario) -> Experiment:
     )
     q0 = robot.neutral() if s.initial.q is None else per_joint(s.initial.q, names, "initial.q")
     v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
+    _check_nominal_inertia(robot, q0)
     plant = Plant(robot, s.sim.integrator, s.sim.substeps, q0, v0)
     force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)
     interaction = InteractionJacobian(robot.model, robot.frame_id, fdim)

@@ -38,6 +38,8 @@ from .signals import (
 )
 
 MODES = ("aim", "pim", "ssm")
+#: Most control ticks a run may have (its log is kept in memory: ~1 GB for a 7-DOF arm).
+MAX_TICKS = 5_000_000
 
 # Values that may be a scalar, a per-joint list, or a mapping {joint name: value}.
 PerJoint = float | list[float] | dict[str, float]
@@ -133,7 +135,7 @@ class InitialSpec(_Strict):
 
 class SimSpec(_Strict):
     dt: float = Field(0.001, gt=0, allow_inf_nan=False)
-    substeps: int = Field(1, ge=1)
+    substeps: int = Field(1, ge=1, le=10_000)
     integrator: Literal["rk4", "euler"] = "rk4"
     duration: float | None = Field(None, gt=0, allow_inf_nan=False)
 
@@ -361,6 +363,13 @@ def _check_timeline(s: Scenario) -> None:
         )
     if s.sim.dt > s.duration:
         raise ConfigError(f"dt {s.sim.dt} is longer than the run ({s.duration} s)", "sim.dt")
+    ticks = s.duration / s.sim.dt
+    if ticks > MAX_TICKS:
+        raise ConfigError(
+            f"dt {s.sim.dt} gives {ticks:.3g} control ticks over {s.duration} s, more than the "
+            f"{MAX_TICKS:,} a run may log; lengthen dt or shorten the run",
+            "sim.dt",
+        )
     nominal = s.robot.nominal
     if nominal.urdf is not None and nominal.perturbation is not None:
         raise ConfigError("give either urdf or perturbation, not both", "robot.nominal")

@@ -22,6 +22,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+
+#: Times within this of a switch time [s] count as past it: ``k·dt`` in floating point lands
+#: a hair below the exact start (``25000 × 0.0006 = 14.999999999999998``). The supervisor and
+#: piecewise signals share it, so a mode and its force switch on the same tick.
+TIME_TOLERANCE = 1e-9
 Triple = tuple[Array, Array, Array]
 
 
@@ -222,9 +227,15 @@ class Piecewise(Signal):
     Args:
         breaks: increasing switch times [s], one fewer than ``pieces``.
         pieces: signals of one dimension.
+        tolerance: times within this below a break [s] count as past it.
     """
 
-    def __init__(self, breaks: Sequence[float], pieces: Sequence[Signal]) -> None:
+    def __init__(
+        self,
+        breaks: Sequence[float],
+        pieces: Sequence[Signal],
+        tolerance: float = TIME_TOLERANCE,
+    ) -> None:
         if len(breaks) != len(pieces) - 1:
             raise ValueError("piecewise needs one break fewer than pieces")
         if any(b1 <= b0 for b0, b1 in itertools.pairwise(breaks)):
@@ -233,13 +244,14 @@ class Piecewise(Signal):
         if len(dims) != 1:
             raise ValueError(f"piecewise signals of different dimensions {sorted(dims)}")
         self.breaks = np.asarray(breaks, dtype=float)
+        self._switch = self.breaks - tolerance
         self.pieces = list(pieces)
         self.dim = dims.pop()
 
     def _eval(self, t: float | Array) -> Triple:
         if not isinstance(t, np.ndarray):
-            return self.pieces[int(np.searchsorted(self.breaks, t, side="right"))]._eval(t)
-        idx = np.searchsorted(self.breaks, t[:, 0], side="right")
+            return self.pieces[int(np.searchsorted(self._switch, t, side="right"))]._eval(t)
+        idx = np.searchsorted(self._switch, t[:, 0], side="right")
         out = [np.empty((t.shape[0], self.dim)) for _ in range(3)]
         for k, piece in enumerate(self.pieces):
             sel = idx == k

@@ -15,6 +15,7 @@ from the logged state and the plant's acceleration at each tick.
 from __future__ import annotations
 
 import io
+import math
 import os
 import tempfile
 from collections.abc import Callable
@@ -31,6 +32,11 @@ from .signals import Signal
 
 #: A state with ``‖q̇‖² ≥ V_LIMIT`` [rad²/s²] counts as diverged.
 V_LIMIT = 1e8
+
+
+def tick_count(duration: float, dt: float) -> int:
+    """Control ticks that cover ``[0, duration)``: ``ceil(duration/dt)``, ignoring rounding."""
+    return max(math.ceil(duration / dt - 1e-9), 1)
 
 
 @dataclass
@@ -197,7 +203,7 @@ def simulate(
             holds the run up to the bad tick.
     """
     dt = controller.dt
-    N = round(duration / dt)
+    N = tick_count(duration, dt)
     nv, nq = plant.model.nv, plant.model.nq
     t = np.arange(N) * dt
     f_all = force(t)[0]

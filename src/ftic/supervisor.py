@@ -11,6 +11,8 @@ from __future__ import annotations
 import bisect
 from collections.abc import Sequence
 
+from .signals import TIME_TOLERANCE
+
 
 class Supervisor:
     """Chooses the active law index at each tick.
@@ -34,7 +36,7 @@ class Supervisor:
         R: float,
         stop: int,
         is_stop: Sequence[bool] | None = None,
-        tolerance: float = 1e-9,
+        tolerance: float = TIME_TOLERANCE,
     ) -> None:
         self.starts = [float(s) - tolerance for s in starts]
         self.R = float(R)

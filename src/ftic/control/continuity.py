@@ -40,7 +40,9 @@ class Continuity:
         self.k2 = float(k2)
         self.phi = np.zeros(n)
         self.active = False
-        self._c = self.k2 / self.k1
+        self._dt = 0.0  # the step the two cached factors below are for
+        self._decay = 1.0
+        self._drop = 0.0
 
     def reset(self, phi0: np.ndarray) -> None:
         """Set ``ϕ(t_k) = phi0`` at a switch."""
@@ -51,7 +53,11 @@ class Continuity:
         """Advance ϕ exactly by ``dt`` [s]."""
         if not self.active:
             return
-        mag = (np.abs(self.phi) + self._c) * np.exp(-self.k1 * dt) - self._c
+        if dt != self._dt:
+            # |ϕ|e^(−k1 h) − (k2/k1)(1 − e^(−k1 h)), with expm1 so small k1·h loses no digits
+            self._dt, self._decay = dt, float(np.exp(-self.k1 * dt))
+            self._drop = float(self.k2 * -np.expm1(-self.k1 * dt) / self.k1)
+        mag = np.abs(self.phi) * self._decay - self._drop
         np.copysign(np.maximum(mag, 0.0), self.phi, out=self.phi)
         self.active = bool(np.any(mag > 0.0))
         if not self.active:

@@ -113,8 +113,8 @@ class ActiveInteraction(_Tracking):
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         """Start the reference at the robot's state: ``q_r = q``, ``q̇_r = q̇`` (bumpless)."""
         super().enter(t, q, v)
-        qd, vd, _ = self.q_d(t)
-        self.admittance.reset(q - qd, v - vd)
+        ref = self.q_d.stacked(t)  # the same evaluation as in acceleration(): r = 0 exactly
+        self.admittance.reset(q - ref[: self.n], v - ref[self.n : 2 * self.n])
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick

@@ -96,7 +96,8 @@ class MultiModalController:
             t: time [s].
             q, v: measured joint positions and velocities, shape ``(n,)``.
             tau_h: measured human torque ``Jᵀ f_h`` [N·m], shape ``(n,)``.
-            force_norm: measured ``‖f_h‖`` [N] for the safety threshold R (``None``: none).
+            force_norm: measured ``‖f_h‖`` [N] (of the force part of a wrench) for the safety
+                threshold R; ``None``: no measurement this tick.
             law: force this law index instead of asking the supervisor.
 
         Returns:
