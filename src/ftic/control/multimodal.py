@@ -62,6 +62,7 @@ class MultiModalController:
         self.tau = np.zeros(nominal.nv)
         self.tau_phi = np.zeros(nominal.nv)
         self._zero = np.zeros(nominal.nv)
+        self._zero.flags.writeable = False  # shared as tau_phi while ϕ is zero
 
     def reset(self) -> None:
         """Forget the state: the next :meth:`step` starts afresh (no ϕ, no latched stop)."""
