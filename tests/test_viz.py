@@ -342,3 +342,15 @@ def test_view_and_viewer_errors_are_one_line(
         main(["view", str(tmp_path), "--rate", "0"])
     assert exit_info.value.code == 2
     assert "expected a number > 0, got '0'" in capsys.readouterr().err
+
+
+def test_a_viewer_that_cannot_start_touches_no_file(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures", "--no-replay"]
+    assert main(args) == 0
+    before = (out / "log.npz").read_bytes()
+    url = f"tcp://127.0.0.1:{closed_port()}"
+    assert main([*args, "--view", "--zmq-url", url]) == 2
+    assert (out / "log.npz").read_bytes() == before  # the previous run is still there
+    assert main([*args[:2], str(tmp_path / "new"), *args[3:], "--view", "--zmq-url", url]) == 2
+    assert not (tmp_path / "new").exists()

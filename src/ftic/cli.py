@@ -216,32 +216,40 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"the scenario {str(path)!r} is an output of the run folder {str(out)!r}, which this "
             "run would replace; copy it elsewhere or choose another --out"
         )
-    replacing = _prepare_out(out, args.overwrite)
-    if replacing:
-        print(f"replacing the previous run in {out}/", file=sys.stderr)
-    kwargs: dict = {}
     viewer = None
-    if args.view:
+    if args.view:  # before touching any file: a viewer that cannot start costs nothing
         from .viz import LiveViewer
 
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
         print(f"viewer at {viewer.url()}", file=sys.stderr)
-        kwargs = {
-            "on_frame": viewer.update,
-            "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
-        }
-    outputs = {"figures": not args.no_figures, "replay": not args.no_replay}
-    start = time.perf_counter()
+    ran = False
     try:
-        result = experiment.run(progress=_progress(scenario.name), **kwargs)
-    except SimulationDiverged as exc:
-        _write_outputs(exc.result, experiment, out, **outputs)
-        print(f"error: {exc}; partial log written to {out}/log.npz", file=sys.stderr)
-        return 1
+        replacing = _prepare_out(out, args.overwrite)
+        if replacing:
+            print(f"replacing the previous run in {out}/", file=sys.stderr)
+        kwargs: dict = {}
+        if viewer is not None:
+            kwargs = {
+                "on_frame": viewer.update,
+                "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+            }
+        outputs = {"figures": not args.no_figures, "replay": not args.no_replay}
+        start = time.perf_counter()
+        try:
+            result = experiment.run(progress=_progress(scenario.name), **kwargs)
+        except SimulationDiverged as exc:
+            ran = True
+            _write_outputs(exc.result, experiment, out, **outputs)
+            print(f"error: {exc}; partial log written to {out}/log.npz", file=sys.stderr)
+            return 1
+        wall = time.perf_counter() - start
+        ran = True
     finally:
         if viewer is not None:
-            _wait_then_close(viewer)
-    wall = time.perf_counter() - start
+            if ran:
+                _wait_then_close(viewer)
+            else:
+                viewer.close()
     _write_outputs(result, experiment, out, **outputs)
     print(summary_table(segment_metrics(result)))
     steps = len(result.t)
