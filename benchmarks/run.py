@@ -81,6 +81,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2000, help="calls per timing")
     args = parser.parse_args()
+    warm_up = build(load_scenario(default_scenario()))
+    controller_costs(warm_up, args.repeat)  # the first timings of a process run slow: discard
     cases = {
         "two_link (paper)": load_scenario(default_scenario()),
         "panda (7-DOF)": panda_scenario(),

@@ -75,8 +75,13 @@ class _Tracking(ModeLaw):
         self.q_ref = ref[:n]
         self.e = ref[:n] - q
         e_dot = ref[n : 2 * n] - v
-        self.r = e_dot + self.k * self.e
-        return ref[2 * n :] + self.k * e_dot + self.sta(self.r, self.dt)
+        r = self.k * self.e
+        r += e_dot
+        self.r = r
+        a = self.k * e_dot
+        a += ref[2 * n :]
+        a += self.sta(r, self.dt)
+        return a
 
 
 class ActiveInteraction(_Tracking):
