@@ -850,3 +850,13 @@ def test_singular_nominal_mass_matrix_is_refused(paper_data: dict, tmp_path: Pat
     assert str(info.value).startswith(
         "robot.nominal: the nominal model's mass matrix M0(q0) is singular (smallest eigenvalue"
     )
+
+
+def test_segments_without_force_take_the_wrench_size_of_the_others(paper_data: dict) -> None:
+    paper_data["timeline"][1]["force"] = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+    paper_data["timeline"][0]["force"] = None
+    del paper_data["timeline"][2]["force"]
+    exp = build(validate(paper_data))
+    assert exp.force.dim == 6 and exp.interaction.dim == 6
+    np.testing.assert_array_equal(exp.force.value(1.0), np.zeros(6))
+    np.testing.assert_array_equal(exp.force.value(9.0), [1.0, 2.0, 3.0, 0.1, 0.2, 0.3])

@@ -137,7 +137,7 @@ def build(s: Scenario) -> Experiment:
     dt = s.sim.dt
     c = s.controller
     laws: list[ModeLaw] = []
-    force_pieces: list[Signal] = []
+    forces: list[Signal | None] = []
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
         if seg.mode == "aim":
@@ -158,17 +158,15 @@ def build(s: Scenario) -> Experiment:
             laws.append(PassiveTracking(q_ref, k, _sta(c.pim, names, "controller.pim"), dt))
         else:
             laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))
-        if seg.force is None:
-            force_pieces.append(Constant(np.zeros(3)))
-        else:
-            force_pieces.append(_signal(seg.force, (3, 6), f"{path}.force", "the force"))
-    dims = {f.dim for f in force_pieces}
+        given = seg.force is not None
+        forces.append(_signal(seg.force, (3, 6), f"{path}.force", "the force") if given else None)
+    dims = {f.dim for f in forces if f is not None}
     if len(dims) > 1:
         raise ConfigError(
             f"forces mix 3-D forces and 6-D wrenches ({sorted(dims)}); use one kind", "timeline"
         )
-    fdim = dims.pop()
-    force_pieces = [f if f.dim == fdim else Constant(np.zeros(fdim)) for f in force_pieces]
+    fdim = dims.pop() if dims else 3
+    force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
     laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))  # force-triggered stop
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
