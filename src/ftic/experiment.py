@@ -54,7 +54,11 @@ class Experiment:
     force: Signal
 
     def run(self, progress: Callable[[float], None] | None = None, **kwargs: Any) -> Result:
-        """Simulate the scenario; keyword arguments go to :func:`ftic.simulation.simulate`."""
+        """Simulate the scenario; keyword arguments go to :func:`ftic.simulation.simulate`.
+
+        The run starts from the plant's and controller's current state: call :func:`build`
+        again for a fresh run.
+        """
         return simulate(
             self.controller,
             self.plant,
