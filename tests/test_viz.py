@@ -12,6 +12,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import socket
 import subprocess
 import time
@@ -206,17 +207,33 @@ def chromium(
         "--disable-sync",
         "--no-first-run",
         "--disable-quic",
-        f"--user-data-dir={tmp / f'{name}.profile'}",
         f"--window-size={size[0]},{size[1]}",
         "--hide-scrollbars",
         "--virtual-time-budget=4000",  # the scene is built on load; this lets frames render
         f"--log-net-log={netlog}",
         f"--screenshot={png}",
-        url,
     ]
-    out = subprocess.run(args, capture_output=True, text=True, timeout=120, check=False)
-    assert out.returncode == 0 and png.is_file(), out.stderr[-2000:]
-    return png, netlog
+    # Headless Chromium now and then hangs at start-up (seen once in ~10 runs): give each try
+    # 40 s, kill its whole process group, and try again; the page itself is not retried into
+    # passing, every assertion is made on the screenshot that was taken.
+    for attempt in range(3):
+        profile = f"--user-data-dir={tmp / f'{name}.profile{attempt}'}"  # a killed one stays locked
+        proc = subprocess.Popen(
+            [*args, profile, url],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+        try:
+            _, err = proc.communicate(timeout=40)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            continue
+        assert proc.returncode == 0 and png.is_file(), err[-2000:]
+        return png, netlog
+    raise AssertionError(f"Chromium hung three times on {url}")
 
 
 def page_requests(netlog: Path) -> list[str]:
