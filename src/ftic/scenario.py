@@ -167,8 +167,7 @@ class Scenario(_Strict):
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario, as plain data (paths made absolute)."""
         d = self.model_dump(mode="json", exclude={"base"})
-        for key in ("urdf",):
-            d["robot"][key] = _absolute(self.robot.urdf, self.base)
+        d["robot"]["urdf"] = _absolute(self.robot.urdf, self.base)
         if self.robot.nominal.urdf is not None:
             d["robot"]["nominal"]["urdf"] = _absolute(self.robot.nominal.urdf, self.base)
         d["sim"]["duration"] = self.duration
