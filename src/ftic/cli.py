@@ -15,7 +15,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import yaml
 
@@ -163,7 +163,8 @@ def _progress(name: str):
     return show
 
 
-def _write_outputs(result, experiment, out: Path, figures: bool, replay: bool) -> list[Path]:
+def _write_outputs(result, experiment, out: Path, figures: bool, replay: bool) -> list[Any]:
+    """Write the run's files into ``out``; returns its segment metrics (for the summary)."""
     from .metrics import save_metrics, segment_metrics
     from .simulation import write_atomic
 
@@ -180,16 +181,15 @@ def _write_outputs(result, experiment, out: Path, figures: bool, replay: bool) -
     )
     text = yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True)
     write_atomic(out / "scenario.yaml", text.encode())
-    written = [out / "log.npz", out / "metrics.json", out / "scenario.yaml"]
     if figures and len(result.t) > 1:
         from .plots import save_figures
 
-        written += save_figures(result, out / "figures")
+        save_figures(result, out / "figures")
     if replay and len(result.t) > 0:
         from .viz import write_replay
 
-        written.append(write_replay(out / "replay.html", experiment.robot, result.arrays()))
-    return written
+        write_replay(out / "replay.html", experiment.robot, result.arrays())
+    return metrics
 
 
 def _wait_then_close(viewer) -> None:
@@ -204,7 +204,7 @@ def _wait_then_close(viewer) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .experiment import build
-    from .metrics import segment_metrics, summary_table
+    from .metrics import summary_table
     from .scenario import load_scenario
 
     path = _config_path(args.config)
@@ -250,8 +250,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 _wait_then_close(viewer)
             else:
                 viewer.close()
-    _write_outputs(result, experiment, out, **outputs)
-    print(summary_table(segment_metrics(result)))
+    print(summary_table(_write_outputs(result, experiment, out, **outputs)))
     steps = len(result.t)
     simulated = steps * result.dt
     print(

@@ -111,12 +111,14 @@ class MultiModalController:
             current.enter(t, q, v)
         a = current.acceleration(t, q, v, tau_h)
         tau = pin.rnea(self.model, self.data, q, v, a) - tau_h
+        M0 = None
         if switched and self.active >= 0:
             M0 = pin.crba(self.model, self.data, q)
             self.continuity.reset(np.linalg.solve(M0, self.tau - tau))
         self.active = k
         if self.continuity.active:
-            M0 = pin.crba(self.model, self.data, q)
+            if M0 is None:  # computed above on a switch tick
+                M0 = pin.crba(self.model, self.data, q)
             self.tau_phi = M0 @ self.continuity.phi
             tau += self.tau_phi
         else:
