@@ -97,3 +97,11 @@ class SimulationDiverged(FticError, ArithmeticError):
         self.mode = mode
         self.result = result
         super().__init__(f"simulation diverged at t = {t:.4f} s in mode {mode}")
+
+
+class FticWarning(UserWarning):
+    """Something ftic worked around and the user should know (a mesh drawn as a placeholder…).
+
+    The command line prints each as one ``warning: …`` line on stderr; the library leaves them to
+    Python's ``warnings`` machinery.
+    """
