@@ -183,8 +183,7 @@ def test_every_shipped_config_runs(name: str, tmp_path: Path) -> None:
         (["--set", "sim.dt"], "error: --set 'sim.dt': expected key.path=value"),
         (
             ["--set", "sim.dt=[1"],
-            "error: --set 'sim.dt=[1': value is not valid YAML "
-            "(expected ',' or ']', but got '<stream end>')",
+            "error: --set 'sim.dt=[1': value is not valid YAML (did not find expected ',' or ']')",
         ),
         (
             ["--set", "timeline.0.mode=xim"],

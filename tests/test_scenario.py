@@ -12,6 +12,7 @@ import yaml
 
 from ftic.errors import ConfigError, FrameNotFound, RobotError
 from ftic.experiment import build
+from ftic.files import brief
 from ftic.scenario import (
     SIGNAL_KINDS,
     apply_override,
@@ -86,7 +87,7 @@ def test_unknown_top_level_key_lists_valid_keys(paper_data: dict) -> None:
         ("controller.aim.l5", "l1, l2, l3, l4, k, M_d, B_d, K_d"),
         ("controller.phi.k3", "k1, k2"),
         ("timeline.1.speed", "mode, start, end, reference, force"),
-        ("sim.steps", "dt, substeps, integrator, duration"),
+        ("sim.steps", "dt, substeps, integrator, duration, max_work"),
     ],
 )
 def test_unknown_nested_key_lists_valid_keys(paper_data: dict, dotted: str, valid: str) -> None:
@@ -114,12 +115,12 @@ def test_base_is_not_a_user_key(paper_data: dict) -> None:
         (
             "controller.R",
             "big",
-            "Input should be a valid number, unable to parse string as a number (got 'big')",
+            "Input should be a valid number (got 'big')",
         ),
         (
             "sim.substeps",
             1.5,
-            "Input should be a valid integer, got a number with a fractional part (got 1.5)",
+            "Input should be a valid integer (got 1.5)",
         ),
         ("timeline", {"mode": "aim"}, "Input should be a valid list (got {'mode': 'aim'})"),
         ("controller.R", -1.0, "Input should be greater than 0 (got -1.0)"),
@@ -148,7 +149,7 @@ def test_unknown_mode_lists_the_modes(paper_data: dict) -> None:
 def test_name_must_be_a_plain_file_name(paper_data: dict) -> None:
     err = config_error(set_at(paper_data, "name", "../escape"))
     assert err.path == "name"
-    assert "name '../escape' must be a plain file name (no slashes)" in str(err)
+    assert "name '../escape' must be a plain file name (no slashes," in str(err)
 
 
 # --------------------------------------------------------------------------- the timeline
@@ -371,14 +372,14 @@ def test_duplicate_yaml_key_names_key_and_line(write_scenario) -> None:
     path = write_scenario("name: a\nsim:\n  dt: 0.001\n  dt: 0.002\n")
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
-    assert str(info.value) == "duplicate key 'dt' at line 4"
+    assert str(info.value) == "scenario.yaml: duplicate key 'dt' at line 4"
 
 
 def test_unhashable_yaml_key_is_a_config_error(write_scenario) -> None:
     path = write_scenario("name: a\n[1, 2]: x\n")
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
-    assert str(info.value) == "a key must be a plain value, got a list at line 2"
+    assert str(info.value) == "scenario.yaml: a key must be a plain value, got a list at line 2"
 
 
 def test_python_tag_is_refused_and_not_executed(write_scenario, tmp_path: Path) -> None:
@@ -398,7 +399,7 @@ def test_invalid_yaml_names_the_line(write_scenario) -> None:
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
     assert str(info.value) == (
-        "scenario.yaml at line 4, column 4: invalid YAML: expected ',' or ']', but got ':'"
+        "scenario.yaml at line 4, column 4: invalid YAML: did not find expected ',' or ']'"
     )
 
 
@@ -508,8 +509,7 @@ def test_override_through_a_scalar(paper_data: dict, assignment: str, message: s
         ("=1", "--set '=1': empty key in ''"),
         (
             "name=[1",
-            "--set 'name=[1': value is not valid YAML "
-            "(expected ',' or ']', but got '<stream end>')",
+            "--set 'name=[1': value is not valid YAML (did not find expected ',' or ']')",
         ),
         ("name={a: 1, a: 2}", "--set 'name={a: 1, a: 2}': duplicate key 'a' at line 1"),
     ],
@@ -764,7 +764,8 @@ def test_signal_errors(spec: Any, message: str) -> None:
 def test_signal_integer_too_large_for_a_float() -> None:
     with pytest.raises(ConfigError) as info:
         parse_signal([1, 10**400], "s")
-    assert str(info.value) == f"s: values must be finite, got {[1, 10**400]!r}"
+    assert str(info.value) == f"s: values must be finite, got {brief([1, 10**400])}"
+    assert len(str(info.value)) < 150  # the 400-digit number is not quoted whole
 
 
 # --------------------------------------------------------------------------- per-joint values

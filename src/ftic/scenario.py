@@ -9,13 +9,18 @@ timeline contiguity) without the robot; :mod:`ftic.experiment` then checks what 
 robot (per-joint sizes, joint names, frames). Every error is a :class:`~ftic.errors.ConfigError`
 whose message starts with the dotted path of the bad key.
 
-YAML is read with a safe loader that also rejects duplicate keys; Python tags are refused.
+YAML is read with libyaml's safe loader (where available) that also rejects duplicate keys,
+anchors and aliases (an alias bomb expands a few hundred bytes into gigabytes); Python tags are
+refused, files are capped at :data:`MAX_FILE_BYTES`, nesting at :data:`MAX_DEPTH`. Values are
+strict: a boolean or a string is never a number (an integer is a float). Work is bounded: a run's
+estimated cost (:func:`estimated_work`) must stay under ``sim.max_work``.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -25,6 +30,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .errors import ConfigError
+from .files import FileError, brief, read_bytes
 from .signals import (
     Constant,
     Exponential,
@@ -40,13 +46,28 @@ from .signals import (
 MODES = ("aim", "pim", "ssm")
 #: Most control ticks a run may have (its log is kept in memory: ~1 GB for a 7-DOF arm).
 MAX_TICKS = 5_000_000
+#: Largest scenario file [bytes]; scenarios are a few kB.
+MAX_FILE_BYTES = 1_000_000
+#: Deepest nesting of YAML collections, and of signals inside signals.
+MAX_DEPTH = 64
+#: Most segments in a timeline, and most terms (nodes) in one signal.
+MAX_SEGMENTS = 1_000
+MAX_SIGNAL_TERMS = 1_000
+#: Default cap on :func:`estimated_work` (a few minutes of CPU); ``sim.max_work`` raises it.
+DEFAULT_MAX_WORK = 2_000_000
+#: Longest scenario name [characters].
+MAX_NAME = 100
 
 # Values that may be a scalar, a per-joint list, or a mapping {joint name: value}.
 PerJoint = float | list[float] | dict[str, float]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a bool or a str is never a number ("2", true); an int still is a float.
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+Seed = Annotated[int, Field(ge=0, le=2**64 - 1)]
 
 
 # A perturbation factor: one positive number, or {link name: positive number}.
@@ -61,7 +82,7 @@ class PerturbationSpec(_Strict):
     com_scale: Scale = 1.0
     inertia_scale: Scale = 1.0
     random: float = Field(0.0, ge=0, lt=1)
-    seed: int | None = None
+    seed: Seed | None = None
 
 
 class NominalSpec(_Strict):
@@ -138,6 +159,7 @@ class SimSpec(_Strict):
     substeps: int = Field(1, ge=1, le=10_000)
     integrator: Literal["rk4", "euler"] = "rk4"
     duration: float | None = Field(None, gt=0, allow_inf_nan=False)
+    max_work: float = Field(DEFAULT_MAX_WORK, gt=0, allow_inf_nan=False)
 
 
 class Scenario(_Strict):
@@ -145,7 +167,7 @@ class Scenario(_Strict):
 
     name: str = "scenario"
     description: str = ""
-    seed: int = 0
+    seed: Seed = 0
     robot: RobotSpec
     controller: ControllerSpec = ControllerSpec()
     timeline: list[SegmentSpec] = Field(min_length=1)
@@ -156,8 +178,19 @@ class Scenario(_Strict):
     @field_validator("name")
     @classmethod
     def _name(cls, v: str) -> str:
-        if not v or any(c in v for c in "/\\") or v in (".", ".."):
-            raise ValueError(f"name {v!r} must be a plain file name (no slashes)")
+        if (
+            not v
+            or len(v) > MAX_NAME
+            or len(v.encode("utf-8", "surrogatepass")) > 2 * MAX_NAME
+            or v in (".", "..")
+            or any(
+                c in "/\\" or unicodedata.category(c) in ("Cc", "Cs", "Cf", "Zl", "Zp") for c in v
+            )
+        ):
+            raise ValueError(
+                f"name {brief(v)} must be a plain file name (no slashes, no control characters, "
+                f"at most {MAX_NAME} characters)"
+            )
         return v
 
     @property
@@ -183,8 +216,11 @@ def _absolute(path: str, base: Path) -> str:
 # --------------------------------------------------------------------------- YAML
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys."""
+_SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where available
+
+
+class _StrictLoader(_SafeLoader):  # type: ignore[misc, valid-type]
+    """A safe loader that refuses duplicate keys (anchors and aliases are refused before it)."""
 
 
 def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -198,7 +234,7 @@ def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) 
             kind = type(key).__name__
             raise ConfigError(f"a key must be a plain value, got a {kind} at line {line}") from None
         if key in seen:
-            raise ConfigError(f"duplicate key {key!r} at line {line}")
+            raise ConfigError(f"duplicate key {brief(key)} at line {line}")
         seen[key] = loader.construct_object(value_node, deep=deep)
     return seen
 
@@ -212,27 +248,60 @@ _StrictLoader.add_implicit_resolver(
 )
 
 
-def read_yaml(path: Path) -> Any:
-    """Parse a YAML file safely (no Python tags, no duplicate keys)."""
+def _check_events(text: str) -> None:
+    """Refuse anchors, aliases and deep nesting before anything is built (one flat pass)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=_StrictLoader):
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            line = event.start_mark.line + 1
+            raise ConfigError(
+                f"line {line}: YAML anchors and aliases (&name, *name) are not allowed in "
+                "scenarios; write the values out"
+            )
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_DEPTH:
+                line = event.start_mark.line + 1
+                raise ConfigError(f"line {line}: nested deeper than {MAX_DEPTH} levels")
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """Parse YAML text strictly (see the module docstring); errors are prefixed with ``where``."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"scenario file {str(path)!r} not found") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc}") from None
-    try:
+        _check_events(text)
         return yaml.load(text, Loader=_StrictLoader)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
     except yaml.constructor.ConstructorError as exc:
         mark = exc.problem_mark
-        where = f" at line {mark.line + 1}" if mark else ""
+        at = f" at line {mark.line + 1}" if mark else ""
         raise ConfigError(
-            f"{path.name}{where}: {exc.problem} (only plain YAML data is allowed)"
+            f"{where}{at}: {str(exc.problem)[:200]} (only plain YAML data is allowed)"
         ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path.name}{where}: invalid YAML: {problem}") from None
+        raise ConfigError(f"{where}{at}: invalid YAML: {problem}") from None
+    except (ValueError, OverflowError, RecursionError) as exc:  # int-string limit, deep values
+        raise ConfigError(f"{where}: a value cannot be read: {brief(str(exc))}") from None
+
+
+def read_yaml(path: Path) -> Any:
+    """Parse a YAML scenario file safely: a regular file of at most :data:`MAX_FILE_BYTES`."""
+    try:
+        data = read_bytes(path, MAX_FILE_BYTES, "scenario file")
+    except FileError as exc:
+        raise ConfigError(str(exc)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"cannot read scenario file {brief(str(path))}: not UTF-8 text (byte {exc.start})"
+        ) from None
+    return parse_yaml(text, path.name)
 
 
 # --------------------------------------------------------------------------- overrides
@@ -243,25 +312,30 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
 
     List items are addressed by index: ``timeline.0.end=9``.
     """
+    where = f"--set {brief(assignment)}"
     if "=" not in assignment:
-        raise ConfigError(f"--set {assignment!r}: expected key.path=value")
+        raise ConfigError(f"{where}: expected key.path=value")
     key, _, raw = assignment.partition("=")
     parts = key.strip().split(".")
     if not all(parts):
-        raise ConfigError(f"--set {assignment!r}: empty key in {key!r}")
+        raise ConfigError(f"{where}: empty key in {brief(key)}")
+    key = brief(key)[1:-1] if len(key) > 80 else key
     try:
+        _check_events(raw)
         value = yaml.load(raw, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({problem})") from None
-    except ConfigError as exc:  # a duplicate or unhashable key in the value
-        raise ConfigError(f"--set {assignment!r}: {exc}") from None
+        raise ConfigError(f"{where}: value is not valid YAML ({problem})") from None
+    except ConfigError as exc:  # a duplicate or unhashable key, an alias in the value
+        raise ConfigError(f"{where}: {exc}") from None
+    except (ValueError, OverflowError, RecursionError) as exc:
+        raise ConfigError(f"{where}: the value cannot be read: {brief(str(exc))}") from None
     node: Any = data
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         here = ".".join(parts[: i + 1])
         if isinstance(node, list):
-            if not part.isdigit() or int(part) >= len(node):
+            if not (part.isascii() and part.isdigit()) or int(part) >= len(node):
                 raise ConfigError(
                     f"--set {key}: {here!r} is not an index of a list of {len(node)} items"
                 )
@@ -282,7 +356,7 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
 
 
 def _loc(loc: tuple[Any, ...]) -> str:
-    return ".".join(str(p) for p in loc)
+    return ".".join(p if isinstance(p, str) and len(p) <= 40 else brief(p) for p in map(str, loc))
 
 
 def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
@@ -325,13 +399,13 @@ def _first_error(exc: ValidationError) -> ConfigError:
     if kind == "extra_forbidden":
         cls = _model_at(loc)
         valid = ", ".join(f for f in cls.model_fields if f != "base") if cls else "?"
-        return ConfigError(f"unknown key {loc[-1]!r}; valid keys here: {valid}", path)
+        return ConfigError(f"unknown key {brief(loc[-1])}; valid keys here: {valid}", path)
     if kind == "missing":
         return ConfigError("required key is missing", path)
     if kind == "literal_error":
         expected = err.get("ctx", {}).get("expected", "")
-        return ConfigError(f"got {err['input']!r}, expected one of {expected}", path)
-    return ConfigError(f"{err['msg']} (got {err['input']!r})", path)
+        return ConfigError(f"got {brief(err['input'])}, expected one of {expected}", path)
+    return ConfigError(f"{err['msg']} (got {brief(err['input'])})", path)
 
 
 def _check_timeline(s: Scenario) -> None:
@@ -380,17 +454,50 @@ def validate(data: Any, base: Path = Path(".")) -> Scenario:
         raise ConfigError(f"a scenario is a mapping of keys, got {type(data).__name__}")
     if "base" in data:
         raise ConfigError("unknown key 'base'", "base")
+    timeline = data.get("timeline")
+    if isinstance(timeline, list) and len(timeline) > MAX_SEGMENTS:
+        raise ConfigError(
+            f"{len(timeline):,} segments, more than the {MAX_SEGMENTS:,} a timeline may have",
+            "timeline",
+        )
     try:
         s = Scenario.model_validate({**data, "base": base})
     except ValidationError as exc:
         raise _first_error(exc) from None
     _check_timeline(s)
+    terms = {"reference": 0, "force": 0}
     for i, seg in enumerate(s.timeline):  # parse signals now: structure errors surface early
-        if seg.reference is not None:
-            parse_signal(seg.reference, f"timeline.{i}.reference")
-        if seg.force is not None:
-            parse_signal(seg.force, f"timeline.{i}.force")
+        for what in terms:
+            spec = getattr(seg, what)
+            if spec is not None:
+                path = f"timeline.{i}.{what}"
+                terms[what] = max(terms[what], signal_terms(spec, path))
+                parse_signal(spec, path)
+    _check_work(s, terms["reference"] + terms["force"])
     return s
+
+
+def estimated_work(s: Scenario, signal_terms: int) -> float:
+    """A run's cost in units of one plant integration step (≈ one tick of the paper's arm).
+
+    ``ticks × (substeps + signal_terms / 8)``: each tick integrates ``substeps`` steps and
+    evaluates the active reference and force, whose ``signal_terms`` terms cost about an eighth
+    of a step each.
+    """
+    ticks = s.duration / s.sim.dt
+    return ticks * (s.sim.substeps + signal_terms / 8)
+
+
+def _check_work(s: Scenario, signal_terms: int) -> None:
+    work = estimated_work(s, signal_terms)
+    if work > s.sim.max_work:
+        raise ConfigError(
+            f"this run would cost about {work:.3g} integration steps ({s.duration:g} s at "
+            f"dt {s.sim.dt:g} with {s.sim.substeps} substeps and {signal_terms} signal terms), "
+            f"more than sim.max_work = {s.sim.max_work:.3g}; lengthen dt, use fewer substeps "
+            "or raise sim.max_work if you mean it",
+            "sim.max_work",
+        )
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -416,6 +523,40 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
 SIGNAL_KINDS = ("constant", "sin", "cos", "exp", "poly", "sum", "stack", "piecewise")
 
 
+def signal_terms(spec: Any, path: str) -> int:
+    """How many terms a signal has (each sine, polynomial coefficient, piece… counts one).
+
+    Raises:
+        ConfigError: more than :data:`MAX_SIGNAL_TERMS` terms, or nested deeper than
+            :data:`MAX_DEPTH`; checked before the signal is built, so neither costs time.
+    """
+    count = 0
+    stack: list[tuple[Any, int]] = [(spec, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"signals nested deeper than {MAX_DEPTH} levels", path)
+        count += 1
+        if count > MAX_SIGNAL_TERMS:
+            raise ConfigError(
+                f"a signal may have at most {MAX_SIGNAL_TERMS:,} terms; for recorded data "
+                "use fewer, longer pieces",
+                path,
+            )
+        if isinstance(node, dict):
+            for kind, body in node.items():
+                if kind in ("sum", "stack") and isinstance(body, list):
+                    stack.extend((b, depth + 1) for b in body)
+                elif kind == "piecewise" and isinstance(body, list):
+                    for item in body:
+                        if isinstance(item, dict):
+                            stack.append((item.get("signal"), depth + 1))
+                elif kind == "poly" and isinstance(body, dict):
+                    coeffs = body.get("coefficients")
+                    count += len(coeffs) if isinstance(coeffs, list) else 0
+    return count
+
+
 def _numbers(x: Any, path: str) -> np.ndarray:
     if isinstance(x, bool) or not (
         isinstance(x, int | float)
@@ -425,23 +566,25 @@ def _numbers(x: Any, path: str) -> np.ndarray:
             and all(isinstance(v, int | float) and not isinstance(v, bool) for v in x)
         )
     ):
-        raise ConfigError(f"expected a number or a list of numbers, got {x!r}", path)
+        raise ConfigError(f"expected a number or a list of numbers, got {brief(x)}", path)
     try:
         a = np.atleast_1d(np.asarray(x, dtype=float))
     except OverflowError:
-        raise ConfigError(f"values must be finite, got {x!r}", path) from None
+        raise ConfigError(f"values must be finite, got {brief(x)}", path) from None
     if not np.all(np.isfinite(a)):
-        raise ConfigError(f"values must be finite, got {x!r}", path)
+        raise ConfigError(f"values must be finite, got {brief(x)}", path)
     return a
 
 
 def _params(spec: Any, path: str, allowed: dict[str, float | None]) -> dict[str, Any]:
     if not isinstance(spec, dict):
-        raise ConfigError(f"expected a mapping with keys {', '.join(allowed)}, got {spec!r}", path)
+        raise ConfigError(
+            f"expected a mapping with keys {', '.join(allowed)}, got {brief(spec)}", path
+        )
     unknown = [k for k in spec if k not in allowed]
     if unknown:
         raise ConfigError(
-            f"unknown key {unknown[0]!r}; valid keys here: {', '.join(allowed)}",
+            f"unknown key {brief(unknown[0])}; valid keys here: {', '.join(allowed)}",
             f"{path}.{unknown[0]}",
         )
     out = {}
@@ -489,8 +632,17 @@ def parse_signal(spec: Any, path: str) -> Signal:
             raise ConfigError("give exactly one of omega [rad/s] or period [s]", here)
         if "period" in p and np.any(p["period"] <= 0):
             raise ConfigError(f"period must be > 0, got {p['period'].tolist()}", f"{here}.period")
-        omega = p.pop("omega") if "omega" in p else 2.0 * np.pi / p.pop("period")
+        with np.errstate(all="ignore"):
+            omega = p.pop("omega") if "omega" in p else 2.0 * np.pi / p.pop("period")
         n = _dims({**p, "omega": omega}, here)
+        with np.errstate(all="ignore"):
+            peak = np.abs(p["amplitude"]) * omega * omega  # the largest second derivative
+        if not (np.all(np.isfinite(omega)) and np.all(np.isfinite(peak))):
+            raise ConfigError(
+                f"the frequency is too high: ω = {brief(omega.tolist())} rad/s gives "
+                "non-finite derivatives",
+                here,
+            )
         phase = p["phase"] + (np.pi / 2 if kind == "cos" else 0.0)
         return Sine(p["amplitude"], omega, phase, p["offset"], dim=n)
     if kind == "exp":
@@ -507,7 +659,7 @@ def parse_signal(spec: Any, path: str) -> Signal:
         unknown = [k for k in body if k not in ("coefficients", "t0")]
         if unknown:
             raise ConfigError(
-                f"unknown key {unknown[0]!r}; valid keys here: coefficients, t0",
+                f"unknown key {brief(unknown[0])}; valid keys here: coefficients, t0",
                 f"{here}.{unknown[0]}",
             )
         coeffs = body["coefficients"]
@@ -530,7 +682,9 @@ def parse_signal(spec: Any, path: str) -> Signal:
         return Sum([_broadcast(p, n) for p in parts])
     if kind == "piecewise":
         return _piecewise(body, here)
-    raise ConfigError(f"unknown signal kind {kind!r}; valid kinds: {', '.join(SIGNAL_KINDS)}", path)
+    raise ConfigError(
+        f"unknown signal kind {brief(kind)}; valid kinds: {', '.join(SIGNAL_KINDS)}", path
+    )
 
 
 def _broadcast(s: Signal, n: int) -> Signal:
@@ -548,7 +702,8 @@ def _piecewise(body: Any, here: str) -> Signal:
         unknown = [k for k in item if k not in ("until", "signal")]
         if unknown:
             raise ConfigError(
-                f"unknown key {unknown[0]!r}; valid keys here: until, signal", f"{p}.{unknown[0]}"
+                f"unknown key {brief(unknown[0])}; valid keys here: until, signal",
+                f"{p}.{unknown[0]}",
             )
         last = i == len(body) - 1
         if last == ("until" in item):
@@ -556,7 +711,9 @@ def _piecewise(body: Any, here: str) -> Signal:
         if not last:
             until = _numbers(item["until"], f"{p}.until")
             if until.size != 1:
-                raise ConfigError(f"until is one time [s], got {item['until']!r}", f"{p}.until")
+                raise ConfigError(
+                    f"until is one time [s], got {brief(item['until'])}", f"{p}.until"
+                )
             breaks.append(float(until[0]))
         pieces.append(parse_signal(item["signal"], f"{p}.signal"))
     try:
@@ -575,7 +732,7 @@ def per_joint(value: Any, names: list[str], path: str, positive: bool = False) -
         unknown = [k for k in value if k not in names]
         if unknown:
             raise ConfigError(
-                f"unknown joint {unknown[0]!r}; joints are: {', '.join(names)}",
+                f"unknown joint {brief(unknown[0])}; joints are: {', '.join(names)}",
                 f"{path}.{unknown[0]}",
             )
         missing = [k for k in names if k not in value]
@@ -587,7 +744,7 @@ def per_joint(value: Any, names: list[str], path: str, positive: bool = False) -
         if a.ndim != 1 or a.size not in (1, n):
             raise ConfigError(
                 f"expected a scalar, {n} values (one per joint: {', '.join(names)}) or a mapping "
-                f"by joint name, got {value!r}",
+                f"by joint name, got {brief(value)}",
                 path,
             )
         a = np.broadcast_to(a, (n,)).copy()
@@ -604,13 +761,13 @@ def spd_matrix(value: Any, names: list[str], path: str) -> np.ndarray:
     if isinstance(value, list) and value and isinstance(value[0], list):
         if not all(isinstance(row, list) and len(row) == n for row in value):
             raise ConfigError(
-                f"expected a {n}×{n} matrix (rows of {n} numbers), got {value!r}", path
+                f"expected a {n}×{n} matrix (rows of {n} numbers), got {brief(value)}", path
             )
         M = np.asarray(value, dtype=float)
         if M.shape != (n, n):
             raise ConfigError(f"expected a {n}×{n} matrix, got shape {M.shape}", path)
         if not np.all(np.isfinite(M)):
-            raise ConfigError(f"values must be finite, got {value!r}", path)
+            raise ConfigError(f"values must be finite, got {brief(value)}", path)
         if not np.allclose(M, M.T, atol=1e-12):
             raise ConfigError("matrix must be symmetric", path)
     else:

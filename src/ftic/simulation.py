@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import io
 import math
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +26,7 @@ import numpy as np
 from .control import ActiveInteraction, Mode, MultiModalController, PassiveTracking
 from .dynamics import InteractionJacobian, Plant
 from .errors import SimulationDiverged
+from .files import write_atomic
 from .signals import Signal
 
 #: A state with ``‖q̇‖² ≥ V_LIMIT`` [rad²/s²] counts as diverged.
@@ -137,26 +136,6 @@ class Result:
             buf, **self.arrays(), joint_names=np.array(self.joint_names), dt=self.dt
         )
         write_atomic(Path(path), buf.getvalue())
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def find_segments(law: np.ndarray, t: np.ndarray, modes: list[Mode], forced: int) -> list[Segment]:

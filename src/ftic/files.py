@@ -1,0 +1,174 @@
+"""Careful file handling: bounded reads, atomic writes, folder locks and swaps.
+
+The bottom of the house (standard library only): the scenario reader, the log writer and the run
+folders of :mod:`ftic.outputs` build on it. Every failure a user can cause is an
+:class:`~ftic.errors.FticError` with one line naming the path.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import fcntl
+import os
+import reprlib
+import stat
+import tempfile
+from pathlib import Path
+
+from .errors import FticError
+
+_repr = reprlib.Repr()
+_repr.maxstring = _repr.maxother = 80
+_repr.maxlist = _repr.maxdict = 8
+_repr.maxlevel = 3
+
+
+def brief(value: object) -> str:
+    """``repr(value)``, shortened to about 80 characters (for quoting input in errors)."""
+    return _repr.repr(value)
+
+
+def show_path(path: str | Path) -> str:
+    """A path quoted for a message: shortened, and safe to print (no control characters)."""
+    text = str(path).encode("utf-8", "backslashreplace").decode("utf-8")
+    return brief(text)
+
+
+class FileError(FticError, OSError):
+    """A file cannot be read or written (missing, not a regular file, too large, disk full…)."""
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def read_bytes(path: Path, limit: int, what: str = "file") -> bytes:
+    """The content of a regular file of at most ``limit`` bytes.
+
+    FIFOs, devices and folders are refused without being opened (a FIFO never blocks), and no
+    more than ``limit + 1`` bytes are ever read.
+
+    Raises:
+        FileError: naming ``what`` and the path.
+    """
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise FileError(f"{what} {show_path(path)} is {kind}")
+        if st.st_size > limit:
+            raise FileError(
+                f"{what} {show_path(path)} is {st.st_size:,} bytes, more than the {limit:,} allowed"
+            )
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(fd, "rb") as f:
+            data = f.read(limit + 1)
+    except FileNotFoundError:
+        raise FileError(f"{what} {show_path(path)} not found") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
+        raise FileError(f"cannot read {what} {show_path(path)}: {reason}") from None
+    if len(data) > limit:
+        raise FileError(f"{what} {show_path(path)} is larger than the {limit:,} bytes allowed")
+    return data
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename.
+
+    A reader sees the old file or the new one, never half of one.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class FolderLock:
+    """An exclusive, non-blocking ``flock`` that one run holds on its output folder.
+
+    The lock is on a hidden file beside the folder (``.<name>.lock``), so that it survives the
+    folder being swapped. The kernel releases it when the process ends, however it ends.
+
+    Raises:
+        FileError: another process holds the lock (naming its pid), or the lock file cannot be
+            created.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder.parent / f".{folder.name}.lock"
+        self.folder = folder
+        self._fd: int | None = None
+
+    def __enter__(self) -> FolderLock:
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        except (OSError, ValueError) as exc:
+            reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
+            raise FileError(
+                f"cannot create output folder {show_path(self.folder)}: {reason}"
+            ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EACCES):
+                who = f" (pid {holder})" if holder.isdigit() else ""
+                raise FileError(
+                    f"output folder {show_path(self.folder)} is in use by another ftic run{who}; "
+                    "wait for it or choose another --out"
+                ) from None
+            raise FileError(f"cannot lock {show_path(self.path)}: {_reason(exc)}") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+            os.close(self._fd)  # closing releases the lock
+            self._fd = None
+
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def exchange(a: Path, b: Path) -> None:
+    """Swap two existing folders atomically (Linux ``renameat2(RENAME_EXCHANGE)``).
+
+    Where the kernel or the file system cannot, falls back to two renames through a third name
+    (a crash in between leaves both folders, under the two names, intact).
+    """
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        renameat2 = None
+    if renameat2 is not None:
+        rc = renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
+        if rc == 0:
+            return
+        err = ctypes.get_errno()
+        if err not in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+            raise OSError(err, os.strerror(err), str(a))
+    aside = a.with_name(a.name + ".swap")
+    os.rename(b, aside)
+    os.rename(a, b)
+    os.rename(aside, a)
