@@ -285,7 +285,12 @@ def test_overwrite_writes_into_a_foreign_folder(tmp_path: Path) -> None:
     assert main(["run", "--out", str(out), *SHORT, "--no-figures", "--overwrite"]) == 0
     assert (out / "notes.txt").read_text() == "my notes"  # files ftic does not write stay
     assert np.load(out / "log.npz")["t"].shape == (N_SHORT,)
-    assert (out / MARKER).is_file()
+    # The folder stays the user's: no marker, so ftic never swaps it whole, and a rerun needs
+    # --overwrite again.
+    assert not (out / MARKER).exists()
+    assert main(["run", "--out", str(out), *SHORT, "--no-figures"]) == 2
+    assert main(["run", "--out", str(out), *SHORT, "--no-figures", "--overwrite"]) == 0
+    assert (out / "notes.txt").read_text() == "my notes"
 
 
 def test_empty_existing_folder_is_used(tmp_path: Path) -> None:
@@ -302,7 +307,7 @@ def test_rerun_replaces_a_previous_ftic_run(
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures"]) == 0
     capsys.readouterr()
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.2", "--no-figures"]) == 0
-    assert capsys.readouterr().err == f"replacing the previous run in {out}/\n"
+    assert capsys.readouterr().err == f"replaced the previous run in {out}/\n"
     assert np.load(out / "log.npz")["t"].shape == (200,)
     assert json.loads((out / "metrics.json").read_text())["duration"] == pytest.approx(0.2)
 

@@ -99,6 +99,35 @@ class SimulationDiverged(FticError, ArithmeticError):
         super().__init__(f"simulation diverged at t = {t:.4f} s in mode {mode}")
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """A run was interrupted (Ctrl-C; SIGTERM in the CLI); it carries the partial result.
+
+    A ``KeyboardInterrupt``, not an :class:`FticError`: code that catches ftic's errors does
+    not swallow an interruption.
+
+    Attributes:
+        t: time [s] of the first tick not done.
+        mode: name of the mode active then.
+        result: the partial result up to (excluding) that tick.
+        cause: the interrupt itself (its ``signum`` attribute, if any, names the signal).
+    """
+
+    def __init__(self, t: float, mode: str, result: Any, cause: BaseException) -> None:
+        self.t = t
+        self.mode = mode
+        self.result = result
+        self.signum: int | None = getattr(cause, "signum", None)
+        super().__init__(f"interrupted at t = {t:.4f} s in mode {mode}")
+
+
+class Interrupt(KeyboardInterrupt):
+    """A termination signal turned into an exception by the CLI, so every cleanup runs."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(signum)
+
+
 class FticWarning(UserWarning):
     """Something ftic worked around and the user should know (a mesh drawn as a placeholder…).
 

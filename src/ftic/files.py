@@ -119,6 +119,8 @@ class FolderLock:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
         except (OSError, ValueError) as exc:
             reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
+            if isinstance(exc, FileExistsError):  # a file where a parent folder should be
+                reason = os.strerror(errno.ENOTDIR)
             raise FileError(
                 f"cannot create output folder {show_path(self.folder)}: {reason}"
             ) from None

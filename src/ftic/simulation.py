@@ -14,7 +14,6 @@ from the logged state and the plant's acceleration at each tick.
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -25,8 +24,9 @@ import numpy as np
 
 from .control import ActiveInteraction, Mode, MultiModalController, PassiveTracking
 from .dynamics import InteractionJacobian, Plant
-from .errors import SimulationDiverged
-from .files import write_atomic
+from .errors import RunInterrupted, SimulationDiverged
+from .files import write_atomic  # noqa: F401 - re-exported (viz)
+from .logfile import write_log
 from .signals import Signal
 
 #: A state with ``‖q̇‖² ≥ V_LIMIT`` [rad²/s²] counts as diverged.
@@ -131,11 +131,7 @@ class Result:
 
     def save(self, path: str | Path) -> None:
         """Write ``log.npz`` atomically (a temporary file renamed into place)."""
-        buf = io.BytesIO()
-        np.savez_compressed(
-            buf, **self.arrays(), joint_names=np.array(self.joint_names), dt=self.dt
-        )
-        write_atomic(Path(path), buf.getvalue())
+        write_log(Path(path), self.arrays(), self.joint_names, self.dt)
 
 
 def find_segments(law: np.ndarray, t: np.ndarray, modes: list[Mode], forced: int) -> list[Segment]:
@@ -180,6 +176,8 @@ def simulate(
     Raises:
         SimulationDiverged: the state became non-finite or ``‖q̇‖² ≥ V_LIMIT``; its ``result``
             holds the run up to the bad tick.
+        RunInterrupted: a ``KeyboardInterrupt`` (Ctrl-C) arrived during the loop; its
+            ``result`` holds the ticks done before it.
     """
     dt = controller.dt
     N = tick_count(duration, dt)
@@ -197,25 +195,31 @@ def simulate(
     )
     every = max(N // 20, 1)
     n_done = N
-    for k in range(N):
-        tk = float(t[k])
-        q, v = plant.q, plant.v
-        vv = float(v @ v)
-        if not vv < V_LIMIT:
-            n_done = k
-            break
-        tau_h = interaction.torque(q, f_all[k])
-        tau = controller.step(tk, q, v, tau_h, force_norm=float(f_norm[k]))
-        plant.step(tau + tau_h, dt)
-        lq[k], lv[k], la[k] = q, v, plant.a
-        ltau[k], ltau_h[k] = tau, tau_h
-        current = controller.law
-        lr[k], lphi[k], lref[k] = current.r, controller.tau_phi, current.q_ref
-        law[k] = controller.active
-        if progress is not None and k % every == 0:
-            progress(k / N)
-        if on_frame is not None and k % frame_every == 0:
-            on_frame(tk, lq[k], f_all[k], int(current.mode), lref[k])
+    interrupt: KeyboardInterrupt | None = None
+    k = 0
+    try:
+        with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
+            for k in range(N):
+                tk = float(t[k])
+                q, v = plant.q, plant.v
+                vv = float(v @ v)
+                if not vv < V_LIMIT:
+                    n_done = k
+                    break
+                tau_h = interaction.torque(q, f_all[k])
+                tau = controller.step(tk, q, v, tau_h, force_norm=float(f_norm[k]))
+                plant.step(tau + tau_h, dt)
+                lq[k], lv[k], la[k] = q, v, plant.a
+                ltau[k], ltau_h[k] = tau, tau_h
+                current = controller.law
+                lr[k], lphi[k], lref[k] = current.r, controller.tau_phi, current.q_ref
+                law[k] = controller.active
+                if progress is not None and k % every == 0:
+                    progress(k / N)
+                if on_frame is not None and k % frame_every == 0:
+                    on_frame(tk, lq[k], f_all[k], int(current.mode), lref[k])
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
+        interrupt, n_done = exc, k  # row k may be half written: it is dropped
     modes = [lw.mode for lw in controller.laws]
     result = Result(
         t=t,
@@ -239,6 +243,8 @@ def simulate(
     if not result.complete:
         bad = n_done  # the state at this tick is the first bad one; the last law ran before it
         mode = modes[int(law[bad - 1])] if bad > 0 else modes[0]
+        if interrupt is not None:
+            raise RunInterrupted(float(t[bad]), mode.name, result, interrupt) from None
         raise SimulationDiverged(float(t[bad]), mode.name, result)
     return result
 

@@ -1,0 +1,136 @@
+"""The ``ftic`` command line: one module per command, this one for what they share.
+
+``ftic run [CONFIG]`` runs a scenario (default: the paper's Section 4) into a folder;
+``ftic view DIR`` replays a finished run in a live viewer.
+
+Exit codes:
+    0 done; 1 the simulation diverged (the partial log is written); 2 bad input (one
+    ``error: …`` line, no traceback unless ``--debug``); 130 and 143 interrupted by SIGINT or
+    SIGTERM (one line; the previous outputs are kept).
+
+Warnings (:class:`~ftic.errors.FticWarning` and others) print as one ``warning: …`` line each;
+those raised while a scenario loads are held back, and dropped if loading fails, so that an
+``error:`` line is always the first and only line of a refused input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import warnings
+from collections.abc import Iterator, Sequence
+from types import FrameType
+from typing import Any, NoReturn
+
+from ..errors import FticError, Interrupt
+from ..outputs import MARKER, OUTPUTS
+
+__all__ = ["MARKER", "OUTPUTS", "main"]
+
+#: Exit codes by the signal that interrupted a command.
+SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one ``error: …`` line, exit code 2, like every other bad input."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from . import run, view
+
+    p = _Parser(
+        prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
+    )
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for module in (run, view):
+        command = module.add_parser(sub)
+        command.set_defaults(handler=module.main)
+        command.add_argument(
+            "--debug",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="show tracebacks on errors",
+        )
+    return p
+
+
+def print_warning(message: Warning | str, *_: Any, **__: Any) -> None:
+    """``warnings.showwarning`` for the command line: one ``warning: …`` line."""
+    text = " ".join(str(message).split())
+    print(f"warning: {text}", file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def held_warnings() -> Iterator[list[warnings.WarningMessage]]:
+    """Collect warnings (to print once the block succeeds); drop them if it raises."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        yield caught
+
+
+def release(caught: list[warnings.WarningMessage]) -> None:
+    """Print held warnings, each once."""
+    seen = set()
+    for w in caught:
+        text = str(w.message)
+        if text not in seen:
+            seen.add(text)
+            print_warning(text)
+
+
+def signal_name(signum: int | None) -> str:
+    return signal.Signals(signum).name if signum else "SIGINT"
+
+
+def exit_code(signum: int | None) -> int:
+    return SIGNAL_EXIT.get(signal.Signals(signum), 128 + signum) if signum else 130
+
+
+def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    raise Interrupt(signum)
+
+
+@contextlib.contextmanager
+def _interrupts_as_exceptions() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`Interrupt`, so every ``finally`` runs (viewers close)."""
+    handlers: dict[signal.Signals, Any] = {}
+    try:
+        for sig in SIGNAL_EXIT:
+            handlers[sig] = signal.signal(sig, _raise_interrupt)
+    except ValueError:  # not the main thread: leave the handlers alone
+        pass
+    try:
+        yield
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ftic`` console script."""
+    args = _parser().parse_args(argv)
+    old_show = warnings.showwarning
+    warnings.showwarning = print_warning
+    try:
+        with _interrupts_as_exceptions():
+            try:
+                return int(args.handler(args))
+            except FticError as exc:
+                if args.debug:
+                    raise
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            except KeyboardInterrupt as exc:  # outside a run (a run reports its own)
+                if args.debug:
+                    raise
+                signum = getattr(exc, "signum", None)
+                print(f"error: interrupted by {signal_name(signum)}", file=sys.stderr)
+                return exit_code(signum)
+    finally:
+        warnings.showwarning = old_show

@@ -1,0 +1,209 @@
+"""``ftic run [CONFIG] [--out DIR] [--set key=value …]``: run a scenario into a folder.
+
+Writes ``log.npz``, ``metrics.json``, ``scenario.yaml``, ``figures/`` and ``replay.html`` into
+``DIR`` (default ``results/<scenario name>/``) through :class:`~ftic.outputs.RunFolder`: a run
+that fails, diverges over a complete one, or is interrupted never touches the previous outputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
+from ..files import show_path
+from . import exit_code, held_warnings, release, signal_name
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    run = sub.add_parser("run", help="run a scenario and write its log, metrics and figures")
+    run.add_argument(
+        "config",
+        nargs="?",
+        help="scenario YAML file or the name of a shipped scenario (default: paper_two_link)",
+    )
+    run.add_argument("--out", type=Path, help="output folder (default: results/<name>/)")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+    )
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-replay", action="store_true", help="skip replay.html")
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into an output folder even if it holds files ftic did not write",
+    )
+    viewer_options(run)
+    run.add_argument("--view", action="store_true", help="animate the run in a live Meshcat viewer")
+    return run
+
+
+def viewer_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--zmq-url", help="connect to a running meshcat server (default: start one on localhost)"
+    )
+    p.add_argument(
+        "--rate",
+        type=_positive,
+        default=1.0,
+        help="viewer speed, simulated seconds per second (default 1: real time; inf: no pacing)",
+    )
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def config_path(config: str | None) -> Path:
+    """The scenario file ``config`` names: a path, or the name of a shipped scenario."""
+    from ..resources import default_scenario, shipped_configs
+
+    if config is None:
+        return default_scenario()
+    path = Path(config)
+    try:
+        exists = path.exists()
+    except (OSError, ValueError):
+        exists = False
+    if exists or path.suffix in (".yaml", ".yml") or "/" in config or "\0" in config:
+        return path
+    shipped = shipped_configs()
+    if config in shipped:
+        return shipped[config]
+    raise ConfigError(
+        f"scenario {show_path(config)} not found: expected a YAML file or one of the shipped "
+        "scenarios: " + ", ".join(shipped)
+    )
+
+
+def _progress(name: str) -> Any:
+    if not sys.stderr.isatty():
+        return None
+
+    def show(fraction: float) -> None:
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\rrunning {name}: {fraction:4.0%}", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _wait_then_close(viewer: Any) -> None:
+    """Keep a viewer we started open until the user is done (never waits without a terminal)."""
+    if sys.stdin.isatty():
+        try:
+            input(f"viewer at {viewer.url()}; press Enter to close it ")
+        except (EOFError, KeyboardInterrupt):
+            pass
+    viewer.close()
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except (OSError, RuntimeError, ValueError):
+        return False
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..experiment import build
+    from ..metrics import summary_table
+    from ..outputs import OUTPUTS, RunFolder, write_outputs
+    from ..scenario import load_scenario
+
+    path = config_path(args.config)
+    with held_warnings() as caught:
+        scenario = load_scenario(path, args.overrides)
+        experiment = build(scenario)
+    release(caught)
+    out: Path = args.out if args.out is not None else Path("results") / scenario.name
+    if path.name in OUTPUTS and _same_file(path.parent, out):
+        raise OutputExists(
+            f"the scenario {show_path(path)} is an output of the run folder {show_path(out)}, "
+            "which this run would replace; copy it elsewhere or choose another --out"
+        )
+    viewer = None
+    if args.view:  # before touching any file: a viewer that cannot start costs nothing
+        from ..viz import LiveViewer
+
+        viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+        print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
+    status = "unfinished"
+    try:
+        with RunFolder(out, args.overwrite) as folder:
+            kwargs: dict = {}
+            if viewer is not None:
+                kwargs = {
+                    "on_frame": viewer.update,
+                    "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+                }
+            start = time.perf_counter()
+            failure: SimulationDiverged | RunInterrupted | None = None
+            try:
+                result = experiment.run(progress=_progress(scenario.name), **kwargs)
+                status = "complete"
+            except SimulationDiverged as exc:
+                result, status, failure = exc.result, "diverged", exc
+            except RunInterrupted as exc:
+                result, status, failure = exc.result, "interrupted", exc
+            wall = time.perf_counter() - start
+            quick = status == "interrupted"  # the user wants out: no figures, no replay
+            try:
+                metrics = write_outputs(
+                    result,
+                    experiment,
+                    folder.staging,
+                    figures=not (args.no_figures or quick),
+                    replay=not (args.no_replay or quick),
+                )
+                where = folder.finish(status)  # type: ignore[arg-type]
+            except KeyboardInterrupt as exc:
+                signum = getattr(exc, "signum", None)
+                print(
+                    f"error: interrupted by {signal_name(signum)} while writing the outputs; "
+                    f"partial outputs in {folder.staging}/"
+                    + (f"; the previous run in {out}/ is kept" if folder.previous else ""),
+                    file=sys.stderr,
+                )
+                return exit_code(signum)
+    finally:
+        if viewer is not None:
+            if status == "complete":
+                _wait_then_close(viewer)
+            else:
+                viewer.close()
+    kept = f"; the previous run in {out}/ is kept" if where != out else ""
+    if isinstance(failure, SimulationDiverged):
+        print(f"error: {failure}; partial log written to {where}/log.npz{kept}", file=sys.stderr)
+        return 1
+    if isinstance(failure, RunInterrupted):
+        print(
+            f"error: {failure} by {signal_name(failure.signum)}; partial log in "
+            f"{where}/log.npz{kept}",
+            file=sys.stderr,
+        )
+        return exit_code(failure.signum)
+    if folder.previous is not None:
+        print(f"replaced the previous run in {out}/", file=sys.stderr)
+    print(summary_table(metrics))
+    steps = len(result.t)
+    simulated = steps * result.dt
+    print(
+        f"{scenario.name}: {simulated:g} s simulated in {wall:.2f} s "
+        f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"outputs in {out}/"
+    )
+    return 0

@@ -1,0 +1,46 @@
+"""``ftic view DIR``: replay a finished run in a live Meshcat viewer.
+
+The run's ``log.npz`` is checked (:func:`ftic.logfile.read_log`) before anything is drawn.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..files import show_path
+from . import held_warnings, release
+from .run import _wait_then_close, viewer_options
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    view = sub.add_parser("view", help="replay a finished run in a live Meshcat viewer")
+    view.add_argument("folder", type=Path, help="output folder of an ftic run")
+    viewer_options(view)
+    return view
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..experiment import scenario_robot
+    from ..logfile import read_log
+    from ..scenario import load_scenario
+    from ..viz import replay_live
+
+    folder: Path = args.folder
+    log_path, scenario_path = folder / "log.npz", folder / "scenario.yaml"
+    for p in (log_path, scenario_path):
+        try:
+            present = p.is_file()
+        except (OSError, ValueError):
+            present = False
+        if not present:
+            raise ConfigError(f"{show_path(folder)} is not an ftic run folder: {p.name} is missing")
+    with held_warnings() as caught:
+        robot = scenario_robot(load_scenario(scenario_path))
+        log = read_log(log_path)
+    release(caught)
+    viewer = replay_live(robot, log, args.zmq_url, args.rate)
+    _wait_then_close(viewer)
+    return 0

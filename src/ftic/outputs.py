@@ -1,0 +1,240 @@
+"""A run's output folder, written so that nothing is ever half replaced.
+
+:class:`RunFolder` is how ``ftic run`` (and anything that runs scenarios into folders) writes:
+
+1. it takes an exclusive lock on the folder (a second run on it fails at once);
+2. everything is written into a hidden sibling, ``.<name>.partial/``;
+3. a status marker, ``.ftic-run`` (JSON: ``status``, ``ftic``), is written there last;
+4. only then is the sibling swapped in for the folder, atomically where Linux allows
+   (``renameat2``), and the old run deleted.
+
+Files a user put into a run folder are carried over into the new one (hard links, so that a
+crash at any moment leaves them in one of the two). A run that is interrupted (Ctrl-C, SIGTERM),
+fails or is killed never touches the previous outputs: its partial files stay in ``.<name>.partial/``. A complete run is replaced only by
+another complete run; a diverged or interrupted run is swapped in only where no complete run
+was. A folder that ftic did not write (no marker) is never swapped: with ``overwrite`` the
+outputs are moved into it file by file, and the folder stays the user's.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from .errors import FticError, OutputExists
+from .files import FileError, FolderLock, exchange, show_path, write_atomic
+
+MARKER = ".ftic-run"
+#: What a run writes into its folder (and figures/).
+OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "replay.html", "figures")
+Status = Literal["complete", "diverged", "interrupted"]
+
+
+def read_status(folder: Path) -> str | None:
+    """The status a folder's marker records; ``None`` for a folder ftic did not write.
+
+    A marker of an older ftic (plain text) counts as ``"complete"``.
+    """
+    marker = folder / MARKER
+    try:
+        text = marker.read_text("utf-8", "replace") if marker.is_file() else None
+    except OSError:
+        return "complete"
+    if text is None:
+        return None
+    try:
+        status = json.loads(text).get("status")
+    except (ValueError, AttributeError):
+        return "complete"
+    return str(status) if status else "complete"
+
+
+class RunFolder:
+    """The output folder of one run (a context manager that holds its lock).
+
+    Args:
+        out: the folder the run's outputs end up in.
+        overwrite: allow writing into a non-empty folder ftic did not write.
+
+    Attributes:
+        staging: where to write the outputs (``.<name>.partial/`` beside ``out``).
+
+    Raises:
+        OutputExists: ``out`` is a file, or a non-empty folder not written by ftic (without
+            ``overwrite``).
+        FileError: the folder is locked by another run, or cannot be created.
+    """
+
+    def __init__(self, out: Path, overwrite: bool = False) -> None:
+        self.out = Path(out)
+        self.overwrite = overwrite
+        self.staging = self.out.parent / f".{self.out.name}.partial"
+        self._lock = FolderLock(self.out)
+        self.previous: str | None = None  # status of the run already in ``out``
+        self.foreign = False
+
+    def __enter__(self) -> RunFolder:
+        out = self.out
+        try:
+            if out.exists() and not out.is_dir():
+                raise OutputExists(f"output {show_path(out)} exists and is not a folder")
+            self._lock.__enter__()
+            try:
+                if out.is_dir() and any(out.iterdir()):
+                    self.previous = read_status(out)
+                    if self.previous is None:
+                        if not self.overwrite:
+                            raise OutputExists(
+                                f"output folder {show_path(out)} is not empty and was not written "
+                                "by ftic; choose another --out or pass --overwrite"
+                            )
+                        self.foreign = True
+                if self.staging.exists():
+                    _remove(self.staging)
+                self.staging.mkdir(parents=True)
+            except BaseException:
+                self._lock.__exit__()
+                raise
+        except (OSError, ValueError) as exc:
+            if isinstance(exc, FticError):
+                raise
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise FileError(f"cannot create output folder {show_path(out)}: {reason}") from None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._lock.__exit__()
+
+    def replaces(self, status: Status) -> bool:
+        """Whether a run ending with ``status`` takes the place of what ``out`` holds."""
+        return status == "complete" or self.previous != "complete"
+
+    def finish(self, status: Status) -> Path:
+        """Mark the staged outputs with ``status`` and, if :meth:`replaces`, swap them in.
+
+        Returns:
+            Where the outputs are: ``out``, or the staging folder if they were kept apart.
+        """
+        from . import __version__
+
+        marker = {"status": status, "ftic": __version__}
+        try:
+            if not self.foreign:
+                write_atomic(self.staging / MARKER, (json.dumps(marker) + "\n").encode())
+            if not self.replaces(status):
+                return self.staging
+            if self.foreign:
+                self._move_into(self.out)
+            elif self.out.is_dir():
+                _carry_over(self.out, self.staging)
+                exchange(self.staging, self.out)
+                _remove(self.staging)  # now the previous run
+            else:
+                self.out.parent.mkdir(parents=True, exist_ok=True)
+                os.rename(self.staging, self.out)
+        except OSError as exc:
+            raise FileError(
+                f"cannot move the outputs into {show_path(self.out)}: {exc.strerror or exc}; "
+                f"they are in {show_path(self.staging)}"
+            ) from None
+        return self.out
+
+    def _move_into(self, out: Path) -> None:
+        """Move each staged output into a foreign folder, replacing files of the same name."""
+        for entry in sorted(self.staging.iterdir()):
+            target = out / entry.name
+            if entry.is_dir():
+                target.mkdir(exist_ok=True)
+                for f in entry.iterdir():
+                    os.replace(f, target / f.name)
+            else:
+                os.replace(entry, target)
+        _remove(self.staging)
+
+
+def _link_or_copy(src: str, dst: str) -> None:
+    try:
+        os.link(src, dst, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(src, dst, follow_symlinks=False)
+
+
+def _carry_over(old: Path, new: Path) -> None:
+    """Give ``new`` the entries of ``old`` that ftic did not write (a user's notes…).
+
+    They are hard-linked (copied where links are impossible), so ``old`` keeps them until it is
+    deleted: a crash at any point loses none of them.
+    """
+    for entry in old.iterdir():
+        if entry.name == MARKER or (entry.name in OUTPUTS and entry.name != "figures"):
+            continue
+        if entry.name == "figures" and entry.is_dir() and not entry.is_symlink():
+            for f in entry.iterdir():
+                if f.suffix != ".png":  # ftic's figures are PNGs; anything else is the user's
+                    (new / "figures").mkdir(exist_ok=True)
+                    _copy_entry(f, new / "figures" / f.name)
+        elif not (new / entry.name).exists():
+            _copy_entry(entry, new / entry.name)
+
+
+def _copy_entry(src: Path, dst: Path) -> None:
+    if src.is_dir() and not src.is_symlink():
+        shutil.copytree(src, dst, symlinks=True, copy_function=_link_or_copy)
+    else:
+        _link_or_copy(str(src), str(dst))
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def write_outputs(
+    result: Any, experiment: Any, folder: Path, *, figures: bool = True, replay: bool = True
+) -> list[Any]:
+    """Write a run's files into ``folder``; returns its segment metrics (for the summary).
+
+    Raises:
+        FileError: a file cannot be written (disk full…), naming it.
+    """
+    from .metrics import save_metrics, segment_metrics
+
+    s = experiment.scenario
+    target = folder / "log.npz"
+    try:
+        result.save(target)
+        metrics = segment_metrics(result)
+        target = folder / "metrics.json"
+        save_metrics(
+            metrics,
+            target,
+            scenario=s.name,
+            complete=result.complete,
+            dt=s.sim.dt,
+            duration=float(result.t[-1] + result.dt) if len(result.t) else 0.0,
+        )
+        target = folder / "scenario.yaml"
+        text = yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True)
+        write_atomic(target, text.encode())
+        if figures and len(result.t) > 1:
+            from .plots import save_figures
+
+            target = folder / "figures"
+            save_figures(result, target)
+        if replay and len(result.t) > 0:
+            from .viz import write_replay
+
+            target = folder / "replay.html"
+            write_replay(target, experiment.robot, result.arrays())
+    except OSError as exc:
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
+    return metrics
