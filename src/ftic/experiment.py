@@ -7,6 +7,7 @@ result, an :class:`Experiment`, runs with :meth:`Experiment.run`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -122,6 +123,27 @@ def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> S
     return sig
 
 
+def _check_finite(sig: Signal, start: float, end: float, dt: float, path: str, what: str) -> None:
+    """Refuse a signal whose value or derivatives overflow on the ticks of ``[start, end)``."""
+    first, stop = math.ceil(start / dt - 1e-9), math.ceil(end / dt - 1e-9)
+    if stop <= first:
+        return
+    names = ("value", "first derivative", "second derivative")
+    for lo in range(first, stop, _CHUNK):
+        t = np.arange(lo, min(lo + _CHUNK, stop)) * dt
+        with np.errstate(all="ignore"):
+            values = sig(t)
+        for name, v in zip(names, values if what == "the reference" else values[:1], strict=False):
+            bad = ~np.isfinite(v).all(axis=1)
+            if bad.any():
+                raise ConfigError(
+                    f"{what}'s {name} is not finite at t = {t[int(np.argmax(bad))]:.6g} s", path
+                )
+
+
+_CHUNK = 50_000
+
+
 def _check_nominal_inertia(robot: Robot, q0: np.ndarray) -> None:
     """The controller inverts ``M0(q)`` at switches: it must be positive definite."""
     M0 = pin.crba(robot.nominal, robot.nominal.createData(), q0)
@@ -154,16 +176,26 @@ def build(s: Scenario) -> Experiment:
                 c.convention,
             )
             q_d = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            _check_finite(
+                q_d, seg.start, min(seg.end, s.duration), dt, f"{path}.reference", "the reference"
+            )
             k = per_joint(aim.k, names, "controller.aim.k", positive=True)
             laws.append(ActiveInteraction(q_d, adm, k, _sta(aim, names, "controller.aim"), dt))
         elif seg.mode == "pim":
             q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            _check_finite(
+                q_ref, seg.start, min(seg.end, s.duration), dt, f"{path}.reference", "the reference"
+            )
             k = per_joint(c.pim.k, names, "controller.pim.k", positive=True)
             laws.append(PassiveTracking(q_ref, k, _sta(c.pim, names, "controller.pim"), dt))
         else:
             laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))
-        given = seg.force is not None
-        forces.append(_signal(seg.force, (3, 6), f"{path}.force", "the force") if given else None)
+        force = None
+        if seg.force is not None:
+            force = _signal(seg.force, (3, 6), f"{path}.force", "the force")
+            end = min(seg.end, s.duration)
+            _check_finite(force, seg.start, end, dt, f"{path}.force", "the force")
+        forces.append(force)
     dims = {f.dim for f in forces if f is not None}
     if len(dims) > 1:
         raise ConfigError(
