@@ -29,10 +29,13 @@ def brief(value: object) -> str:
     return _repr.repr(value)
 
 
+_path_repr = reprlib.Repr()
+_path_repr.maxstring = 300
+
+
 def show_path(path: str | Path) -> str:
-    """A path quoted for a message: shortened, and safe to print (no control characters)."""
-    text = str(path).encode("utf-8", "backslashreplace").decode("utf-8")
-    return brief(text)
+    """A path quoted for a message: ``repr`` (no raw control characters), cut at 300 characters."""
+    return _path_repr.repr(str(path))
 
 
 class FileError(FticError, OSError):
@@ -64,6 +67,8 @@ def read_bytes(path: Path, limit: int, what: str = "file") -> bytes:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
         with os.fdopen(fd, "rb") as f:
             data = f.read(limit + 1)
+    except FileError:
+        raise
     except FileNotFoundError:
         raise FileError(f"{what} {show_path(path)} not found") from None
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path

@@ -83,7 +83,9 @@ def _headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     return out
 
 
-def _check_headers(headers: Mapping[str, tuple[tuple[int, ...], np.dtype]]) -> None:
+def _check_headers(
+    headers: Mapping[str, tuple[tuple[int, ...], np.dtype]], nq: int | None = None
+) -> None:
     if "t" not in headers or "q" not in headers:
         raise LogError(f"it has no {'t' if 't' not in headers else 'q'!r} array")
     n_rows = headers["t"][0][0] if len(headers["t"][0]) == 1 else -1
@@ -91,7 +93,8 @@ def _check_headers(headers: Mapping[str, tuple[tuple[int, ...], np.dtype]]) -> N
         raise LogError(f"t has shape {headers['t'][0]}, expected (N,) with N ≥ 1")
     if n_rows > MAX_ROWS:
         raise LogError(f"it has {n_rows:,} rows, more than the {MAX_ROWS:,} allowed")
-    nq = headers["q"][0][1] if len(headers["q"][0]) == 2 else -1
+    if nq is None:
+        nq = headers["q"][0][1] if len(headers["q"][0]) == 2 else -1
     nv = headers["v"][0][1] if "v" in headers and len(headers["v"][0]) == 2 else nq
     total = 0
     for name, (shape, dtype) in headers.items():
@@ -144,12 +147,13 @@ def _check_time(t: np.ndarray, dt: float | None, fps: float) -> None:
             raise LogError("t is not spaced by dt")
 
 
-def read_log(path: str | Path, fps: float = 30.0) -> dict[str, np.ndarray]:
+def read_log(path: str | Path, fps: float = 30.0, nq: int | None = None) -> dict[str, np.ndarray]:
     """Read and check a ``log.npz``; returns its arrays by name.
 
     Args:
         path: the file.
         fps: frames per simulated second a viewer will draw (bounds the time span).
+        nq: the robot's configuration size, if known (checked against ``q``).
 
     Raises:
         LogError: one line naming the file and what is wrong with it.
@@ -158,7 +162,7 @@ def read_log(path: str | Path, fps: float = 30.0) -> dict[str, np.ndarray]:
     where = show_path(path)
     try:
         headers = _headers(path)
-        _check_headers(headers)
+        _check_headers(headers, nq)
         with np.load(path, allow_pickle=False) as data:
             log = {name: data[name] for name in data.files}
         dt = float(log["dt"]) if "dt" in log else None

@@ -39,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError(f"{show_path(folder)} is not an ftic run folder: {p.name} is missing")
     with held_warnings() as caught:
         robot = scenario_robot(load_scenario(scenario_path))
-        log = read_log(log_path)
+        log = read_log(log_path, nq=robot.nq)
     release(caught)
     viewer = replay_live(robot, log, args.zmq_url, args.rate)
     _wait_then_close(viewer)
