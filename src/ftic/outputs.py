@@ -10,10 +10,11 @@
 
 Files a user put into a run folder are carried over into the new one (hard links, so that a
 crash at any moment leaves them in one of the two). A run that is interrupted (Ctrl-C, SIGTERM),
-fails or is killed never touches the previous outputs: its partial files stay in ``.<name>.partial/``. A complete run is replaced only by
-another complete run; a diverged or interrupted run is swapped in only where no complete run
-was. A folder that ftic did not write (no marker) is never swapped: with ``overwrite`` the
-outputs are moved into it file by file, and the folder stays the user's.
+fails or is killed never touches the previous outputs: its partial files stay in
+``.<name>.partial/``. A complete run is replaced only by another complete run; a diverged or
+interrupted run is swapped in only where no complete run was. A folder that ftic did not
+write (no marker) is never swapped: with ``overwrite`` the outputs are moved into it file by
+file, and the folder stays the user's.
 """
 
 from __future__ import annotations
