@@ -25,6 +25,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 import yaml
 
 from .errors import FticError, OutputExists
@@ -205,6 +206,13 @@ def write_outputs(
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
+    with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
+        return _write_outputs(result, experiment, folder, figures, replay)
+
+
+def _write_outputs(
+    result: Any, experiment: Any, folder: Path, figures: bool, replay: bool
+) -> list[Any]:
     from .metrics import save_metrics, segment_metrics
 
     s = experiment.scenario

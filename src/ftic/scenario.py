@@ -219,7 +219,7 @@ def _absolute(path: str, base: Path) -> str:
 _SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where available
 
 
-class _StrictLoader(_SafeLoader):  # type: ignore[misc, valid-type]
+class _StrictLoader(_SafeLoader):
     """A safe loader that refuses duplicate keys (anchors and aliases are refused before it)."""
 
 
@@ -253,7 +253,7 @@ def _check_events(text: str) -> None:
     depth = 0
     for event in yaml.parse(text, Loader=_StrictLoader):
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
-            line = event.start_mark.line + 1
+            line = event.start_mark.line + 1 if event.start_mark else 0
             raise ConfigError(
                 f"line {line}: YAML anchors and aliases (&name, *name) are not allowed in "
                 "scenarios; write the values out"
@@ -261,7 +261,7 @@ def _check_events(text: str) -> None:
         if isinstance(event, yaml.CollectionStartEvent):
             depth += 1
             if depth > MAX_DEPTH:
-                line = event.start_mark.line + 1
+                line = event.start_mark.line + 1 if event.start_mark else 0
                 raise ConfigError(f"line {line}: nested deeper than {MAX_DEPTH} levels")
         elif isinstance(event, yaml.CollectionEndEvent):
             depth -= 1
@@ -356,7 +356,7 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
 
 
 def _loc(loc: tuple[Any, ...]) -> str:
-    return ".".join(p if isinstance(p, str) and len(p) <= 40 else brief(p) for p in map(str, loc))
+    return ".".join(p if len(p) <= 40 and p.isprintable() else brief(p) for p in map(str, loc))
 
 
 def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:

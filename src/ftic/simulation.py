@@ -183,8 +183,9 @@ def simulate(
     N = tick_count(duration, dt)
     nv, nq = plant.model.nv, plant.model.nq
     t = np.arange(N) * dt
-    f_all = force(t)[0]
-    f_norm = np.linalg.norm(f_all[:, :3], axis=1)
+    with np.errstate(all="ignore"):  # a huge force is the run's business (it diverges)
+        f_all = force(t)[0]
+        f_norm = np.linalg.norm(f_all[:, :3], axis=1)
     log: dict[str, Any] = {
         name: np.full((N, nq if name == "q" else nv), np.nan)
         for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")

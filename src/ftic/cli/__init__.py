@@ -60,10 +60,18 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def one_line(text: str) -> str:
+    """``text`` as one printable line: control characters and line breaks escaped."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
+
+
+def print_error(message: object) -> None:
+    print(f"error: {one_line(str(message))}", file=sys.stderr, flush=True)
+
+
 def print_warning(message: Warning | str, *_: Any, **__: Any) -> None:
     """``warnings.showwarning`` for the command line: one ``warning: …`` line."""
-    text = " ".join(str(message).split())
-    print(f"warning: {text}", file=sys.stderr, flush=True)
+    print(f"warning: {one_line(str(message))}", file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager
@@ -124,13 +132,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             except FticError as exc:
                 if args.debug:
                     raise
-                print(f"error: {exc}", file=sys.stderr)
+                print_error(exc)
                 return 2
             except KeyboardInterrupt as exc:  # outside a run (a run reports its own)
                 if args.debug:
                     raise
                 signum = getattr(exc, "signum", None)
-                print(f"error: interrupted by {signal_name(signum)}", file=sys.stderr)
+                print_error(f"interrupted by {signal_name(signum)}")
                 return exit_code(signum)
     finally:
         warnings.showwarning = old_show

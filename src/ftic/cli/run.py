@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
-from . import exit_code, held_warnings, release, signal_name
+from . import exit_code, held_warnings, print_error, release, signal_name
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -172,11 +172,10 @@ def main(args: argparse.Namespace) -> int:
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
                 signum = getattr(exc, "signum", None)
-                print(
-                    f"error: interrupted by {signal_name(signum)} while writing the outputs; "
+                print_error(
+                    f"interrupted by {signal_name(signum)} while writing the outputs; "
                     f"partial outputs in {folder.staging}/"
-                    + (f"; the previous run in {out}/ is kept" if folder.previous else ""),
-                    file=sys.stderr,
+                    + (f"; the previous run in {out}/ is kept" if folder.previous else "")
                 )
                 return exit_code(signum)
     finally:
@@ -187,13 +186,11 @@ def main(args: argparse.Namespace) -> int:
                 viewer.close()
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
-        print(f"error: {failure}; partial log written to {where}/log.npz{kept}", file=sys.stderr)
+        print_error(f"{failure}; partial log written to {where}/log.npz{kept}")
         return 1
     if isinstance(failure, RunInterrupted):
-        print(
-            f"error: {failure} by {signal_name(failure.signum)}; partial log in "
-            f"{where}/log.npz{kept}",
-            file=sys.stderr,
+        print_error(
+            f"{failure} by {signal_name(failure.signum)}; partial log in {where}/log.npz{kept}"
         )
         return exit_code(failure.signum)
     if folder.previous is not None:
