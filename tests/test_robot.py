@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from ftic.errors import FrameNotFound, JointNotFound, RobotError
-from ftic.robot import Perturbation, example_robot_names, load_robot
+from ftic.errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
+from ftic.robot import Perturbation, check_mass_matrix, example_robot_names, load_robot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 G = 9.81
@@ -149,3 +154,392 @@ def test_perturbation_per_link():
 def test_perturbation_of_an_unknown_link_names_the_links():
     with pytest.raises(RobotError, match=r"unknown link 'tool'; moving links are: link1, link2"):
         load_robot(ROBOTS / "two_link.urdf", nominal=Perturbation(com_scale={"tool": 2.0}))
+
+
+# --- hardening: every bad robot input is one RobotError line -----------------------------------
+
+TWO_LINK = (ROBOTS / "two_link.urdf").read_text()
+LINK1_MASS = '<mass value="2.0"/>'
+LINK1_INERTIA = 'ixx="0.001" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.5"'
+LINK1_COM = '<origin xyz="0.4 0 0" rpy="0 0 0"/>\n      <mass value="2.0"/>'
+LINK2_INERTIAL = (
+    '<origin xyz="0.4 0 0" rpy="0 0 0"/>\n      <mass value="1.4"/>\n'
+    '      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>'
+)
+TOOL = '<link name="tool">'
+TOOL_JOINT = '<joint name="tool_joint" type="fixed">'
+
+
+def variant(tmp_path: Path, *edits: tuple[str, str], name: str = "arm.urdf") -> Path:
+    """two_link.urdf with each ``(old, new)`` edit made once (``old`` must be there)."""
+    text = TWO_LINK
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def refused(match: str, *args, error: type[Exception] = RobotError, **kwargs) -> str:
+    """load_robot(*args, **kwargs) raises ``error`` matching ``match``, on one line; its text."""
+    with pytest.raises(error, match=match) as info:
+        load_robot(*args, **kwargs)
+    message = str(info.value)
+    assert "\n" not in message
+    return message
+
+
+@pytest.mark.parametrize(
+    ("edits", "match"),
+    [
+        pytest.param(
+            [(LINK1_MASS, '<mass value="-2.0"/>')],
+            r"^link 'link1' of the true model \('.*arm.urdf'\) \(moved by joint 'joint1'\) has "
+            r"mass -2 kg: expected a finite mass ≥ 0$",
+            id="negative-mass",
+        ),
+        pytest.param(
+            [(LINK1_MASS, '<mass value="nan"/>')],
+            r"^cannot load URDF '.*arm.urdf': Inertial: mass \[nan\] is not a float; Could not "
+            r"parse inertial element for Link \[link1\] \(the parser skipped",
+            id="nan-mass",
+        ),
+        pytest.param(
+            [(LINK1_MASS, '<mass value="inf"/>')], r"mass \[inf\] is not a float", id="inf-mass"
+        ),
+        pytest.param(
+            [(LINK1_COM, LINK1_COM.replace("0.4 0 0", "nan 0 0"))],
+            r"Unable to parse component \[nan\].*Link \[link1\]",
+            id="nan-com",
+        ),
+        pytest.param(
+            [(LINK1_INERTIA, LINK1_INERTIA.replace('iyy="0.5"', 'iyy="-0.5"'))],
+            r"^link 'link1' of the true model .* has principal moments of inertia "
+            r"\[-0.5, 0.001, 0.5\] kg·m²: expected them ≥ 0",
+            id="not-semidefinite",
+        ),
+        pytest.param(
+            [(LINK1_INERTIA, LINK1_INERTIA.replace('ixx="0.001"', 'ixx="5"'))],
+            r"^link 'link1' .* principal moments of inertia \[0.5, 0.5, 5\] kg·m², which break "
+            r"the triangle inequality: expected I1 \+ I2 ≥ I3$",
+            id="triangle-inequality",
+        ),
+        pytest.param(
+            [
+                (
+                    TOOL,
+                    TOOL + '<inertial><mass value="-0.5"/><inertia ixx="0.01" ixy="0" ixz="0" '
+                    'iyy="0.01" iyz="0" izz="0.01"/></inertial>',
+                )
+            ],
+            r"^link 'tool' of the true model .* \(fixed to joint 'joint2'\) has mass -0.5 kg",
+            id="negative-mass-of-a-fixed-link",
+        ),
+        pytest.param(
+            [('<dynamics damping="0.3" friction="0"/>', '<dynamics damping="-0.3"/>')],
+            r"^joint 'joint1' of the true model .* has damping -0.3 N·m·s/rad: expected a finite "
+            r"viscous friction ≥ 0$",
+            id="negative-friction",
+        ),
+    ],
+)
+def test_impossible_physics_in_the_true_model_is_refused(tmp_path, capfd, edits, match):
+    refused(match, variant(tmp_path, *edits))
+    assert capfd.readouterr().err == ""  # the parser's own lines were folded in, not printed
+
+
+def test_impossible_physics_in_a_nominal_urdf_is_refused(tmp_path):
+    bad = variant(tmp_path, (LINK1_MASS, '<mass value="-2.0"/>'), name="nominal.urdf")
+    refused(
+        r"^link 'link1' of the nominal model \('.*nominal.urdf'\) .* has mass -2 kg",
+        ROBOTS / "two_link.urdf",
+        nominal=bad,
+    )
+
+
+def test_a_massless_tool_frame_link_is_fine_but_a_massless_moving_link_is_not(tmp_path):
+    # two_link's tool link has no inertial; fixed to link2, it is merged into joint2's body.
+    load_robot(ROBOTS / "two_link.urdf", frame="tool")
+    # On a joint of its own it moves nothing: M(q) is singular whatever q.
+    revolute = TOOL_JOINT.replace('"fixed"', '"revolute"')
+    limits = '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    arm = variant(tmp_path, (TOOL_JOINT, revolute + limits))
+    r = load_robot(arm)  # each body is possible physics; M(q) is checked at a given q
+    assert r.joint_names == ["joint1", "joint2", "tool_joint"]
+    for model, what in ((r.model, "the true model"), (r.nominal, "the nominal model")):
+        with pytest.raises(
+            RobotError,
+            match=rf"^the mass matrix M\(q\) of {what} at q = \[0, 0, 0\] is singular \(smallest "
+            r"eigenvalue .*\): joint 'tool_joint' moves no mass \(link 'tool' and the links it "
+            r"carries have zero mass and inertia\); give every moving link",
+        ):
+            check_mass_matrix(model, r.neutral(), what)
+    check_mass_matrix(load_robot(arm, locked={"tool_joint": 0.0}).model, np.zeros(2), "locked")
+
+
+def test_check_mass_matrix(tmp_path):
+    r = load_robot(ROBOTS / "two_link.urdf", nominal=ROBOTS / "two_link_nominal.urdf")
+    for q in np.random.default_rng(2).uniform(-np.pi, np.pi, (10, 2)):
+        check_mass_matrix(r.model, q, "the true model")
+        check_mass_matrix(r.nominal, q, "the nominal model")
+    # link2 a point mass on joint2's axis: possible physics, but joint2 moves no inertia.
+    on_axis = (
+        LINK2_INERTIAL.replace('xyz="0.4 0 0"', 'xyz="0 0 0"')
+        .replace("0.1", "0")
+        .replace("0.001", "0")
+    )
+    point = load_robot(variant(tmp_path, (LINK2_INERTIAL, on_axis)))
+    with pytest.raises(
+        RobotError, match=r"joint 'joint2' moves no inertia about its axis \(link 'link2' and"
+    ):
+        check_mass_matrix(point.model, np.array([0.3, -0.2]), "the true model")
+    huge = pin.Model(r.model)
+    huge.inertias[1] = pin.Inertia(1e300, np.array([1e200, 0.0, 0.0]), np.eye(3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RobotError, match=r"M\(q\) of huge at q = \[0, 0\] is not finite"):
+            check_mass_matrix(huge, np.zeros(2), "huge")
+    with pytest.raises(RobotError, match=r"^x: q has shape \(3,\): expected 2 finite numbers$"):
+        check_mass_matrix(r.model, np.zeros(3), "x")
+    with pytest.raises(RobotError, match=r"^x: q = \[nan, 0\]: expected finite numbers$"):
+        check_mass_matrix(r.model, np.array([np.nan, 0.0]), "x")
+
+
+def test_perturbations_to_impossible_physics_are_refused_without_numpy_warnings(tmp_path):
+    two_link = ROBOTS / "two_link.urdf"
+    heavy = variant(
+        tmp_path, (LINK1_INERTIA, LINK1_INERTIA.replace('"0.5"', '"5"').replace("0.5", "5"))
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        refused(
+            r"^link 'link1' of the nominal model \(the true model '.*two_link.urdf' perturbed\) "
+            r"\(moved by joint 'joint1'\) has mass -2 kg",
+            two_link,
+            nominal=Perturbation(mass_scale=-1.0),
+        )
+        refused(
+            r"^mass_scale makes the mass of link 'link1' overflow: expected a smaller factor$",
+            two_link,
+            nominal=Perturbation(mass_scale=1e308),
+            error=PerturbationError,
+        )
+        refused(
+            r"^inertia_scale makes the rotational inertia of link 'link1' overflow",
+            heavy,
+            nominal=Perturbation(inertia_scale=1e308),  # 5 · 1e308 overflows
+            error=PerturbationError,
+        )
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize(
+    ("perturbation", "match"),
+    [
+        (Perturbation(com_scale=float("nan")), r"^com_scale is nan: expected a finite number$"),
+        (
+            Perturbation(mass_scale={"link2": float("inf")}),
+            r"^mass_scale for link 'link2' is inf: expected a finite number$",
+        ),
+        (Perturbation(random=1.5), r"^random is 1.5: expected 0 ≤ random < 1$"),
+        (Perturbation(seed=-1), r"^seed is -1: expected an integer ≥ 0$"),
+    ],
+)
+def test_bad_perturbation_parameters_are_refused(perturbation, match):
+    refused(match, ROBOTS / "two_link.urdf", nominal=perturbation, error=PerturbationError)
+
+
+def test_nominal_with_other_joint_types_is_refused(tmp_path):
+    nominal = (ROBOTS / "two_link_nominal.urdf").read_text()
+    joint2 = '<joint name="joint2" type="revolute">'
+    axis2 = '<origin xyz="0.7 0 0" rpy="0 0 0"/>\n    <axis xyz="0 -1 0"/>'
+    assert joint2 in nominal and axis2 in nominal
+
+    def nominal_with(old, new):
+        path = tmp_path / "nominal.urdf"
+        path.write_text(nominal.replace(old, new))
+        return path
+
+    refused(
+        r"^joint 'joint2' of the nominal model '.*nominal.urdf' is JointModelPrismaticUnaligned "
+        r"\(nq = 1, nv = 1\), expected JointModelRevoluteUnaligned \(nq = 1, nv = 1\) as in "
+        r"two_link$",
+        ROBOTS / "two_link.urdf",
+        nominal=nominal_with(joint2, joint2.replace("revolute", "prismatic")),
+    )
+    refused(
+        r"^joint 'joint2' of the nominal model .* is JointModelRY ",
+        ROBOTS / "two_link.urdf",
+        nominal=nominal_with(axis2, axis2.replace("0 -1 0", "0 1 0")),
+    )
+    refused(
+        r"^joint 'joint2' of the nominal model .* has axis \[0.7071, 0.7071, 0\], expected "
+        r"\[0, -1, 0\] as in two_link$",
+        ROBOTS / "two_link.urdf",
+        nominal=nominal_with(axis2, axis2.replace("0 -1 0", "1 1 0")),
+    )
+
+
+def test_a_robot_without_movable_joints_is_refused(tmp_path):
+    refused(
+        r"^robot two_link has no movable joints \(after locking 'joint1', 'joint2'\): expected "
+        r"at least one revolute or prismatic joint left$",
+        ROBOTS / "two_link.urdf",
+        locked={"joint1": 0.0, "joint2": 0.5},
+    )
+    fixed = variant(
+        tmp_path,
+        ('<joint name="joint1" type="revolute">', '<joint name="joint1" type="fixed">'),
+        ('<joint name="joint2" type="revolute">', '<joint name="joint2" type="fixed">'),
+    )
+    refused(r"^robot two_link has no movable joints \(its URDF '.*arm.urdf' has only fixed", fixed)
+
+
+def test_the_urdf_parser_console_output_is_folded_into_the_error(tmp_path, capfd):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'></robot>")
+    message = refused(r"^cannot load URDF '.*bad.urdf': ", bad)
+    assert "XML_ERROR_MISMATCHED_ELEMENT" in message  # urdfdom's line, not only pinocchio's
+    load_robot(ROBOTS / "two_link.urdf")  # a good URDF: silent too
+    os.write(2, b"fd 2 is back\n")
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "fd 2 is back\n")
+
+
+_CHILD = """
+import os, sys
+from ftic.errors import RobotError
+from ftic.robot import load_robot
+if sys.argv[2] == "closed":
+    os.close(2)
+try:
+    load_robot(sys.argv[1])
+except RobotError as exc:
+    print(exc)
+"""
+
+
+@pytest.mark.parametrize("stderr", ["pipe", "closed"])
+def test_the_urdf_parser_is_silent_when_stderr_is_a_pipe_or_closed(tmp_path, stderr):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'></robot>")
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, str(bad), stderr],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert proc.stdout.startswith(f"cannot load URDF {str(bad)!r}: ")
+    assert proc.stdout.count("\n") == 1
+
+
+def test_what_is_not_a_regular_file_is_refused_before_parsing(tmp_path):
+    folder = tmp_path / "arm.urdf"
+    folder.mkdir()
+    refused(
+        r"^robot '.*arm.urdf' is a directory, not a URDF file: expected a URDF file or one of "
+        r"example-robot-data's robots: .*panda",
+        folder,
+    )
+    refused(r"^robot '/dev/zero' is a character device, not a URDF file", "/dev/zero")
+    refused(
+        r"^robot '.*arm.urdf' is a directory",
+        ROBOTS / "two_link.urdf",
+        nominal="arm.urdf",
+        base=tmp_path,
+    )
+    huge = tmp_path / "huge.urdf"
+    with huge.open("wb") as f:
+        f.truncate(50 * 2**20 + 1)  # sparse: no disk space used
+    refused(r"^URDF '.*huge.urdf' is 50.0 MB: expected a URDF file of at most 50 MB$", huge)
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "arm.urdf"
+    os.mkfifo(fifo)
+    result: list[BaseException | None] = []
+
+    def load():
+        try:
+            load_robot(fifo)
+            result.append(None)
+        except Exception as exc:
+            result.append(exc)
+
+    thread = threading.Thread(target=load, daemon=True)
+    thread.start()
+    thread.join(20)
+    if thread.is_alive():  # blocked opening the FIFO: unblock it, then fail
+        fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        os.close(fd)
+        thread.join(20)
+        pytest.fail("load_robot blocked on a FIFO")
+    assert isinstance(result[0], RobotError), result
+    assert "is a named pipe (FIFO), not a URDF file" in str(result[0])
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
+def test_an_unreadable_urdf_is_refused(tmp_path):
+    arm = variant(tmp_path)
+    arm.chmod(0)
+    refused(r"^URDF '.*arm.urdf' is not readable", arm)
+
+
+def test_bad_strings_as_robot_sources_are_robot_errors(tmp_path):
+    (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
+    cases = [
+        ("arm\0.urdf", r"^robot 'arm\\x00.urdf' is not a valid path \(it contains a NUL byte\)"),
+        ("\ud800.urdf", r"^robot '\\ud800.urdf' is not a valid path \(it has a character the"),
+        ("x" * 300 + ".urdf", r"^robot 'xxx.*\.\.\..*urdf' is a path too long for the file"),
+        (str(tmp_path / "loop1"), r"^robot '.*loop1' is a loop of symbolic links: expected a"),
+    ]
+    for source, match in cases:
+        message = refused(match, source)
+        assert "x" * 100 not in message
+        refused(match.replace("^robot", "robot"), ROBOTS / "two_link.urdf", nominal=source)
+    long = "/".join(["y" * 50] * 20)  # no component too long, just a long path
+    message = refused(r"^robot 'yyy.*\.\.\..*yyy' not found: expected a URDF file", long)
+    assert len(message.split(" not found")[0]) < 100
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [
+        (float("nan"), "nan"),
+        (float("inf"), "inf"),
+        ("abc", "'abc'"),
+        (None, "None"),
+        (True, "True"),
+    ],
+)
+def test_locked_joints_need_finite_positions(value, shown):
+    refused(
+        rf"^cannot lock joint 'joint2' at {shown}: expected a finite position \[rad or m\]$",
+        ROBOTS / "two_link.urdf",
+        locked={"joint2": value},
+    )
+
+
+def test_odd_joint_and_frame_names_are_not_found_errors():
+    two_link = ROBOTS / "two_link.urdf"
+    refused(r"^unknown joint '\\ud800'; joints of two_link", two_link, locked={"\ud800": 0.0})
+    refused(r"^unknown joint 'a\\x00b'", two_link, locked={"a\0b": 0.0}, error=JointNotFound)
+    message = refused(r"^unknown joint 'jjj.*\.\.\..*jjj'", two_link, locked={"j" * 1000: 0.0})
+    assert len(message) < 200
+    refused(r"^unknown frame '\\ud800'; frames of two_link", two_link, frame="\ud800")
+    refused(r"^unknown frame 'fff.*\.\.\.", two_link, frame="f" * 1000, error=FrameNotFound)
+    refused(r"^locked joints are \['joint2'\]: expected a mapping", two_link, locked=["joint2"])
+
+
+def test_shipped_urdfs_with_impossible_inertias_are_refused_naming_the_link():
+    refused(
+        r"^link 'LHipPitch_link' of the true model \('.*romeo_laas_small.urdf'\) \(moved by "
+        r"joint 'LHipPitch_joint'\) has principal moments of inertia \[-0.00272, .*expected them",
+        "romeo_laas_small",
+    )
+    assert load_robot("ur5_robot").nv == 6
