@@ -433,3 +433,33 @@ def test_the_lock_is_released_after_a_run(tmp_path: Path) -> None:
     assert main(["run", "--out", str(out), *SHORT]) == 0
     with outputs.RunFolder(out):  # would raise if the lock were still held
         pass
+
+
+# --------------------------------------------------------------------------- 9. physics
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('<mass value="1.4"/>', '<mass value="-1.4"/>', "expected a finite mass"),
+        ('<mass value="1.4"/>', '<mass value="nan"/>', "link2"),
+        ('iyy="0.1" iyz="0" izz="0.1"', 'iyy="-0.1" iyz="0" izz="0.1"', "link2"),
+    ],
+    ids=["negative-mass", "nan-mass", "negative-inertia"],
+)
+def test_impossible_true_model_is_one_line_and_nothing_else(
+    paper_data: dict, tmp_path: Path, capfd, old: str, new: str, message: str
+) -> None:
+    text = Path(paper_data["robot"]["urdf"]).read_text()
+    assert old in text
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(text.replace(old, new, 1))
+    paper_data["robot"]["urdf"] = str(bad)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(paper_data))
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), *SHORT]) == 2
+    err = capfd.readouterr().err  # the file descriptor: urdfdom's C++ output would show here
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: robot: "), err
+    assert message in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()

@@ -849,7 +849,7 @@ def test_singular_nominal_mass_matrix_is_refused(paper_data: dict, tmp_path: Pat
     with pytest.raises(RobotError) as info:
         build(validate(paper_data))
     assert str(info.value).startswith(
-        "robot.nominal: the nominal model's mass matrix M0(q0) is singular (smallest eigenvalue"
+        "robot.nominal: the mass matrix M(q) of the nominal model at q = [0, 0] is singular"
     )
 
 

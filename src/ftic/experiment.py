@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .control import (
     ActiveInteraction,
@@ -27,7 +26,7 @@ from .control import (
 )
 from .dynamics import InteractionJacobian, Plant
 from .errors import ConfigError, FrameNotFound, JointNotFound, PerturbationError, RobotError
-from .robot import Perturbation, Robot, load_robot
+from .robot import Perturbation, Robot, check_mass_matrix, load_robot
 from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
@@ -144,15 +143,17 @@ def _check_finite(sig: Signal, start: float, end: float, dt: float, path: str, w
 _CHUNK = 50_000
 
 
-def _check_nominal_inertia(robot: Robot, q0: np.ndarray) -> None:
-    """The controller inverts ``M0(q)`` at switches: it must be positive definite."""
-    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q0)
-    smallest = float(np.linalg.eigvalsh(M0).min())
-    if not smallest > 1e-12 * max(float(np.abs(M0).max()), 1.0):
-        raise RobotError(
-            f"the nominal model's mass matrix M0(q0) is singular (smallest eigenvalue "
-            f"{smallest:.3g}): every moving link needs mass and rotational inertia"
-        ).at("robot.nominal")
+def _check_mass_matrices(robot: Robot, q0: np.ndarray) -> None:
+    """``M(q0)`` and ``M0(q0)`` must be positive definite: the plant inverts the first (ABA),
+    the controller the second (at switches)."""
+    for model, what, key in (
+        (robot.model, "the true model", "robot"),
+        (robot.nominal, "the nominal model", "robot.nominal"),
+    ):
+        try:
+            check_mass_matrix(model, q0, what)
+        except RobotError as exc:
+            raise exc.at(key) from None
 
 
 def build(s: Scenario) -> Experiment:
@@ -215,7 +216,7 @@ def build(s: Scenario) -> Experiment:
     )
     q0 = robot.neutral() if s.initial.q is None else per_joint(s.initial.q, names, "initial.q")
     v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
-    _check_nominal_inertia(robot, q0)
+    _check_mass_matrices(robot, q0)
     plant = Plant(robot, s.sim.integrator, s.sim.substeps, q0, v0)
     force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)
     interaction = InteractionJacobian(robot.model, robot.frame_id, fdim)
