@@ -1,23 +1,35 @@
 """ftic.viz: the replay page (decoded, and rendered in headless Chromium) and the live viewer.
 
-The Chromium tests are skipped if ``/usr/bin/chromium`` (Debian package ``chromium``) is absent.
+Also the rules for untrusted URDFs (names reach the page as text, inlined JSON cannot end its
+script, meshes only from the robot's folders, unreadable meshes drawn as grey boxes) and the
+meshcat server's life (it dies with ftic, even by SIGKILL). The Chromium tests are skipped if
+``/usr/bin/chromium`` (Debian package ``chromium``) is absent.
 With ``FTIC_UPDATE_DOCS=1`` the replay's screenshot is also written to docs/images/replay.png.
 """
 
 from __future__ import annotations
 
 import base64
+import contextlib
+import html as html_lib
 import json
 import math
 import os
 import re
+import select
 import shutil
 import signal
 import socket
+import struct
 import subprocess
+import sys
+import textwrap
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlparse
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pytest
@@ -26,7 +38,7 @@ from matplotlib import image
 
 from ftic import viz
 from ftic.cli import main
-from ftic.errors import FticError
+from ftic.errors import FticError, FticWarning
 from ftic.robot import Robot, load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -191,11 +203,10 @@ def test_bad_logs_raise(tmp_path: Path, two_link: Robot) -> None:
 # --- rendering in headless Chromium -----------------------------------------------------------
 
 
-def chromium(
-    url: str, tmp: Path, name: str, size: tuple[int, int] = (1200, 800)
-) -> tuple[Path, Path]:
-    """Screenshot ``url``; return the PNG and the network log."""
-    png, netlog = tmp / f"{name}.png", tmp / f"{name}.netlog.json"
+def run_chromium(
+    url: str, tmp: Path, name: str, outputs: list[str], size: tuple[int, int] = (1200, 800)
+) -> str:
+    """Load ``url`` in headless Chromium with ``outputs`` (``--screenshot=…``…); its stdout."""
     args = [
         CHROMIUM,
         "--headless",
@@ -210,12 +221,11 @@ def chromium(
         f"--window-size={size[0]},{size[1]}",
         "--hide-scrollbars",
         "--virtual-time-budget=4000",  # the scene is built on load; this lets frames render
-        f"--log-net-log={netlog}",
-        f"--screenshot={png}",
+        *outputs,
     ]
     # Headless Chromium now and then hangs at start-up (seen once in ~10 runs): give each try
     # 40 s, kill its whole process group, and try again; the page itself is not retried into
-    # passing, every assertion is made on the screenshot that was taken.
+    # passing, every assertion is made on the output of the one run that finished.
     for attempt in range(3):
         profile = f"--user-data-dir={tmp / f'{name}.profile{attempt}'}"  # a killed one stays locked
         proc = subprocess.Popen(
@@ -226,14 +236,29 @@ def chromium(
             start_new_session=True,
         )
         try:
-            _, err = proc.communicate(timeout=40)
+            out, err = proc.communicate(timeout=40)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.communicate()
             continue
-        assert proc.returncode == 0 and png.is_file(), err[-2000:]
-        return png, netlog
+        assert proc.returncode == 0, err[-2000:]
+        return out
     raise AssertionError(f"Chromium hung three times on {url}")
+
+
+def chromium(
+    url: str, tmp: Path, name: str, size: tuple[int, int] = (1200, 800)
+) -> tuple[Path, Path]:
+    """Screenshot ``url``; return the PNG and the network log."""
+    png, netlog = tmp / f"{name}.png", tmp / f"{name}.netlog.json"
+    run_chromium(url, tmp, name, [f"--log-net-log={netlog}", f"--screenshot={png}"], size)
+    assert png.is_file()
+    return png, netlog
+
+
+def chromium_dom(url: str, tmp: Path, name: str) -> str:
+    """The DOM of ``url`` once its scripts have run (``--dump-dom``), serialized as HTML."""
+    return run_chromium(url, tmp, name, ["--dump-dom"])
 
 
 def page_requests(netlog: Path) -> list[str]:
@@ -282,6 +307,298 @@ def test_replay_renders_the_robot_offline(replay: Path, tmp_path: Path) -> None:
     assert a.std() > 0.05  # not a blank page
 
 
+# --- untrusted URDFs: names as text, the mesh folder rule -----------------------------------
+
+PWN = "document.title='PWNED'"
+EVIL_NAMES = [f'<img src=x onerror="{PWN}">', f"</script><script>{PWN}</script>"]
+
+
+def stl_bytes(marker: bytes) -> bytes:
+    """A valid binary STL (one triangle) whose 80-byte header starts with ``marker``."""
+    tri = struct.pack("<12fH", 0, 0, 1, 0, 0, 0, 0.1, 0, 0, 0, 0.1, 0, 0)
+    return marker.ljust(80, b" ") + struct.pack("<I", 1) + tri
+
+
+def arm_urdf(
+    folder: Path, meshes: list[str], name: str = "meshy", extra: str = "", prolog: str = ""
+) -> Path:
+    """A one-joint arm: link ``arm`` has a sphere, then one visual per mesh filename."""
+    folder.mkdir(parents=True, exist_ok=True)
+    visuals = "".join(
+        f'<visual><origin xyz="0.2 0 0"/><geometry><mesh filename={quoteattr(m)}/></geometry>'
+        "</visual>"
+        for m in meshes
+    )
+    urdf = folder / "arm.urdf"
+    urdf.write_text(
+        f"""<?xml version="1.0"?>{prolog}
+<robot name={quoteattr(name)}>
+  <link name="base"/>
+  <link name="arm">
+    <inertial><origin xyz="0.2 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+    <visual><geometry><sphere radius="0.05"/></geometry></visual>
+    {visuals}
+    <collision><geometry><mesh filename="/etc/passwd"/></geometry></collision>
+  </link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 -1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/></joint>
+  {extra}
+</robot>
+""",
+        "utf-8",
+    )
+    return urdf
+
+
+def arm_log(n: int = 31) -> dict[str, np.ndarray]:
+    t = np.arange(n) * 0.01
+    return {"t": t, "q": np.sin(t)[:, None]}
+
+
+def robot_objects(html: str) -> dict[str, dict[str, Any]]:
+    """``{node: object}`` of the robot's objects in a replay page, in node order."""
+    objs = {
+        c["path"]: c["object"]
+        for c in commands(html)
+        if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/")
+    }
+    return dict(sorted(objs.items()))
+
+
+def raw_page(html: str) -> bytes:
+    """All the command bytes of a replay page (mesh files appear in them verbatim)."""
+    return b"".join(base64.b64decode(c) for c in json.loads(_CMDS.search(html)[1]))
+
+
+def mesh_layout(tmp_path: Path) -> tuple[Path, Path]:
+    """``robot/`` with a valid ``ok.stl``; ``outside/secret.stl``, a valid STL outside it."""
+    robot, outside = tmp_path / "robot", tmp_path / "outside"
+    robot.mkdir()
+    outside.mkdir()
+    (robot / "ok.stl").write_bytes(stl_bytes(b"INSIDE-OK"))
+    (outside / "secret.stl").write_bytes(stl_bytes(b"SECRET-OUTSIDE"))
+    return robot, outside
+
+
+def _link(path: Path, target: str | Path) -> None:
+    path.symlink_to(target)
+
+
+LAUGHS = (
+    b'<?xml version="1.0"?><!DOCTYPE c [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;">]>'
+    b'<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema"><library_geometries/>'
+    b"<asset>&b;</asset></COLLADA>"
+)
+# (mesh filename, set-up in robot/ (beside ok.stl), what the warning says)
+BAD_MESHES: dict[str, tuple[str, Callable[[Path, Path], Any] | None, str]] = {
+    "absolute path outside": ("{outside}/secret.stl", None, "outside the robot's folders"),
+    "relative ../": ("../outside/secret.stl", None, "outside"),
+    "file:// outside": ("file://{outside}/secret.stl", None, "outside"),
+    "package:// ../": ("package://../outside/secret.stl", None, "outside"),
+    "symlink to outside": (
+        "link.stl",
+        lambda r, o: _link(r / "link.stl", o / "secret.stl"),
+        "outside",
+    ),
+    "symlinked folder": ("meshes/secret.stl", lambda r, o: _link(r / "meshes", o), "outside"),
+    "/etc/passwd": ("/etc/passwd", None, "outside"),
+    "missing": ("nothere.stl", None, "not found"),
+    "garbage .stl": ("bad.stl", lambda r, o: (r / "bad.stl").write_bytes(b"\0garbage" * 99), "STL"),
+    "passwd as .stl": (
+        "passwd.stl",
+        lambda r, o: (r / "passwd.stl").write_text("root:x:0:0:root:/root:/bin/bash\n"),
+        "not a valid STL",
+    ),
+    "truncated .stl": (
+        "cut.stl",
+        lambda r, o: (r / "cut.stl").write_bytes(stl_bytes(b"CUT")[:-7]),
+        "not a valid STL",
+    ),
+    "broken .dae": (
+        "bad.dae",
+        lambda r, o: (r / "bad.dae").write_text("<COLLADA><library_geometries>"),
+        "not well-formed",
+    ),
+    "binary .dae": ("bin.dae", lambda r, o: (r / "bin.dae").write_bytes(bytes(range(256))), "XML"),
+    "entities in .dae": ("lol.dae", lambda r, o: (r / "lol.dae").write_bytes(LAUGHS), "DOCTYPE"),
+    "not COLLADA": ("svg.dae", lambda r, o: (r / "svg.dae").write_text("<svg/>"), "not a COLLADA"),
+    "garbage .obj": ("bad.obj", lambda r, o: (r / "bad.obj").write_text("hello world"), "OBJ"),
+    "a URL": ("http://127.0.0.1:9/x.stl", None, "a URL"),
+    "other format": ("m.ply", lambda r, o: (r / "m.ply").write_text("ply\n"), "mesh format"),
+    "a folder": ("dir.stl", lambda r, o: (r / "dir.stl").mkdir(), "not a regular file"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_MESHES)
+def test_a_mesh_that_breaks_a_rule_is_a_grey_box(tmp_path: Path, case: str) -> None:
+    robot_dir, outside = mesh_layout(tmp_path)
+    filename, setup, reason = BAD_MESHES[case]
+    if setup is not None:
+        setup(robot_dir, outside)
+    urdf = arm_urdf(robot_dir, ["ok.stl", filename.format(outside=outside)])
+    robot = load_robot(urdf, frame="arm")
+    with pytest.warns(FticWarning, match=re.escape(reason)) as record:
+        page = viz.write_replay(tmp_path / "replay.html", robot, arm_log())
+    assert len(record) == 1 and "grey box" in str(record[0].message)
+    html = page.read_text("utf-8")
+    sphere, ok, bad = robot_objects(html).values()
+    assert sphere["geometries"][0]["type"] == "SphereGeometry"
+    assert ok["geometries"][0]["type"] == "_meshfile_geometry"
+    assert bad["geometries"][0]["type"] == "BoxGeometry"  # the placeholder, grey
+    assert bad["materials"][0]["color"] == viz.PLACEHOLDER_COLOR
+    raw = raw_page(html)
+    assert b"INSIDE-OK" in raw and b"SECRET-OUTSIDE" not in raw and b"root:x:0" not in raw
+
+
+def test_devices_and_fifos_are_never_opened(tmp_path: Path) -> None:
+    """/dev/zero (named, or through a symlink) and a FIFO: in a subprocess, as a hang would be
+    the failure (Pinocchio's mesh loader reads them forever); each is a placeholder."""
+    robot_dir, _ = mesh_layout(tmp_path)
+    (robot_dir / "zero.stl").symlink_to("/dev/zero")
+    os.mkfifo(robot_dir / "fifo.stl")
+    urdf = arm_urdf(robot_dir, ["/dev/zero", "zero.stl", "fifo.stl"])
+    script = textwrap.dedent(
+        f"""
+        import json, warnings
+        import numpy as np
+        from ftic import viz
+        from ftic.robot import load_robot
+        robot = load_robot({str(urdf)!r}, frame="arm")
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            viz.write_replay({str(tmp_path / "replay.html")!r}, robot, {{
+                "t": np.arange(3) * 0.1, "q": np.zeros((3, 1))}})
+        print(json.dumps([str(w.message) for w in record]))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    messages = json.loads(done.stdout.splitlines()[-1])
+    assert len(messages) == 3
+    assert "outside" in messages[0] and "outside" in messages[1]
+    assert "not a regular file" in messages[2]
+    objs = list(robot_objects((tmp_path / "replay.html").read_text("utf-8")).values())
+    assert [o["geometries"][0]["type"] for o in objs] == ["SphereGeometry", *["BoxGeometry"] * 3]
+
+
+@pytest.mark.parametrize(
+    "filename",
+    [
+        "ok.stl",
+        "./ok.stl",
+        "package://ok.stl",
+        "{robot}/ok.stl",
+        "file://{robot}/ok.stl",
+        "alias.stl",
+        "meshes/ok.stl",
+        "inner/ok.stl",
+    ],
+)
+def test_meshes_in_the_robot_folder_are_drawn(tmp_path: Path, filename: str) -> None:
+    robot_dir, _ = mesh_layout(tmp_path)
+    (robot_dir / "alias.stl").symlink_to("ok.stl")  # a symlink that stays inside
+    (robot_dir / "meshes").mkdir()
+    (robot_dir / "meshes/ok.stl").write_bytes(stl_bytes(b"INSIDE-OK"))
+    (robot_dir / "inner").symlink_to("meshes")
+    urdf = arm_urdf(robot_dir, [filename.format(robot=robot_dir)])
+    page = viz.write_replay(tmp_path / "r.html", load_robot(urdf, frame="arm"), arm_log())
+    html = page.read_text("utf-8")
+    _, mesh = robot_objects(html).values()
+    assert mesh["geometries"][0]["type"].startswith("_meshfile")
+    assert mesh["geometries"][0]["format"] == "stl" and b"INSIDE-OK" in raw_page(html)
+
+
+def test_mesh_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    robot_dir, _ = mesh_layout(tmp_path)
+    monkeypatch.setattr(viz, "MESH_MAX_BYTES", 100, raising=False)  # ok.stl has 134
+    robot = load_robot(arm_urdf(robot_dir, ["ok.stl"]), frame="arm")
+    with pytest.warns(FticWarning, match="larger than 100 bytes"):
+        page = viz.write_replay(tmp_path / "r.html", robot, arm_log())
+    assert b"INSIDE-OK" not in raw_page(page.read_text("utf-8"))
+
+
+def test_shipped_robots_keep_every_mesh() -> None:
+    """The rule lets example-robot-data's meshes (under its share/ folder) through."""
+    scene = viz._Scene(load_robot("panda"), None, None)
+    assert len(scene.meshes) == 11
+    assert all(m is not None and m.fmt == "dae" and m.data for m in scene.meshes)
+
+
+def test_collada_images_are_not_inlined(tmp_path: Path) -> None:
+    """A COLLADA mesh's images (URLs a browser would fetch) are removed from the page."""
+    robot_dir, _ = mesh_layout(tmp_path)
+    panda = load_robot("panda")
+    dae = (Path(panda.package_dirs[0]) / "example-robot-data/robots/panda_description").joinpath(
+        "meshes/visual/link0.dae"
+    )
+    images = (
+        '<library_images><image id="leak"><init_from>http://127.0.0.1:9/leak.png</init_from>'
+        "</image></library_images>"
+    )
+    text = dae.read_text("utf-8")
+    i = text.index("<library_")
+    (robot_dir / "link0.dae").write_text(text[:i] + images + text[i:], "utf-8")
+    robot = load_robot(arm_urdf(robot_dir, ["link0.dae"]), frame="arm")
+    html = viz.write_replay(tmp_path / "r.html", robot, arm_log()).read_text("utf-8")
+    _, mesh = robot_objects(html).values()
+    assert mesh["geometries"][0]["format"] == "dae"
+    assert "<library_geometries" in mesh["geometries"][0]["data"]
+    assert b"leak.png" not in raw_page(html) and b"library_images" not in raw_page(html)
+
+
+def test_a_urdf_with_a_doctype_is_not_read_for_meshes(tmp_path: Path) -> None:
+    robot_dir, outside = mesh_layout(tmp_path)
+    prolog = '\n<!DOCTYPE robot [<!ENTITY e "x">]>'
+    urdf = arm_urdf(robot_dir, [f"{outside}/secret.stl"], prolog=prolog)
+    robot = load_robot(urdf, frame="arm")
+    with pytest.warns(FticWarning, match="DOCTYPE"):
+        page = viz.write_replay(tmp_path / "r.html", robot, arm_log())
+    html = page.read_text("utf-8")
+    assert robot_objects(html) == {} and b"SECRET-OUTSIDE" not in raw_page(html)
+
+
+def test_inlined_json_cannot_close_the_script(tmp_path: Path, two_link: Robot) -> None:
+    title = "</script><script>alert(1)</script>&amp;<!--"
+    html = viz.write_replay(
+        tmp_path / "r.html", two_link, synthetic_log(101), title=title
+    ).read_text()
+    ours = html.rsplit("<script>", 1)[1]  # after meshcat's own (inlined) script
+    assert "<script>alert" not in ours and "<!--" not in ours and "&amp;" not in ours
+    assert "\\u003c/script\\u003e\\u003cscript\\u003ealert(1)\\u003c/script\\u003e\\u0026" in ours
+    assert ours.count("</script>") == 1 and ours.rstrip().endswith("</script>\n</body>\n</html>")
+
+
+def dom_parts(dom: str) -> tuple[str, str, set[str], str]:
+    """The title, the HUD's text and tags, and the body minus scripts, of a dumped DOM."""
+    title = html_lib.unescape(re.search(r"<title>(.*?)</title>", dom, re.S)[1])
+    hud = re.search(r'<div id="ftic-hud"[^>]*>(.*?)</div>', dom, re.S)[1]
+    tags = set(re.findall(r"<\s*([A-Za-z][\w-]*)", hud))
+    body = re.sub(r"<script\b.*?</script>", "", dom, flags=re.S)
+    return title, html_lib.unescape(re.sub(r"<[^>]*>", "", hud)), tags, body
+
+
+@needs_chromium
+@pytest.mark.parametrize("name", EVIL_NAMES, ids=["img onerror", "script break-out"])
+def test_replay_shows_urdf_names_as_text(tmp_path: Path, name: str) -> None:
+    """End to end: a robot (and a link) named as HTML is rendered as text, runs no script."""
+    extra = (
+        f'<link name={quoteattr(name)}><visual><geometry><box size="0.1 0.1 0.1"/></geometry>'
+        '</visual></link><joint name="j2" type="fixed"><parent link="arm"/>'
+        f"<child link={quoteattr(name)}/></joint>"
+    )
+    robot = load_robot(arm_urdf(tmp_path / "robot", [], name=name, extra=extra), frame="arm")
+    assert robot.name == name
+    page = viz.write_replay(tmp_path / "replay.html", robot, arm_log())
+    title, hud, tags, body = dom_parts(chromium_dom(page.as_uri(), tmp_path, "evil"))
+    assert title == f"{name} - ftic replay"  # set by the HUD script, so it ran; never PWNED
+    assert hud.startswith(name) and re.search(r"t = \d+\.\d\d s", hud) and tags == {"span"}
+    assert "<img" not in body  # no element made of the name, anywhere
+    assert name not in page.read_text("utf-8")  # only escaped: \u003c…
+
+
 # --- live viewer ------------------------------------------------------------------------------
 
 
@@ -323,6 +640,135 @@ def test_live_viewer_draws_and_paces(two_link: Robot) -> None:
             viz.replay_live(two_link, log, viewer=second)
             assert 0.2 < time.perf_counter() - start < 20  # paced: 1 s of run at 4x takes ≥ 0.25 s
             assert second.url() == live.url()
+
+
+def test_live_viewer_draws_placeholders_for_bad_meshes(tmp_path: Path) -> None:
+    robot_dir, outside = mesh_layout(tmp_path)
+    urdf = arm_urdf(robot_dir, ["ok.stl", f"{outside}/secret.stl", "nothere.stl"])
+    robot = load_robot(urdf, frame="arm")
+    with pytest.warns(FticWarning) as record:
+        live = viz.LiveViewer(robot, rate=math.inf)
+    with live:
+        assert [re.search("outside|not found", str(w.message)) is not None for w in record] == [
+            True,
+            True,
+        ]
+        assert live.update(0.0, np.zeros(1))
+        scene = live.vis.window.get_scene()  # what the server holds, as meshcat's static page
+        blobs = [
+            base64.b64decode(b)
+            for b in re.findall(r'"data:application/octet-binary;base64,([^"]*)"', scene)
+        ]
+        objs = {
+            d["path"]: d["object"]["geometries"][0]["type"]
+            for d in map(umsgpack.unpackb, blobs)
+            if d["type"] == "set_object" and d["path"].startswith("/meshcat/robot/")
+        }
+        kinds = [objs[k] for k in sorted(objs)]
+        assert kinds == ["SphereGeometry", "_meshfile_geometry", "BoxGeometry", "BoxGeometry"]
+        assert b"INSIDE-OK" in b"".join(blobs) and b"SECRET-OUTSIDE" not in b"".join(blobs)
+
+
+def alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet reaped, does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state not in ("Z", "X")
+
+
+def refused(zmq_url: str) -> bool:
+    """Whether nothing listens at a ``tcp://host:port`` URL any more."""
+    url = urlparse(zmq_url)
+    try:
+        socket.create_connection((url.hostname or "", url.port or 0), 2).close()
+    except OSError:
+        return True
+    return False
+
+
+def wait_until(condition: Callable[[], bool], timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_viewer_server_dies_with_ftic(sig: signal.Signals) -> None:
+    """A process that started a LiveViewer dies by a signal, no cleanup code runs: its meshcat
+    server dies too, and frees its ports."""
+    script = textwrap.dedent(
+        f"""
+        import math, time
+        from ftic import viz
+        from ftic.robot import load_robot
+        robot = load_robot({str(ROOT / "robots/two_link.urdf")!r}, frame="tool")
+        live = viz.LiveViewer(robot, rate=math.inf)
+        print(live.vis.window.server_proc.pid, live.zmq_url, flush=True)
+        time.sleep(120)
+        """
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    pid = None
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        assert ready and proc.stdout is not None, "the viewer did not start"
+        line = proc.stdout.readline().split()
+        assert len(line) == 2, proc.stderr.read() if proc.stderr else ""
+        pid, zmq_url = int(line[0]), line[1]
+        assert alive(pid) and not refused(zmq_url)
+        assert os.getpgid(pid) == pid  # its own process group, which close() kills
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+        assert proc.returncode == -sig
+        assert wait_until(lambda: not alive(pid)), f"meshcat server {pid} outlived ftic"
+        assert wait_until(lambda: refused(zmq_url))
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=30)
+        if pid is not None and alive(pid):  # the failure case: do not leave it behind
+            os.kill(pid, signal.SIGKILL)
+
+
+def test_live_viewer_close_kills_its_server_and_is_idempotent(two_link: Robot) -> None:
+    live = viz.LiveViewer(two_link, rate=math.inf)
+    proc = live.vis.window.server_proc
+    assert os.getpgid(proc.pid) == proc.pid
+    live.close()
+    assert proc.returncode is not None and not alive(proc.pid) and refused(live.zmq_url)
+    live.close()  # again: nothing to do, nothing raised
+    with viz.LiveViewer(two_link, rate=math.inf) as other:
+        os.killpg(other.vis.window.server_proc.pid, signal.SIGKILL)  # dies under our feet
+        other.vis.window.server_proc.wait(timeout=10)
+    other.close()
+
+
+def test_replay_live_stops_the_server_it_started_when_interrupted(
+    two_link: Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    servers = []
+
+    def interrupted(self: viz.LiveViewer, *_: Any) -> bool:
+        servers.append(self.vis.window.server_proc)
+        raise KeyboardInterrupt  # as a signal handler's exception would, mid-playback
+
+    monkeypatch.setattr(viz.LiveViewer, "update", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        viz.replay_live(two_link, synthetic_log(101), rate=math.inf)
+    (proc,) = servers
+    assert proc.returncode is not None and not alive(proc.pid)
 
 
 # --- command line -----------------------------------------------------------------------------

@@ -11,31 +11,65 @@ a planar arm, else looks from three quarters.
 inlined, nothing is fetched); ``replay.html#t=5`` opens it paused at t = 5 s.
 :class:`LiveViewer` draws states into a meshcat server as they come; :func:`replay_live` plays a
 finished log in one. meshcat is imported late, so ``import ftic.viz`` is cheap.
+
+A URDF (and a scenario) is untrusted input, and the page it becomes is opened in a browser, so:
+
+* **Text only.** Every string from a URDF or a scenario (the robot's name, the title, link names)
+  reaches the page as text: the HUD is built from DOM nodes and ``textContent``, never
+  ``innerHTML``; scene node names are reduced to ``[A-Za-z0-9_.-]``.
+* **Escaped JSON.** Data inlined in a ``<script>`` is JSON with ``<``, ``>`` and ``&`` written as
+  ``\\u003c``, ``\\u003e``, ``\\u0026``, so no string can end the script (``</script>``).
+* **Mesh folder rule.** A mesh is read only if its real path (symlinks resolved) lies under the
+  URDF's folder or one of the robot's ``package_dirs``, names a regular file of at most
+  :data:`MESH_MAX_BYTES`, is STL, COLLADA or OBJ and parses as one (COLLADA without a DOCTYPE;
+  its images, which a browser would fetch, are removed). Meshes resolve as Pinocchio resolves
+  them: ``package://p/x`` as ``<dir>/p/x`` for each package dir, ``file:///x`` as ``/x``,
+  relative paths against the package dirs then the URDF's folder. Any other mesh (outside
+  those folders, missing, a device or FIFO, too large, corrupt, another URL) is an
+  :class:`~ftic.errors.FticWarning` and a grey box in its place; the replay is written anyway.
+  The URDF itself is read with entity declarations refused, and Pinocchio is given a copy in
+  which every mesh is a box, so it never opens a mesh file itself.
+
+These rules hold for the replay page and the live viewer alike (both draw a ``_Scene``).
 """
 
 from __future__ import annotations
 
 import base64
 import contextlib
+import ctypes
 import io
 import json
 import math
+import os
+import re
+import signal
 import socket
+import stat
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
+import weakref
+import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
+from xml.parsers import expat
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import FticError
+from .errors import FticError, FticWarning
 from .robot import Robot
 from .simulation import write_atomic
 
 __all__ = [
+    "GHOST_MAX_MESH_BYTES",
+    "MESH_MAX_BYTES",
     "MODE_COLORS",
     "MODE_NAMES",
     "LiveViewer",
@@ -51,6 +85,14 @@ MODE_NAMES = ("AIM", "PIM", "SSM")
 MODE_COLORS = (0x2CA02C, 0x1F77B4, 0xD62728)
 #: With more mesh bytes than this, no ghost robot is drawn by default (it doubles the page).
 GHOST_MAX_MESH_BYTES = 2_000_000
+#: A mesh file larger than this is drawn as a placeholder box (it would be inlined in the page).
+MESH_MAX_BYTES = 32_000_000
+#: A URDF larger than this is not read for visual geometry (the robot is then not drawn).
+URDF_MAX_BYTES = 16_000_000
+#: Seconds to wait for a meshcat server that :class:`LiveViewer` starts to print its URLs.
+SERVER_START_TIMEOUT = 30.0
+PLACEHOLDER_COLOR = 0x8C8C8C  # the grey box drawn for a mesh that is not read
+_MESH_FORMATS = (".stl", ".dae", ".obj")
 _FOV = 75.0  # vertical field of view of meshcat's camera [deg]
 _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -60,6 +102,10 @@ State = dict[str, dict[str, Any]]
 
 class ViewerError(FticError, RuntimeError):
     """The viewer cannot be started, reached or fed (no server, bad log)."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, FticWarning, stacklevel=3)
 
 
 def _meshcat() -> Any:
@@ -72,6 +118,255 @@ def _meshcat() -> Any:
         import meshcat.servers.tree
         import meshcat.visualizer
     return meshcat
+
+
+def _script_json(value: Any) -> str:
+    """``value`` as JSON that is safe inside ``<script>``: ``<``, ``>``, ``&`` as ``\\u00XX``."""
+    text = json.dumps(value)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+# --- reading untrusted files ------------------------------------------------------------------
+
+
+def _read_regular(path: Path, cap: int) -> bytes:
+    """The bytes of the regular file at ``path`` (a real path), at most ``cap`` of them.
+
+    Devices, FIFOs and the like are refused before they are opened (``/dev/zero`` is never read),
+    and again on the opened file, in case it was swapped in between.
+
+    Raises:
+        ValueError: not a regular file, or larger than ``cap``.
+        OSError: it cannot be read.
+    """
+    if not path.is_file():
+        raise ValueError("not a regular file")
+    if path.stat().st_size > cap:
+        raise ValueError(f"larger than {cap} bytes")
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    fd = os.open(path, flags)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError("not a regular file")
+        chunks, size = [], 0
+        while size <= cap:
+            chunk = os.read(fd, min(1 << 20, cap + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    finally:
+        os.close(fd)
+    if size > cap:
+        raise ValueError(f"larger than {cap} bytes")
+    return b"".join(chunks)
+
+
+def _parse_xml(data: bytes, what: str) -> ET.Element:
+    """Parse XML as TinyXML (URDF) sees it: names as written, no namespace processing.
+
+    A DOCTYPE or an entity declaration is refused (no entity expansion, nothing external).
+
+    Raises:
+        ValueError: not well-formed, or it declares a DOCTYPE or entities.
+    """
+    parser = expat.ParserCreate()
+    builder = ET.TreeBuilder()
+
+    def refuse(*_: Any) -> None:
+        raise ValueError(f"{what} declares a DOCTYPE or entities, which ftic does not read")
+
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    parser.StartElementHandler = builder.start
+    parser.EndElementHandler = builder.end
+    parser.CharacterDataHandler = builder.data
+    try:
+        parser.Parse(data, True)
+        return builder.close()
+    except (expat.ExpatError, AssertionError) as exc:  # TreeBuilder asserts on an empty tree
+        raise ValueError(f"{what} is not well-formed XML ({exc})") from None
+
+
+_FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_STL_VERTEX = re.compile(rf"^\s*vertex\s+{_FLOAT}\s+{_FLOAT}\s+{_FLOAT}\s*$", re.M)
+
+
+def _check_stl(data: bytes) -> None:
+    """Raise ``ValueError`` unless ``data`` is an STL that three.js's loader reads."""
+    if len(data) >= 84:  # binary: three.js requires the exact size for the triangle count
+        n = int.from_bytes(data[80:84], "little")
+        if n > 0 and len(data) == 84 + 50 * n:
+            return
+    if 0 <= data[:9].find(b"solid") <= 4:  # ASCII, as three.js detects it
+        try:
+            text = data.decode("ascii")
+        except UnicodeDecodeError:
+            text = ""
+        n = len(_STL_VERTEX.findall(text))
+        if n and n % 3 == 0 and n == len(re.findall(r"\bvertex\b", text)) and "endsolid" in text:
+            return
+    raise ValueError("not a valid STL file")
+
+
+def _check_obj(data: bytes) -> None:
+    """Raise ``ValueError`` unless ``data`` is a Wavefront OBJ with vertices and faces."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError("not a valid OBJ file (not UTF-8 text)") from None
+    nv = nf = top = 0
+    for line in text.splitlines():
+        parts = line.split()
+        try:
+            if parts[:1] == ["v"]:
+                if len(parts) < 4 or not all(math.isfinite(float(x)) for x in parts[1:4]):
+                    raise ValueError
+                nv += 1
+            elif parts[:1] == ["f"]:
+                refs = [int(p.split("/")[0]) for p in parts[1:]]
+                if len(refs) < 3 or any(r == 0 or -r > nv for r in refs):
+                    raise ValueError
+                top, nf = max(top, *refs), nf + 1
+        except ValueError:
+            raise ValueError(f"not a valid OBJ file (line {line[:40]!r})") from None
+    if "\0" in text or nv < 3 or nf == 0 or top > nv:
+        raise ValueError("not a valid OBJ file (no faces on its vertices)")
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit(":", 1)[-1]
+
+
+def _clean_dae(data: bytes) -> str:
+    """A COLLADA file's text without its images (which a browser would fetch), if it is one.
+
+    Raises:
+        ValueError: not well-formed XML, a DOCTYPE, not COLLADA, or no geometry.
+    """
+    root = _parse_xml(data, "the COLLADA file")
+    if _local(root.tag) != "COLLADA":
+        raise ValueError(f"not a COLLADA file (its root is <{root.tag[:40]}>)")
+    if not any(_local(e.tag) == "library_geometries" for e in root):
+        raise ValueError("a COLLADA file without geometry")
+    for parent in root.iter():
+        for child in [c for c in parent if _local(c.tag) in ("library_images", "image")]:
+            parent.remove(child)
+    return ET.tostring(root, encoding="unicode")
+
+
+@dataclass(frozen=True)
+class _Mesh:
+    """A mesh of a ``<visual>``: its checked contents, or ``None`` for a placeholder."""
+
+    data: bytes | str | None
+    fmt: str = ""
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    @property
+    def size(self) -> int:
+        return len(self.data) if self.data is not None else 0
+
+
+def _mesh_path(filename: str, search: list[Path], roots: list[Path]) -> Path:
+    """The real path of a URDF mesh ``filename``, found as Pinocchio finds it.
+
+    Raises:
+        ValueError: an unsupported URL, not found, or outside ``roots``.
+    """
+    if filename.startswith("package://"):
+        candidates = [d / filename[len("package://") :] for d in search]
+    else:
+        if filename.startswith("file://"):
+            filename = filename[len("file://") :]
+        elif re.match(r"[A-Za-z][A-Za-z0-9+.-]*://", filename):
+            raise ValueError("a URL, not a file")
+        candidates = [Path(filename)] if Path(filename).is_absolute() else []
+        candidates = candidates or [d / filename for d in search]
+    found = next((c for c in candidates if c.exists()), None)
+    if found is None:
+        raise ValueError("not found")
+    real = Path(os.path.realpath(found))
+    if not any(real.is_relative_to(r) for r in roots):
+        raise ValueError(
+            f"{str(real)!r} is outside the robot's folders ({', '.join(map(str, roots))})"
+        )
+    return real
+
+
+def _scale(text: str | None) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in (text or "1 1 1").split())
+    except ValueError:
+        return (1.0, 1.0, 1.0)
+    return (x, y, z) if all(map(math.isfinite, (x, y, z))) else (1.0, 1.0, 1.0)
+
+
+def _load_mesh(
+    filename: str, scale: str | None, link: str, search: list[Path], roots: list[Path]
+) -> _Mesh:
+    """Read and check one mesh of a URDF; a placeholder (and a warning) if it breaks a rule."""
+    try:
+        path = _mesh_path(filename, search, roots)
+        fmt = Path(filename).suffix.lower()
+        if fmt not in _MESH_FORMATS:
+            raise ValueError(f"not a mesh format ftic draws ({', '.join(_MESH_FORMATS)})")
+        data = _read_regular(path, MESH_MAX_BYTES)
+        if fmt == ".stl":
+            _check_stl(data)
+            return _Mesh(data, "stl", _scale(scale))
+        if fmt == ".obj":
+            _check_obj(data)
+            return _Mesh(data.decode("utf-8"), "obj", _scale(scale))
+        return _Mesh(_clean_dae(data), "dae", _scale(scale))
+    except (OSError, ValueError) as exc:
+        reason = str(exc) if isinstance(exc, ValueError) else (exc.strerror or type(exc).__name__)
+        _warn(f"mesh {filename[:200]!r} of link {link[:100]!r} is drawn as a grey box: {reason}")
+        return _Mesh(None)
+
+
+def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[_Mesh | None]]:
+    """The robot's visual geometry, and for each object its mesh (``None``: a primitive).
+
+    The URDF is read (entities refused), each visual mesh checked and read by
+    :func:`_load_mesh`, and Pinocchio builds the geometry from a copy of the URDF whose meshes are
+    boxes and which has no collision elements: it places the objects, never opening a file.
+    """
+    urdf = Path(robot.urdf)
+    try:
+        root = _parse_xml(_read_regular(Path(os.path.realpath(urdf)), URDF_MAX_BYTES), "the URDF")
+    except (OSError, ValueError) as exc:
+        _warn(f"cannot read the visual geometry of {str(urdf)!r} ({exc}); robot not drawn")
+        return pin.GeometryModel(), []
+    search = list(dict.fromkeys([*map(Path, robot.package_dirs), urdf.parent]))
+    roots = list(dict.fromkeys(Path(os.path.realpath(d)) for d in search))
+    meshes: dict[str, _Mesh] = {}
+    for link in root.findall("link"):
+        for child in [c for c in link if c.tag == "collision"]:
+            link.remove(child)
+        name = link.get("name", "")
+        for k, visual in enumerate(link.findall("visual")):
+            geometry = visual.find("geometry")
+            for i, shape in enumerate(list(geometry) if geometry is not None else []):
+                if shape.tag == "mesh" and geometry is not None:
+                    if i == 0:  # the shape that URDF parsers read; Pinocchio names it so
+                        filename, scale = shape.get("filename", ""), shape.get("scale")
+                        meshes[f"{name}_{k}"] = _load_mesh(filename, scale, name, search, roots)
+                    geometry.remove(shape)
+                    geometry.insert(i, ET.Element("box", size="1 1 1"))
+    try:
+        geom = pin.buildGeomFromUrdfString(
+            robot.model, ET.tostring(root, encoding="unicode"), pin.GeometryType.VISUAL
+        )
+    except (RuntimeError, ValueError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
+        _warn(
+            f"cannot build the visual geometry of {str(urdf)!r} ({first}); the robot is not drawn"
+        )
+        return pin.GeometryModel(), []
+    objects = geom.geometryObjects
+    found = [meshes.get(o.name) if type(o.geometry).__name__ == "Box" else None for o in objects]
+    return geom, found
 
 
 def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
@@ -148,15 +443,27 @@ _HUD_JS = """(function (hud) {
   var m = /[#&]t=([0-9.]+)/.exec(location.hash);
   if (m) { var t = parseFloat(m[1]); a.play(); a.seek(t); a.pause(); a.display_progress(t); }
   function hex(c) { return "#" + ("00000" + c.toString(16)).slice(-6); }
+  function span(text) {  // data only ever as text: textContent, never innerHTML
+    var s = document.createElement("span");
+    s.textContent = text;
+    s.style.marginRight = "0.9em";
+    el.appendChild(s);
+    return s;
+  }
+  var title = span(hud.title), clock = span(""), marks = [];
+  for (var i = 0; i < hud.names.length; i++) {
+    marks.push(span("\\u25a0 " + hud.names[i]));
+    marks[i].style.color = hex(hud.colors[i]);
+  }
   function draw() {
-    var t = a.time + hud.t0, k = 0, html = hud.title + " &nbsp; t = " + t.toFixed(2) + " s &nbsp;";
+    var t = a.time + hud.t0, k = 0;
     while (k + 1 < hud.switches.length && hud.switches[k + 1][0] <= t + 1e-9) k++;
-    for (var i = 0; i < hud.names.length; i++) {
+    clock.textContent = "t = " + t.toFixed(2) + " s";
+    for (var i = 0; i < marks.length; i++) {
       var on = hud.switches.length > 0 && hud.switches[k][1] === i;
-      html += "<span style='color:" + hex(hud.colors[i]) + ";opacity:" + (on ? 1 : 0.5) + "'>" +
-        "&#9632; " + (on ? "<b>" + hud.names[i] + "</b>" : hud.names[i]) + "</span> ";
+      marks[i].style.opacity = on ? "1" : "0.5";
+      marks[i].style.fontWeight = on ? "bold" : "normal";
     }
-    el.innerHTML = html;
     requestAnimationFrame(draw);
   }
   draw();
@@ -165,7 +472,10 @@ _HUD_JS = """(function (hud) {
 
 
 def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
-    """meshcat's static page, its commands decoded synchronously, with an optional HUD."""
+    """meshcat's static page, its commands decoded synchronously, with an optional HUD.
+
+    The data is inlined as :func:`_script_json`; a command that fails does not stop the rest.
+    """
     js = (Path(_meshcat().__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
     hud_div = hud_js = ""
     if hud is not None:
@@ -173,7 +483,7 @@ def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
             '<div id="ftic-hud" style="position:absolute;left:10px;bottom:10px;padding:6px 10px;'
             'font:15px sans-serif;color:#fff;background:rgba(0,0,0,0.6);border-radius:4px"></div>'
         )
-        hud_js = f"{_HUD_JS}({json.dumps(hud)});"
+        hud_js = f"{_HUD_JS}({_script_json(hud)});"
     return f"""<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>MeshCat</title>
@@ -189,9 +499,9 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   for (var i = 0; i < cmds.length; i++) {{
     var s = atob(cmds[i]), b = new Uint8Array(s.length);
     for (var j = 0; j < s.length; j++) b[j] = s.charCodeAt(j);
-    viewer.handle_command_bytearray(b);
+    try {{ viewer.handle_command_bytearray(b); }} catch (e) {{ console.error(e); }}
   }}
-}})({json.dumps(cmds)});
+}})({_script_json(cmds)});
 {hud_js}
 </script>
 </body>
@@ -205,9 +515,23 @@ def _placed(geometry: Any, matrix: np.ndarray) -> Any:
     return geometry
 
 
-def _geometry(obj: Any) -> Any | None:
-    """The meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported."""
+def _geometry(obj: Any, mesh: _Mesh | None) -> Any | None:
+    """The meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported.
+
+    ``mesh``: the checked mesh of the object (whose Pinocchio geometry is a stand-in box).
+    """
     mg = _meshcat().geometry
+    if mesh is not None:
+        if mesh.data is None:
+            return None
+        scale = np.diag([*mesh.scale, 1.0])
+        if isinstance(mesh.data, bytes):  # STL
+            geometry = mg.StlMeshGeometry.from_stream(io.BytesIO(mesh.data))
+        else:
+            geometry = mg.MeshGeometry(mesh.data, mesh.fmt)
+        lower = geometry.lower  # meshcat's "_meshfile" type is deprecated in its own viewer
+        geometry.lower = lambda data: {**lower(data), "type": "_meshfile_geometry"}
+        return _placed(geometry, scale)
     g, kind = obj.geometry, type(obj.geometry).__name__
     z_to_y = pin.SE3(pin.utils.rotate("x", np.pi / 2), np.zeros(3)).homogeneous
     if kind == "Box":
@@ -219,17 +543,12 @@ def _geometry(obj: Any) -> Any | None:
         return _placed(mg.Cylinder(2 * g.halfLength + extra, float(g.radius)), z_to_y)
     if kind == "Cone":
         return _placed(mg.Cylinder(2 * g.halfLength, 0, 0, float(g.radius)), z_to_y)
-    path = Path(obj.meshPath) if obj.meshPath else None
-    ext = path.suffix.lower() if path is not None and path.is_file() else ""
-    scale = np.diag([*np.asarray(obj.meshScale, dtype=float), 1.0])
-    if ext == ".stl":
-        return _placed(mg.StlMeshGeometry.from_file(str(path)), scale)
-    if ext in (".dae", ".obj"):
-        mesh = mg.MeshGeometry(Path(obj.meshPath).read_text("utf-8", "replace"), ext[1:])
-        lower = mesh.lower  # meshcat's "_meshfile" type is deprecated in its own viewer
-        mesh.lower = lambda data: {**lower(data), "type": "_meshfile_geometry"}
-        return _placed(mesh, scale)
     return None
+
+
+def _node_name(index: int, name: str) -> str:
+    """A scene node's name: the object's index and name, reduced to ``[A-Za-z0-9_.-]``."""
+    return f"{index:02d}_{re.sub(r'[^A-Za-z0-9_.-]', '_', name)[:80]}"
 
 
 def _pose(m: pin.SE3) -> dict[str, list[float]]:
@@ -245,18 +564,13 @@ class _Scene:
     def __init__(self, robot: Robot, force_scale: float | None, ghost: bool | None) -> None:
         self.robot, self.model = robot, robot.model
         self.data = self.model.createData()
-        self.geom = pin.buildGeomFromUrdf(
-            self.model,
-            str(robot.urdf),
-            pin.GeometryType.VISUAL,
-            package_dirs=list(robot.package_dirs),
-        )
+        self.geom, self.meshes = _visual_geometry(robot)
         self.gdata = pin.GeometryData(self.geom)
         objs = self.geom.geometryObjects
-        self.nodes = [f"{i:02d}_{o.name.replace('/', '_')}" for i, o in enumerate(objs)]
+        self.nodes = [_node_name(i, o.name) for i, o in enumerate(objs)]
         self.reach = max(float(np.linalg.norm(self.samples(), axis=1).max()), 0.05)
         self.force_scale = 0.5 * self.reach / 20 if force_scale is None else float(force_scale)
-        size = sum(Path(o.meshPath).stat().st_size for o in objs if Path(o.meshPath).is_file())
+        size = sum(m.size for m in self.meshes if m is not None)
         self.ghost = size <= GHOST_MAX_MESH_BYTES if ghost is None else ghost
 
     def positions(self, q: np.ndarray) -> np.ndarray:
@@ -276,12 +590,15 @@ class _Scene:
     def load(self, vis: Any) -> None:
         """Send every object."""
         mg = _meshcat().geometry
-        for node, obj in zip(self.nodes, self.geom.geometryObjects, strict=True):
-            geometry = _geometry(obj)
-            if geometry is None:
-                warnings.warn(f"ftic.viz: cannot draw geometry {obj.name!r}", stacklevel=3)
-                continue
+        objs = self.geom.geometryObjects
+        for node, obj, mesh in zip(self.nodes, objs, self.meshes, strict=True):
+            geometry = _geometry(obj, mesh)
             rgba = np.clip(np.asarray(obj.meshColor, dtype=float), 0, 1)
+            if geometry is None:  # a rejected mesh (warned about) or an unknown shape: a grey box
+                if mesh is None:
+                    _warn(f"geometry {obj.name[:100]!r} is drawn as a grey box: unsupported shape")
+                geometry = mg.Box([max(0.05 * self.reach, 0.02)] * 3)
+                rgba = np.array([*(((PLACEHOLDER_COLOR >> s) & 255) / 255 for s in (16, 8, 0)), 1])
             color = int.from_bytes(bytes(round(255 * c) for c in rgba[:3]), "big")
             vis["robot"][node].set_object(
                 geometry, mg.MeshPhongMaterial(color=color, opacity=rgba[3])
@@ -470,6 +787,11 @@ def write_replay(
 
     Raises:
         ViewerError: the log lacks ``t`` or ``q``, is empty, or does not fit the robot.
+
+    Warns:
+        FticWarning: a mesh is drawn as a grey box, as it breaks a rule of the module docstring
+            (outside the robot's folders, missing, not a regular file, too large, corrupt), or
+            the URDF cannot be read for its visual geometry (then the robot is not drawn).
     """
     arrays = _log_arrays(robot, log)
     t, idx = arrays["t"], frame_indices(arrays["t"], fps)
@@ -527,13 +849,100 @@ def _probe(zmq_url: str, timeout: float) -> str:
         sock.close(linger=0)
 
 
+def _die_with_parent() -> Callable[[], None] | None:
+    """A ``preexec_fn`` that makes a child get SIGKILL when this process dies (Linux only).
+
+    ``prctl(PR_SET_PDEATHSIG, SIGKILL)``: the kernel kills the child when the thread that started
+    it ends, even if this process is SIGKILLed. Elsewhere: ``None`` (no such guarantee).
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    parent = os.getpid()
+    args = (ctypes.c_int(1), ctypes.c_ulong(signal.SIGKILL), *[ctypes.c_ulong(0)] * 3)
+
+    def preexec() -> None:
+        prctl(*args)  # PR_SET_PDEATHSIG = 1
+        if os.getppid() != parent:  # the parent died before that: do not outlive it
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    return preexec
+
+
+def _stop_server(proc: subprocess.Popen[bytes]) -> None:
+    """Kill a server's whole process group and reap it; harmless if that is done already."""
+    if proc.returncode is None:  # not reaped, so its pid (and process group) is still its own
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    with contextlib.suppress(subprocess.TimeoutExpired, ChildProcessError):
+        proc.wait(timeout=5)
+
+
+def _start_server(timeout: float) -> tuple[subprocess.Popen[bytes], str, str]:
+    """Start ``python -m meshcat.servers.zmqserver`` as meshcat does, but tied to this process.
+
+    It runs in its own session (process group, so that :func:`_stop_server` kills all of it), and
+    gets SIGKILL when this process dies (:func:`_die_with_parent`). Its output goes to an
+    unlinked file, opened for appending, which is polled for the two URLs it prints.
+
+    Returns:
+        The server process, its ZeroMQ URL and its web URL.
+
+    Raises:
+        ViewerError: it cannot be started, exits, or prints no URLs within ``timeout`` seconds.
+    """
+    site = str(Path(_meshcat().__file__).resolve().parents[1])
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, [site, os.getenv("PYTHONPATH")])),
+    }
+    args = [sys.executable, "-u", "-m", "meshcat.servers.zmqserver"]
+    with tempfile.TemporaryFile(mode="a+b") as log:
+        try:
+            proc = subprocess.Popen(
+                args,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                start_new_session=True,
+                preexec_fn=_die_with_parent(),
+            )
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise ViewerError(f"cannot start a meshcat server: {exc}") from None
+        try:
+            deadline = time.monotonic() + timeout
+            while True:
+                out = os.pread(log.fileno(), 1 << 16, 0).decode("utf-8", "replace")
+                urls = [re.search(rf"^{k}=(\S+)\r?\n", out, re.M) for k in ("zmq_url", "web_url")]
+                if urls[0] and urls[1]:
+                    return proc, urls[0][1], urls[1][1]
+                if proc.poll() is not None:
+                    last = (out.strip().splitlines() or ["no output"])[-1][:200]
+                    raise ViewerError(
+                        f"the meshcat server exited with code {proc.returncode} ({last})"
+                    )
+                if time.monotonic() > deadline:
+                    raise ViewerError(f"the meshcat server printed no URL within {timeout:g} s")
+                time.sleep(0.02)
+        except BaseException:
+            _stop_server(proc)
+            raise
+
+
 class LiveViewer:
     """Draw states of a robot into a meshcat server, paced to a multiple of real time.
 
     Args:
         robot: the robot to draw.
         zmq_url: a running meshcat server (``tcp://127.0.0.1:6000``); default: start one on
-            localhost (meshcat moves to the next port if one is taken).
+            localhost (meshcat moves to the next port if one is taken). A server started so
+            is killed by :meth:`close`, at exit, and (Linux) by the kernel when this process
+            dies, even by SIGKILL; it is tied to the thread that creates the viewer, so create
+            it in a thread that lives as long as it.
         rate: simulated seconds per wall-clock second; ``math.inf``: no pacing.
         fps: at most this many frames per simulated second; other updates return at once.
         force_scale: arrow length per newton [m/N]; default: 20 N is half the robot's reach.
@@ -542,6 +951,9 @@ class LiveViewer:
 
     Raises:
         ViewerError: the server cannot be started, or does not answer within ``timeout``.
+
+    Warns:
+        FticWarning: as :func:`write_replay`, for meshes drawn as grey boxes.
     """
 
     def __init__(
@@ -560,28 +972,34 @@ class LiveViewer:
         meshcat = _meshcat()
         if not rate > 0:
             raise ValueError(f"rate must be > 0, got {rate}")
+        self._server: weakref.finalize[Any, Any] | None = None
+        window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
+        window.server_proc, self._window = None, window
         if zmq_url is None:
-            try:
-                with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL
-                    self.vis = meshcat.Visualizer()
-            except (RuntimeError, zmq.ZMQError) as exc:
-                raise ViewerError(f"cannot start a meshcat server: {exc}") from None
+            proc, window.zmq_url, window.web_url = _start_server(SERVER_START_TIMEOUT)
+            window.server_proc = proc
+            self._server = weakref.finalize(self, _stop_server, proc)  # at exit, if not closed
         else:  # meshcat's own connection blocks forever on a silent URL (and leaks a socket)
-            window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
-            window.server_proc, window.zmq_url = None, zmq_url
+            window.zmq_url = zmq_url
             window.web_url = _probe(zmq_url, timeout)
+        try:
             window.connect_zmq()
             self.vis = meshcat.Visualizer(window=window)
-        self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(max(timeout, 5.0) * 1000))
-        self.zmq_url: str = self.vis.window.zmq_url
-        self.rate, self.fps = float(rate), float(fps)
-        self.scene = _Scene(robot, force_scale, ghost)
-        self._sent: State = {}
-        self._start: tuple[float, float] | None = None
-        self._slot = -1
-        self._send(self.vis.delete)
-        self._send(lambda: self.scene.load(self.vis))
-        self._send(lambda: self.scene.camera(self.vis, self.scene.samples()))
+            self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(max(timeout, 5.0) * 1000))
+            self.zmq_url: str = self.vis.window.zmq_url
+            self.rate, self.fps = float(rate), float(fps)
+            self.scene = _Scene(robot, force_scale, ghost)
+            self._sent: State = {}
+            self._start: tuple[float, float] | None = None
+            self._slot = -1
+            self._send(self.vis.delete)
+            self._send(lambda: self.scene.load(self.vis))
+            self._send(lambda: self.scene.camera(self.vis, self.scene.samples()))
+        except BaseException as exc:
+            self.close()
+            if isinstance(exc, zmq.ZMQError):
+                raise ViewerError(f"cannot connect to the meshcat server: {exc}") from None
+            raise
 
     def _send(self, action: Callable[[], Any]) -> None:
         import zmq
@@ -637,15 +1055,22 @@ class LiveViewer:
                     sent[prop] = value
 
     def close(self) -> None:
-        """Close the connection, and stop the server if this viewer started it."""
-        self.vis.window.zmq_socket.close(linger=0)
-        proc = getattr(self.vis.window, "server_proc", None)
-        if proc is not None:
-            proc.kill()
-            proc.wait()
-            for stream in (proc.stdout, proc.stderr):
-                if stream is not None:
-                    stream.close()
+        """Close the connection, and stop the server (its process group) if this viewer started it.
+
+        Idempotent, and safe in a ``finally`` that runs after a signal: the server is killed
+        first (killing it again is harmless until it is reaped), and nothing here raises.
+        """
+        window = getattr(self, "_window", None)
+        proc = getattr(window, "server_proc", None)
+        if proc is not None:  # again on a second call, in case a signal cut the first one short
+            _stop_server(proc)
+        server = getattr(self, "_server", None)
+        if server is not None:
+            server.detach()  # the safety net (at exit, or when garbage-collected) is not needed
+        sock = getattr(window, "zmq_socket", None)
+        if sock is not None:
+            with contextlib.suppress(Exception):
+                sock.close(linger=0)
 
     def __enter__(self) -> LiveViewer:
         return self
@@ -666,20 +1091,27 @@ def replay_live(
     """Play a finished log in a :class:`LiveViewer` (a new one unless ``viewer`` is given).
 
     Returns:
-        The viewer, still open: close it when done.
+        The viewer, still open: close it when done. A viewer this function started is closed
+        (its server stopped) if the playback raises, a signal's exception included.
 
     Raises:
         ViewerError: as :class:`LiveViewer`, or the log does not fit the robot.
     """
     arrays = _log_arrays(robot, log)
     idx = frame_indices(arrays["t"], fps)
-    if viewer is None:
-        viewer = LiveViewer(robot, zmq_url, rate, fps=fps)
-        _fit_force_scale(viewer.scene, arrays["f_h"][idx])
-    trace = _reference_path(viewer.scene, arrays, idx)
-    if trace is not None:
-        viewer._send(lambda: viewer.vis["reference_path"].set_object(trace))
-    for i in idx:
-        a = arrays
-        viewer.update(a["t"][i], a["q"][i], a["f_h"][i], int(a["mode"][i]), a["q_ref"][i])
-    return viewer
+    ours = viewer is None
+    live = LiveViewer(robot, zmq_url, rate, fps=fps) if viewer is None else viewer
+    try:
+        if ours:
+            _fit_force_scale(live.scene, arrays["f_h"][idx])
+        trace = _reference_path(live.scene, arrays, idx)
+        if trace is not None:
+            live._send(lambda: live.vis["reference_path"].set_object(trace))
+        for i in idx:
+            a = arrays
+            live.update(a["t"][i], a["q"][i], a["f_h"][i], int(a["mode"][i]), a["q_ref"][i])
+    except BaseException:
+        if ours:
+            live.close()
+        raise
+    return live
