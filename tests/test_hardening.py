@@ -25,7 +25,7 @@ import yaml
 from ftic import outputs
 from ftic.cli import MARKER, main
 from ftic.files import FolderLock
-from ftic.logfile import read_log
+from ftic.logfile import read_chunks, read_log
 
 SHORT = ["--set", "sim.duration=0.05", "--no-figures", "--no-replay"]
 
@@ -210,10 +210,17 @@ def test_sigkill_keeps_the_previous_run(tmp_path: Path) -> None:
     out, before = _previous_run(tmp_path)
     proc = _start_long_run(out)
     _wait_for(tmp_path / ".run.partial", proc)
+    chunks = tmp_path / ".run.partial" / "log.chunks"
+    _wait_for(chunks / "000001.npz", proc)  # two seconds of simulated time are on disk
     proc.kill()
     proc.communicate(timeout=60)
     assert (out / "log.npz").read_bytes() == before
     assert json.loads((out / MARKER).read_text())["status"] == "complete"
+    log = read_chunks(chunks)  # what the killed run leaves: its log up to the last chunk
+    n = len(log["t"])
+    assert n >= 10_000 and n % 5_000 == 0  # whole chunks of 1 s at dt = 0.2 ms
+    assert np.allclose(np.diff(log["t"]), 0.0002)
+    assert log["q"].shape == (n, 2) and np.isfinite(log["q"]).all()
     # and the next run takes over the stale partial folder
     assert main(["run", "--out", str(out), *SHORT]) == 0
 

@@ -9,6 +9,7 @@ objects are never loaded.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import zipfile
 import zlib
@@ -62,6 +63,52 @@ def write_log(
     members: dict[str, Any] = {**arrays, "joint_names": np.array(list(joint_names)), "dt": dt}
     np.savez_compressed(buf, **members)
     write_atomic(path, buf.getvalue())
+
+
+class ChunkWriter:
+    """Appends a running log to ``folder`` as numbered chunk files, each written atomically.
+
+    A run killed outright (SIGKILL, power loss) leaves every chunk written before it;
+    :func:`read_chunks` joins them. Pass :meth:`write` as ``simulate(on_chunk=…)``.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self.count = 0
+
+    def write(self, rows: Mapping[str, np.ndarray]) -> None:
+        buf = io.BytesIO()
+        members: dict[str, Any] = dict(rows)
+        np.savez(buf, **members)
+        write_atomic(self.folder / f"{self.count:06d}.npz", buf.getvalue())
+        self.count += 1
+
+    def remove(self) -> None:
+        """Delete the chunks (once the final ``log.npz`` is written)."""
+        for f in self.folder.glob("*.npz"):
+            f.unlink()
+        with contextlib.suppress(OSError):
+            self.folder.rmdir()
+
+
+def read_chunks(folder: str | Path) -> dict[str, np.ndarray]:
+    """The rows of every chunk in ``folder``, joined (the log of a run killed mid-way).
+
+    Raises:
+        LogError: no chunk, or a chunk that cannot be read.
+    """
+    files = sorted(Path(folder).glob("[0-9]*.npz"))
+    if not files:
+        raise LogError(f"{show_path(folder)} holds no log chunks")
+    parts: dict[str, list[np.ndarray]] = {}
+    for f in files:
+        try:
+            with np.load(f, allow_pickle=False) as data:
+                for name in data.files:
+                    parts.setdefault(name, []).append(data[name])
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise LogError(f"cannot read {show_path(f)}: {type(exc).__name__}") from None
+    return {name: np.concatenate(arrays) for name, arrays in parts.items()}
 
 
 def _headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:

@@ -159,6 +159,8 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     on_frame: Callable[[float, np.ndarray, np.ndarray, int, np.ndarray], object] | None = None,
     frame_every: int = 1,
+    on_chunk: Callable[[dict[str, np.ndarray]], object] | None = None,
+    chunk_every: int = 1000,
 ) -> Result:
     """Run the closed loop from the plant's current state for ``duration`` [s].
 
@@ -172,6 +174,11 @@ def simulate(
         on_frame: called every ``frame_every`` ticks, after the tick, with
             ``(t, q, f_h, mode, q_ref)`` (a live viewer); the loop does not wait otherwise.
         frame_every: ticks between two ``on_frame`` calls.
+        on_chunk: called every ``chunk_every`` ticks with the rows logged since the last call
+            (``t``, ``law``, ``q``, ``v``, ``a``, ``tau``, ``tau_h``, ``f_h``, ``r``, ``phi``,
+            ``q_ref``), so a run killed outright still leaves its log up to the last chunk
+            (:class:`ftic.logfile.ChunkWriter`).
+        chunk_every: ticks per chunk.
 
     Raises:
         SimulationDiverged: the state became non-finite or ``‖q̇‖² ≥ V_LIMIT``; its ``result``
@@ -219,6 +226,16 @@ def simulate(
                     progress(k / N)
                 if on_frame is not None and k % frame_every == 0:
                     on_frame(tk, lq[k], f_all[k], int(current.mode), lref[k])
+                if on_chunk is not None and (k + 1) % chunk_every == 0:
+                    rows = slice(k + 1 - chunk_every, k + 1)
+                    on_chunk(
+                        {
+                            "t": t[rows],
+                            "law": law[rows],
+                            "f_h": f_all[rows],
+                            **{name: log[name][rows] for name in log},
+                        }
+                    )
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
         interrupt, n_done = exc, k  # row k may be half written: it is dropped
     modes = [lw.mode for lw in controller.laws]

@@ -69,9 +69,15 @@ def print_error(message: object) -> None:
     print(f"error: {one_line(str(message))}", file=sys.stderr, flush=True)
 
 
+_shown: set[str] = set()
+
+
 def print_warning(message: Warning | str, *_: Any, **__: Any) -> None:
-    """``warnings.showwarning`` for the command line: one ``warning: …`` line."""
-    print(f"warning: {one_line(str(message))}", file=sys.stderr, flush=True)
+    """``warnings.showwarning`` for the command line: one ``warning: …`` line, each once."""
+    text = one_line(str(message))
+    if text not in _shown:
+        _shown.add(text)
+        print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager
@@ -83,13 +89,9 @@ def held_warnings() -> Iterator[list[warnings.WarningMessage]]:
 
 
 def release(caught: list[warnings.WarningMessage]) -> None:
-    """Print held warnings, each once."""
-    seen = set()
+    """Print held warnings (each once)."""
     for w in caught:
-        text = str(w.message)
-        if text not in seen:
-            seen.add(text)
-            print_warning(text)
+        print_warning(w.message)
 
 
 def signal_name(signum: int | None) -> str:
@@ -123,6 +125,7 @@ def _interrupts_as_exceptions() -> Iterator[None]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ftic`` console script."""
     args = _parser().parse_args(argv)
+    _shown.clear()
     old_show = warnings.showwarning
     warnings.showwarning = print_warning
     try:

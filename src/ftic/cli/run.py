@@ -120,6 +120,7 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def main(args: argparse.Namespace) -> int:
     from ..experiment import build
+    from ..logfile import ChunkWriter
     from ..metrics import summary_table
     from ..outputs import OUTPUTS, RunFolder, write_outputs
     from ..scenario import load_scenario
@@ -150,6 +151,9 @@ def main(args: argparse.Namespace) -> int:
                     "on_frame": viewer.update,
                     "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
                 }
+            chunks = ChunkWriter(folder.staging / "log.chunks")  # what a SIGKILL leaves
+            kwargs["on_chunk"] = chunks.write
+            kwargs["chunk_every"] = max(round(1.0 / scenario.sim.dt), 100)  # 1 s of simulation
             start = time.perf_counter()
             failure: SimulationDiverged | RunInterrupted | None = None
             try:
@@ -169,6 +173,7 @@ def main(args: argparse.Namespace) -> int:
                     figures=not (args.no_figures or quick),
                     replay=not (args.no_replay or quick),
                 )
+                chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
                 signum = getattr(exc, "signum", None)

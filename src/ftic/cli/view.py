@@ -41,6 +41,9 @@ def main(args: argparse.Namespace) -> int:
         robot = scenario_robot(load_scenario(scenario_path))
         log = read_log(log_path, nq=robot.nq)
     release(caught)
-    viewer = replay_live(robot, log, args.zmq_url, args.rate)
-    _wait_then_close(viewer)
+    viewer = replay_live(robot, log, args.zmq_url, args.rate)  # closes it if playback fails
+    try:
+        _wait_then_close(viewer)
+    finally:
+        viewer.close()  # idempotent
     return 0
