@@ -581,12 +581,7 @@ def _params(spec: Any, path: str, allowed: dict[str, float | None]) -> dict[str,
         raise ConfigError(
             f"expected a mapping with keys {', '.join(allowed)}, got {brief(spec)}", path
         )
-    unknown = [k for k in spec if k not in allowed]
-    if unknown:
-        raise ConfigError(
-            f"unknown key {brief(unknown[0])}; valid keys here: {', '.join(allowed)}",
-            f"{path}.{unknown[0]}",
-        )
+    _refuse_unknown(spec, allowed, path)
     out = {}
     for k, default in allowed.items():
         if k in spec:
@@ -594,6 +589,16 @@ def _params(spec: Any, path: str, allowed: dict[str, float | None]) -> dict[str,
         elif default is not None:
             out[k] = np.array([default])
     return out
+
+
+def _refuse_unknown(spec: Mapping[Any, Any], allowed: Any, path: str, what: str = "key") -> None:
+    """A :class:`ConfigError` for the first key of ``spec`` not in ``allowed``, listing those."""
+    for k in spec:
+        if k not in allowed:
+            raise ConfigError(
+                f"unknown {what} {brief(k)}; valid {what}s here: {', '.join(allowed)}",
+                f"{path}.{_loc((k,))}",
+            )
 
 
 def _dims(params: dict[str, np.ndarray], path: str) -> int:
@@ -656,12 +661,7 @@ def parse_signal(spec: Any, path: str) -> Signal:
     if kind == "poly":
         if not isinstance(body, dict) or "coefficients" not in body:
             raise ConfigError("expected {coefficients: [c0, c1, ...], t0: ...}", here)
-        unknown = [k for k in body if k not in ("coefficients", "t0")]
-        if unknown:
-            raise ConfigError(
-                f"unknown key {brief(unknown[0])}; valid keys here: coefficients, t0",
-                f"{here}.{unknown[0]}",
-            )
+        _refuse_unknown(body, ("coefficients", "t0"), here)
         coeffs = body["coefficients"]
         if not isinstance(coeffs, list) or not coeffs:
             raise ConfigError("expected a non-empty list", f"{here}.coefficients")
@@ -699,12 +699,7 @@ def _piecewise(body: Any, here: str) -> Signal:
         p = f"{here}.{i}"
         if not isinstance(item, dict) or "signal" not in item:
             raise ConfigError("expected {until: t, signal: s}", p)
-        unknown = [k for k in item if k not in ("until", "signal")]
-        if unknown:
-            raise ConfigError(
-                f"unknown key {brief(unknown[0])}; valid keys here: until, signal",
-                f"{p}.{unknown[0]}",
-            )
+        _refuse_unknown(item, ("until", "signal"), p)
         last = i == len(body) - 1
         if last == ("until" in item):
             raise ConfigError("every piece but the last needs until; the last has none", p)
