@@ -46,9 +46,10 @@ ROW_ARRAYS: dict[str, str] = {
     "e_im": "f",
     "e_p": "f",
     "q_ref": "f",
+    "saturated": "b",
 }
 _SCALAR = ("t", "mode", "law")
-_VELOCITY = ("v", "a", "tau", "tau_h", "r", "phi", "e_im", "e_p")
+_VELOCITY = ("v", "a", "tau", "tau_h", "r", "phi", "e_im", "e_p", "saturated")
 
 
 class LogError(FticError, ValueError):
@@ -159,12 +160,9 @@ def _check_headers(
         if name not in ROW_ARRAYS:
             continue  # an array of a newer ftic: ignored
         kind = ROW_ARRAYS[name]
-        if dtype.kind not in ((kind,) if kind == "i" else ("f",)) and not (
-            kind == "i" and dtype.kind == "u"
-        ):
-            raise LogError(
-                f"{name} has dtype {dtype}, expected {'integers' if kind == 'i' else 'floats'}"
-            )
+        if dtype.kind not in {"i": "iu", "f": "f", "b": "b"}[kind]:
+            expected_kind = {"i": "integers", "f": "floats", "b": "booleans"}[kind]
+            raise LogError(f"{name} has dtype {dtype}, expected {expected_kind}")
         if name in _SCALAR:
             expected: tuple[Any, ...] = (n_rows,)
         elif name == "f_h":

@@ -40,6 +40,12 @@ class SegmentMetrics:
         switch_torque_step: ``‖τ_k − τ_{k−1}‖∞`` [N·m] at the segment's first tick (``None``
             for the first segment).
         max_torque_step: the largest ``‖τ_k − τ_{k−1}‖∞`` [N·m] between ticks inside it.
+        saturated_fraction: fraction of its ticks on which some joint's torque was clamped at
+            its effort limit.
+        position_excursion: per joint, how far [rad or m] the joint went past its position
+            limits (0 if it stayed within them); ``None`` without limits.
+        velocity_excursion: per joint, how far [rad/s or m/s] ``|q̇|`` went past its velocity
+            limit; ``None`` without limits.
     """
 
     mode: str
@@ -53,6 +59,35 @@ class SegmentMetrics:
     rms_error: float
     switch_torque_step: float | None
     max_torque_step: float
+    saturated_fraction: float = 0.0
+    position_excursion: list[float] | None = None
+    velocity_excursion: list[float] | None = None
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Joint limits to judge a run against, in velocity coordinates ``(nv,)``.
+
+    Attributes:
+        lower, upper: position limits (±inf where none, e.g. continuous joints).
+        velocity: velocity limits (inf where none).
+        q_index: column of each joint's position in the log's ``q``.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    q_index: np.ndarray
+
+
+def _excursion(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[float]:
+    """Per column, the largest distance of ``x`` outside ``[lower, upper]`` (0 inside)."""
+    if len(x) == 0:
+        return [0.0] * len(lower)
+    with np.errstate(invalid="ignore"):
+        over = np.maximum(np.nanmax(x, axis=0) - upper, 0.0)
+        under = np.maximum(lower - np.nanmin(x, axis=0), 0.0)
+    return [float(v) for v in np.nan_to_num(np.maximum(over, under))]
 
 
 def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
@@ -66,8 +101,10 @@ def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None
     return float(t[last + 1] - t[0])
 
 
-def segment_metrics(result: Result, tol: float = R_TOL) -> list[SegmentMetrics]:
-    """Metrics of every segment of ``result``."""
+def segment_metrics(
+    result: Result, tol: float = R_TOL, limits: Limits | None = None
+) -> list[SegmentMetrics]:
+    """Metrics of every segment of ``result`` (limit excursions if ``limits`` are given)."""
     steps = np.abs(np.diff(result.tau, axis=0)).max(axis=1) if len(result.t) > 1 else np.zeros(0)
     out = []
     for seg in result.segments:
@@ -90,9 +127,22 @@ def segment_metrics(result: Result, tol: float = R_TOL) -> list[SegmentMetrics]:
                 rms_error=float(np.sqrt(np.mean(err**2))),
                 switch_torque_step=float(steps[seg.first - 1]) if seg.first > 0 else None,
                 max_torque_step=float(inside.max()) if len(inside) else 0.0,
+                saturated_fraction=_fraction(result.saturated[sl]),
+                position_excursion=None
+                if limits is None
+                else _excursion(result.q[sl][:, limits.q_index], limits.lower, limits.upper),
+                velocity_excursion=None
+                if limits is None
+                else _excursion(
+                    np.abs(result.v[sl]), np.zeros_like(limits.velocity), limits.velocity
+                ),
             )
         )
     return out
+
+
+def _fraction(saturated: np.ndarray) -> float:
+    return float(saturated.any(axis=1).mean()) if saturated.size else 0.0
 
 
 def window_max(result: Result, name: str, start: float, end: float) -> float:

@@ -22,6 +22,7 @@ import math
 import re
 import unicodedata
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -36,6 +37,7 @@ from .signals import (
     Exponential,
     Piecewise,
     Polynomial,
+    Scaled,
     Signal,
     Sine,
     Stack,
@@ -520,7 +522,35 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
 
 # --------------------------------------------------------------------------- signals
 
-SIGNAL_KINDS = ("constant", "sin", "cos", "exp", "poly", "sum", "stack", "piecewise")
+SIGNAL_KINDS = (
+    "constant",
+    "sin",
+    "cos",
+    "exp",
+    "poly",
+    "sum",
+    "stack",
+    "piecewise",
+    "scale",
+    "around_home",
+    "weight",
+)
+
+
+@dataclass(frozen=True)
+class RobotScale:
+    """What robot-relative signals are relative to (known once the robot is loaded).
+
+    Attributes:
+        home: the home configuration, in angle coordinates ``(n,)``.
+        span: per joint, the unit of ``around_home`` signals: half the joint's finite range,
+            at most 1 rad (revolute) or 0.1 m (prismatic) ``(n,)``.
+        weight: the robot's weight ``m·g`` [N], the unit of ``weight`` signals.
+    """
+
+    home: np.ndarray
+    span: np.ndarray
+    weight: float
 
 
 def signal_terms(spec: Any, path: str) -> int:
@@ -547,6 +577,10 @@ def signal_terms(spec: Any, path: str) -> int:
             for kind, body in node.items():
                 if kind in ("sum", "stack") and isinstance(body, list):
                     stack.extend((b, depth + 1) for b in body)
+                elif kind in ("around_home", "weight"):
+                    stack.append((body, depth + 1))
+                elif kind == "scale" and isinstance(body, dict):
+                    stack.append((body.get("signal"), depth + 1))
                 elif kind == "piecewise" and isinstance(body, list):
                     for item in body:
                         if isinstance(item, dict):
@@ -608,13 +642,18 @@ def _dims(params: dict[str, np.ndarray], path: str) -> int:
     return sizes.pop() if sizes else 1
 
 
-def parse_signal(spec: Any, path: str) -> Signal:
+def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signal:
     """Build a :class:`~ftic.signals.Signal` from scenario data.
 
     Forms: a number or list (constant); ``{constant: x}``; ``{sin: {amplitude, omega | period,
     phase, offset}}``, ``{cos: …}``; ``{exp: {amplitude, rate, t0, offset}}``;
     ``{poly: {coefficients: [c0, c1, …], t0}}``; ``{sum: [s, …]}``; ``{stack: [s, …]}``;
-    ``{piecewise: [{until: t1, signal: s}, …, {signal: s}]}``.
+    ``{piecewise: [{until: t1, signal: s}, …, {signal: s}]}``; ``{scale: {gain, signal}}``.
+
+    Robot-relative forms, for scenarios that run on any arm: ``{around_home: s}`` is
+    ``home + span ⊙ s(t)`` (``s`` dimensionless: ±1 is a joint's span, see
+    :class:`RobotScale`), ``{weight: s}`` is ``m·g·s(t)`` [N]. Without ``robot`` (validation
+    before the robot is loaded) they are checked for structure only.
     """
     if not isinstance(spec, dict):
         return Constant(_numbers(spec, path))
@@ -672,7 +711,7 @@ def parse_signal(spec: Any, path: str) -> Signal:
     if kind in ("sum", "stack"):
         if not isinstance(body, list) or not body:
             raise ConfigError("expected a non-empty list of signals", here)
-        parts = [parse_signal(s, f"{here}.{i}") for i, s in enumerate(body)]
+        parts = [parse_signal(s, f"{here}.{i}", robot) for i, s in enumerate(body)]
         if kind == "stack":
             return simplify(Stack(parts))
         dims = {p.dim for p in parts}
@@ -681,7 +720,21 @@ def parse_signal(spec: Any, path: str) -> Signal:
         n = max(dims)
         return Sum([_broadcast(p, n) for p in parts])
     if kind == "piecewise":
-        return _piecewise(body, here)
+        return _piecewise(body, here, robot)
+    if kind == "scale":
+        if not isinstance(body, dict) or set(body) != {"gain", "signal"}:
+            raise ConfigError("expected {gain: number or list, signal: s}", here)
+        return _scaled(parse_signal(body["signal"], f"{here}.signal", robot), body["gain"], here)
+    if kind in ("around_home", "weight"):
+        inner = parse_signal(body, here, robot)
+        if robot is None:
+            return inner
+        if kind == "weight":
+            return _scaled(inner, robot.weight, here)
+        n = robot.home.size
+        if inner.dim not in (1, n):
+            raise ConfigError(f"around_home takes 1 or {n} components, got {inner.dim}", here)
+        return Sum([Constant(robot.home), _scaled(inner, robot.span, here)])
     raise ConfigError(
         f"unknown signal kind {brief(kind)}; valid kinds: {', '.join(SIGNAL_KINDS)}", path
     )
@@ -691,7 +744,15 @@ def _broadcast(s: Signal, n: int) -> Signal:
     return s if s.dim == n else simplify(Stack([s] * n))
 
 
-def _piecewise(body: Any, here: str) -> Signal:
+def _scaled(signal: Signal, gain: Any, path: str) -> Signal:
+    g = _numbers(gain, f"{path}.gain") if not isinstance(gain, np.ndarray) else gain
+    n = max(signal.dim, g.size)
+    if signal.dim not in (1, n) or g.size not in (1, n):
+        raise ConfigError(f"gain has {g.size} values, the signal {signal.dim}", path)
+    return Scaled(_broadcast(signal, n), np.broadcast_to(g, (n,)))
+
+
+def _piecewise(body: Any, here: str, robot: RobotScale | None) -> Signal:
     if not isinstance(body, list) or not body:
         raise ConfigError("expected a list of {until: t, signal: s}, the last without until", here)
     breaks, pieces = [], []
@@ -710,7 +771,7 @@ def _piecewise(body: Any, here: str) -> Signal:
                     f"until is one time [s], got {brief(item['until'])}", f"{p}.until"
                 )
             breaks.append(float(until[0]))
-        pieces.append(parse_signal(item["signal"], f"{p}.signal"))
+        pieces.append(parse_signal(item["signal"], f"{p}.signal", robot))
     try:
         return Piecewise(breaks, pieces)
     except ValueError as exc:

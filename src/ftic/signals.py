@@ -190,6 +190,21 @@ class Polynomial(Signal):
         return self._horner(self.c, x), self._horner(self._c1, x), self._horner(self._c2, x)
 
 
+class Scaled(Signal):
+    """``gain ⊙ s(t)``: a signal scaled component-wise by a constant (a joint's range…)."""
+
+    def __init__(self, signal: Signal, gain: ArrayLike) -> None:
+        self.signal = signal
+        self.gain = _vec(gain, signal.dim if np.size(gain) == 1 else None)
+        if self.gain.size != signal.dim:
+            raise ValueError(f"gain has {self.gain.size} values, the signal {signal.dim}")
+        self.dim = signal.dim
+
+    def _eval(self, t: float | Array) -> Triple:
+        s, ds, dds = self.signal._eval(t)
+        return self.gain * s, self.gain * ds, self.gain * dds
+
+
 class Sum(Signal):
     """Component-wise sum of signals of one dimension."""
 

@@ -78,6 +78,7 @@ class Result:
         e_p: PIM tracking error ``q̄_r − q`` [rad], NaN outside PIM, ``(N, nv)``.
         q_ref: position reference of the active law (AIM ``q_r``, PIM ``q̄_r``; NaN in SSM),
             ``(N, nv)``.
+        saturated: joints whose torque was clamped at its effort limit, ``(N, nv)`` booleans.
         joint_names: names of the ``nv`` joints.
         segments: the stretches of the run, in order.
         dt: control period [s].
@@ -100,6 +101,7 @@ class Result:
     q_ref: np.ndarray
     joint_names: list[str]
     dt: float
+    saturated: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=bool))
     segments: list[Segment] = field(default_factory=list)
     complete: bool = True
 
@@ -118,6 +120,7 @@ class Result:
         "e_im",
         "e_p",
         "q_ref",
+        "saturated",
     )
 
     def truncated(self, n: int) -> Result:
@@ -198,6 +201,8 @@ def simulate(
         for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
     }
     law = np.zeros(N, dtype=np.int64)
+    saturated = np.zeros((N, nv), dtype=bool)
+    clamps = getattr(controller, "saturated", None) is not None  # a controller with limits
     lq, lv, la, ltau, ltau_h, lr, lphi, lref = (
         log[k] for k in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
     )
@@ -222,6 +227,8 @@ def simulate(
                 current = controller.law
                 lr[k], lphi[k], lref[k] = current.r, controller.tau_phi, current.q_ref
                 law[k] = controller.active
+                if clamps:
+                    saturated[k] = controller.saturated
                 if progress is not None and k % every == 0:
                     progress(k / N)
                 if on_frame is not None and k % frame_every == 0:
@@ -233,6 +240,7 @@ def simulate(
                             "t": t[rows],
                             "law": law[rows],
                             "f_h": f_all[rows],
+                            "saturated": saturated[rows],
                             **{name: log[name][rows] for name in log},
                         }
                     )
@@ -249,6 +257,7 @@ def simulate(
         e_p=np.full((N, nv), np.nan),
         joint_names=list(plant.model.names)[1:],
         dt=dt,
+        saturated=saturated,
     )
     if n_done < N:
         result = result.truncated(n_done)
