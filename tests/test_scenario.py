@@ -77,7 +77,7 @@ def test_unknown_top_level_key_lists_valid_keys(paper_data: dict) -> None:
     assert err.path == "colour"
     assert str(err) == (
         "colour: unknown key 'colour'; valid keys here: "
-        "name, description, seed, robot, controller, timeline, initial, sim"
+        "name, description, seed, robot, controller, timeline, initial, limits, sim"
     )
 
 

@@ -24,7 +24,7 @@ from .control import (
     SafetyStop,
     SuperTwisting,
 )
-from .dynamics import InteractionJacobian, Plant
+from .dynamics import InteractionJacobian, Plant, choose_integrator
 from .errors import ConfigError, FrameNotFound, JointNotFound, PerturbationError, RobotError
 from .robot import Perturbation, Robot, check_mass_matrix, load_robot
 from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
@@ -70,6 +70,11 @@ class Experiment:
         )
 
 
+def robot_weight(robot: Robot) -> float:
+    """The arm's weight ``m·g`` [N] (its moving links, true model)."""
+    return float(sum(inertia.mass for inertia in robot.model.inertias)) * 9.81
+
+
 def _sta(spec: STASpec, names: list[str], path: str) -> SuperTwisting:
     l1, l2, l3, l4 = (
         per_joint(getattr(spec, g), names, f"{path}.{g}", positive=True)
@@ -98,7 +103,7 @@ def scenario_robot(s: Scenario) -> Robot:
             spec.urdf,
             nominal=nominal,
             frame=spec.interaction_frame,
-            locked=spec.locked_joints,
+            locked=spec.locked_joints or {},
             base=s.base,
         )
     except FrameNotFound as exc:
@@ -205,19 +210,25 @@ def build(s: Scenario) -> Experiment:
     fdim = dims.pop() if dims else 3
     force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
     laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))  # force-triggered stop
+    R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
-        c.R,
+        R,
         stop=len(laws) - 1,
         is_stop=[seg.mode == "ssm" for seg in s.timeline],
     )
     controller = MultiModalController(
         robot.nominal, laws, Continuity(c.phi.k1, c.phi.k2, n), supervisor, dt
     )
-    q0 = robot.neutral() if s.initial.q is None else per_joint(s.initial.q, names, "initial.q")
+    q0 = (
+        robot.neutral()
+        if s.initial.q is None or s.initial.q == "home"
+        else per_joint(s.initial.q, names, "initial.q")
+    )
     v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
     _check_mass_matrices(robot, q0)
-    plant = Plant(robot, s.sim.integrator, s.sim.substeps, q0, v0)
+    integrator = choose_integrator(robot, q0, dt, s.sim.substeps, s.sim.integrator)
+    plant = Plant(robot, integrator, s.sim.substeps, q0, v0)
     force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)
     interaction = InteractionJacobian(robot.model, robot.frame_id, fdim)
     return Experiment(s, robot, controller, plant, interaction, force)

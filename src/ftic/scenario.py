@@ -95,10 +95,13 @@ class NominalSpec(_Strict):
 
 
 class RobotSpec(_Strict):
+    """The arm. ``locked_joints`` left out: the catalogue's default locks (gripper, mimic)."""
+
     urdf: str
     nominal: NominalSpec = NominalSpec()
     interaction_frame: str | None = None
-    locked_joints: dict[str, float] = {}
+    locked_joints: dict[str, float] | None = None
+    fixed_base: bool = False  # weld a floating-base robot to the world, knowingly
 
 
 class STASpec(_Strict):
@@ -135,7 +138,7 @@ class PhiSpec(_Strict):
 
 
 class ControllerSpec(_Strict):
-    R: float = Field(15.0, gt=0)  # .inf disables the force-triggered stop
+    R: Annotated[float, Field(gt=0)] | WeightSpec = 15.0  # .inf disables the forced stop
     convention: Literal["paper", "compliant"] = "paper"
     phi: PhiSpec = PhiSpec()
     aim: AIMSpec = AIMSpec()
@@ -152,14 +155,32 @@ class SegmentSpec(_Strict):
 
 
 class InitialSpec(_Strict):
-    q: PerJoint | None = None
+    """Initial state in angle coordinates; ``q`` left out or ``home``: the robot's home."""
+
+    q: PerJoint | Literal["home"] | None = None
     v: PerJoint | None = None
+
+
+class LimitsSpec(_Strict):
+    """What the URDF's limits do: ``effort: clamp`` saturates the applied torque (with
+    anti-windup); ``position: error`` refuses references that leave the position limits
+    (``warn``: a warning)."""
+
+    effort: Literal["clamp", "ignore"] = "clamp"
+    position: Literal["error", "warn", "ignore"] = "error"
+
+
+class WeightSpec(_Strict):
+    """A force in units of the robot's weight ``m·g``."""
+
+    weight: float = Field(gt=0, allow_inf_nan=False)
 
 
 class SimSpec(_Strict):
     dt: float = Field(0.001, gt=0, allow_inf_nan=False)
     substeps: int = Field(1, ge=1, le=10_000)
-    integrator: Literal["rk4", "euler"] = "rk4"
+    # auto: rk4 unless the URDF damping makes it unstable at this step, then implicit
+    integrator: Literal["auto", "rk4", "euler", "implicit"] = "auto"
     duration: float | None = Field(None, gt=0, allow_inf_nan=False)
     max_work: float = Field(DEFAULT_MAX_WORK, gt=0, allow_inf_nan=False)
 
@@ -174,6 +195,7 @@ class Scenario(_Strict):
     controller: ControllerSpec = ControllerSpec()
     timeline: list[SegmentSpec] = Field(min_length=1)
     initial: InitialSpec = InitialSpec()
+    limits: LimitsSpec = LimitsSpec()
     sim: SimSpec = SimSpec()
     base: Path = Path(".")
 
