@@ -1,22 +1,46 @@
 """The simulated plant (true model, eq. (1)) and the human interaction torque ``τ_h = Jᵀ f_h``.
 
-The plant integrates ``M q̈ + C q̇ + G + F q̇ = τ + τ_h`` (eq. (1)) with Pinocchio's ABA on the
-true model, adding the viscous friction ``F q̇`` that ABA does not model. It owns its own
-``pin.Data``; the controller never touches it.
+The plant integrates ``M q̈ + C q̇ + G + F q̇ = τ + τ_h`` (eq. (1)) on the true model, with the
+viscous friction ``F q̇`` (the URDF's joint damping, ``D = diag(F)``) that ABA does not model. It
+owns its own ``pin.Data``; the controller never touches it.
+
+**Stiff damping.** On light links ``D`` makes the ODE stiff: the damping alone gives the modes
+``v̇ = −λ v`` with ``λ`` the generalised eigenvalues of ``(D, M(q))``. An explicit integrator with
+step ``h`` is stable on them only while ``h·λmax ≤`` its bound on the negative real axis
+(:data:`RK4_BOUND`, :data:`EULER_BOUND`). The ``"implicit"`` integrator treats ``D`` implicitly, as
+MuJoCo's implicit damping does, and is stable for any ``h·λ``. :func:`damping_stiffness` measures
+``h·λmax`` and :func:`choose_integrator` resolves ``"auto"`` or refuses an explicit integrator
+past its bound.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
+from .errors import ConfigError
 from .robot import Robot
 
-Integrator = Literal["rk4", "euler"]
-INTEGRATORS: tuple[str, ...] = ("rk4", "euler")
+Integrator = Literal["rk4", "euler", "implicit"]
+#: The integrators :class:`Plant` runs.
+INTEGRATORS: tuple[str, ...] = ("rk4", "euler", "implicit")
+#: What a scenario may ask for: an integrator, or ``"auto"`` (see :func:`choose_integrator`).
+INTEGRATOR_CHOICES: tuple[str, ...] = (*INTEGRATORS, "auto")
+
+#: Classic RK4 is stable on ``v̇ = −λ v`` for ``0 ≤ h·λ ≤`` this: the real root of
+#: ``1 + z + z²/2 + z³/6 + z⁴/24 = 1`` other than 0, i.e. of ``z³ + 4z² + 12z + 24 = 0``.
+RK4_BOUND = 2.785293563405289
+#: Semi-implicit Euler, ``v ← v + h q̈``: ``|1 − h·λ| ≤ 1`` on the damping modes.
+EULER_BOUND = 2.0
+#: ``h·λmax`` bound of each integrator (``inf``: unconditionally stable on the damping).
+STABILITY_BOUNDS: dict[str, float] = {"rk4": RK4_BOUND, "euler": EULER_BOUND, "implicit": math.inf}
+#: ``"auto"`` takes RK4 while ``h·λmax ≤ AUTO_MARGIN·RK4_BOUND``: ``M(q)`` and so ``λmax`` change
+#: along the motion, and only the initial configuration is checked.
+AUTO_MARGIN = 0.5
 
 
 class Plant:
@@ -24,10 +48,19 @@ class Plant:
 
     Args:
         robot: the arm; only its true model and friction are used.
-        integrator: ``"rk4"`` (classic 4th-order Runge–Kutta) or ``"euler"`` (semi-implicit
-            Euler: ``v ← v + h q̈``, then ``q ← q ⊕ h v``).
+        integrator: ``"rk4"`` (classic 4th-order Runge–Kutta), ``"euler"`` (semi-implicit
+            Euler: ``v ← v + h q̈``, then ``q ← q ⊕ h v``) or ``"implicit"`` (Euler with the joint
+            damping ``D = diag(F)`` implicit, as MuJoCo's implicit damping)::
+
+                v⁺ = v + h (M + hD)⁻¹ (τ − C q̇ − G − D v),    q⁺ = q ⊕ h v⁺
+
+            first order, stable for any ``h·λ(M⁻¹D)``; ``M``, ``C q̇ + G`` at the step's start.
+            See :func:`choose_integrator` to pick one for a robot.
         substeps: integration steps per call of :meth:`step`.
         q0, v0: initial state (default: zero).
+
+    Raises:
+        ValueError: an integrator that is not one of :data:`INTEGRATORS`.
     """
 
     def __init__(
@@ -42,12 +75,25 @@ class Plant:
         self.data = self.model.createData()
         self.friction = np.asarray(robot.friction, dtype=float)
         self.substeps = int(substeps)
+        self.integrator = integrator
         self.q = robot.neutral() if q0 is None else np.array(q0, dtype=float)
         self.v = np.zeros(robot.nv) if v0 is None else np.array(v0, dtype=float)
         self.a = np.zeros(robot.nv)
-        self._advance: Callable[[float, np.ndarray], np.ndarray] = (
-            self._rk4 if integrator == "rk4" else self._euler
-        )
+        advance: dict[str, Callable[[float, np.ndarray], np.ndarray]] = {
+            "rk4": self._rk4,
+            "euler": self._euler,
+            "implicit": self._implicit_first,
+        }
+        if integrator not in advance:
+            hint = " (resolve it with choose_integrator)" if integrator == "auto" else ""
+            raise ValueError(
+                f"unknown integrator {integrator!r}{hint}; expected one of {', '.join(INTEGRATORS)}"
+            )
+        self._advance = advance[integrator]
+        # the substeps after the first (the implicit scheme skips the start acceleration there)
+        self._rest = self._implicit if integrator == "implicit" else self._advance
+        self._h = math.nan  # the step the cached h·D is for
+        self._hD = np.zeros((robot.nv, robot.nv))
         vector_space = self.model.nq == self.model.nv
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
@@ -60,12 +106,13 @@ class Plant:
     def step(self, tau: np.ndarray, dt: float) -> None:
         """Advance the state by ``dt`` [s] with the total joint torque ``tau`` held constant.
 
-        Afterwards :attr:`a` holds the acceleration at the start of the step.
+        Afterwards :attr:`a` holds the acceleration at the start of the step, eq. (1) at the
+        state before the step (for every integrator).
         """
         h = dt / self.substeps
         self.a = self._advance(h, tau)
         for _ in range(self.substeps - 1):
-            self._advance(h, tau)
+            self._rest(h, tau)
 
     def _euler(self, h: float, tau: np.ndarray) -> np.ndarray:
         a = self.acceleration(self.q, self.v, tau)
@@ -89,6 +136,105 @@ class Plant:
         self.q = step(q, h6 * (v + v4 + 2.0 * (v2 + v3)))
         self.v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
         return a1
+
+    def _implicit_step(self, h: float, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One implicit-damping step; returns ``M(q)`` and ``f = τ − C q̇ − G − D v`` at its
+        start."""
+        model, data, q, v = self.model, self.data, self.q, self.v
+        if h != self._h:
+            self._h = h
+            np.fill_diagonal(self._hD, h * self.friction)
+        M = pin.crba(model, data, q)  # the full symmetric matrix in the Python binding
+        f = tau - pin.nonLinearEffects(model, data, q, v)  # C q̇ + G: RNEA at zero acceleration
+        f -= self.friction * v
+        self.v = v + h * np.linalg.solve(M + self._hD, f)
+        self.q = self._integrate(q, h * self.v)
+        return M, f
+
+    def _implicit_first(self, h: float, tau: np.ndarray) -> np.ndarray:
+        M, f = self._implicit_step(h, tau)
+        return np.linalg.solve(M, f)  # q̈ = M⁻¹ f at the start, as the explicit schemes report
+
+    def _implicit(self, h: float, tau: np.ndarray) -> np.ndarray:
+        return self._implicit_step(h, tau)[1]
+
+
+def _dof_names(model: pin.Model) -> list[str]:
+    """The joint name of each velocity coordinate."""
+    names = [""] * model.nv
+    for j in list(model.joints)[1:]:
+        for k in range(j.idx_v, j.idx_v + j.nv):
+            names[k] = model.names[j.id]
+    return names
+
+
+def _stiffest(robot: Robot, q: np.ndarray) -> tuple[float, int]:
+    """``λmax`` of ``M(q)⁻¹ D`` [1/s] and the velocity coordinate that dominates its mode."""
+    F = np.asarray(robot.friction, dtype=float)
+    if not np.any(F > 0.0):
+        return 0.0, 0
+    M = pin.crba(robot.model, robot.model.createData(), np.asarray(q, dtype=float))
+    # λ(M⁻¹D) = λ(D^½ M⁻¹ D^½), symmetric positive semidefinite for D = diag(F) ≥ 0
+    s = np.sqrt(F)
+    S = s[:, None] * np.linalg.inv(M) * s[None, :]
+    lam, vec = np.linalg.eigh(0.5 * (S + S.T))
+    # the mode in velocity coordinates: v = M⁻¹ D^½ w for the eigenvector w
+    mode = np.linalg.solve(M, s * vec[:, -1])
+    return max(float(lam[-1]), 0.0), int(np.argmax(np.abs(mode)))
+
+
+def damping_stiffness(robot: Robot, q: np.ndarray, dt: float, substeps: int = 1) -> float:
+    """``h·λmax(M(q)⁻¹ D)`` with ``h = dt/substeps`` and ``D = diag(robot.friction)``.
+
+    ``λ`` are the generalised eigenvalues of ``D x = λ M(q) x``, the decay rates [1/s] of the
+    damping modes ``v̇ = −λ v``. An explicit integrator is stable on them while the result stays
+    below its bound in :data:`STABILITY_BOUNDS`.
+    """
+    return dt / int(substeps) * _stiffest(robot, q)[0]
+
+
+def choose_integrator(
+    robot: Robot, q0: np.ndarray, dt: float, substeps: int, requested: str
+) -> Integrator:
+    """The integrator to run ``robot`` with, checked against its joint damping at ``q0``.
+
+    Args:
+        robot: the arm (true model and friction).
+        q0: initial configuration.
+        dt: control period [s]; the plant's step is ``h = dt/substeps``.
+        substeps: plant steps per control period.
+        requested: one of :data:`INTEGRATOR_CHOICES`. ``"auto"`` gives ``"rk4"`` when
+            ``h·λmax ≤ AUTO_MARGIN·RK4_BOUND`` and ``"implicit"`` otherwise.
+
+    Raises:
+        ConfigError: (path ``sim.integrator``) an explicit integrator past its stability bound
+            on the damping, naming ``h·λmax``, the bound, the joint and the fix; or an unknown
+            name.
+    """
+    if requested == "implicit":
+        return "implicit"
+    if requested not in INTEGRATOR_CHOICES:
+        raise ConfigError(
+            f"unknown integrator {requested!r}; expected one of {', '.join(INTEGRATOR_CHOICES)}",
+            "sim.integrator",
+        )
+    lam, dof = _stiffest(robot, q0)
+    h = dt / int(substeps)
+    stiffness = h * lam
+    if requested == "auto":
+        return "rk4" if stiffness <= AUTO_MARGIN * RK4_BOUND else "implicit"
+    bound = STABILITY_BOUNDS[requested]
+    if not stiffness <= bound:
+        needed = max(math.ceil(dt * lam / (AUTO_MARGIN * bound)), int(substeps) + 1)
+        joint = _dof_names(robot.model)[dof]
+        raise ConfigError(
+            f"h·λmax(M⁻¹D) = {stiffness:.4g} at the initial configuration (h = dt/substeps = "
+            f"{h:.4g} s; the URDF joint damping, mostly on joint {joint!r}) is past "
+            f"{requested}'s stability bound {bound:.4g}: the simulation would blow up; use "
+            f"sim.integrator: implicit (or auto), or sim.substeps: {needed} or more",
+            "sim.integrator",
+        )
+    return "rk4" if requested == "rk4" else "euler"
 
 
 class InteractionJacobian:

@@ -1,6 +1,7 @@
 """Control laws: super-twisting term, mode laws, continuity term, the multi-modal controller."""
 
 from .admittance import AdmittanceModel
+from .angles import AngleMap
 from .continuity import Continuity, settling_time
 from .modes import ActiveInteraction, Mode, ModeLaw, PassiveTracking, SafetyStop
 from .multimodal import MultiModalController
@@ -9,6 +10,7 @@ from .super_twisting import SuperTwisting
 __all__ = [
     "ActiveInteraction",
     "AdmittanceModel",
+    "AngleMap",
     "Continuity",
     "Mode",
     "ModeLaw",
