@@ -12,6 +12,14 @@ see :mod:`ftic.control.multimodal` and ``NOTES.md`` §1):
 
 Every law is pure NumPy on arrays of shape ``(n,)``. Its :attr:`r` is the unified error of
 Remark 1 after the last :meth:`~ModeLaw.acceleration` call.
+
+**Continuous joints.** The laws see joint *angles* ``θ`` (``n = nv``), not Pinocchio's
+configuration. With :attr:`ModeLaw.angles` set (the controller sets it, see
+:class:`~ftic.control.angles.AngleMap`), every position error — ``e_a``, ``e_p`` and the
+admittance deviation ``δ`` at AIM entry — is wrapped to ``(−π, π]`` on the continuous joints,
+so a reference at ``3π`` and a joint at ``π`` give ``e = 0``. Velocities and accelerations are
+not wrapped. This extends the paper, which has revolute joints only; with ``angles = None`` the
+arithmetic is the paper's vector-space one.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ import numpy as np
 
 from ..signals import Signal
 from .admittance import AdmittanceModel
+from .angles import AngleMap
 from .super_twisting import SuperTwisting
 
 
@@ -43,9 +52,12 @@ class ModeLaw(ABC):
         r: unified error after the last call, shape ``(n,)``.
         q_ref: the position reference it tracked at the last call (``q_r``, ``q̄_r``; NaN for
             SSM), shape ``(n,)``.
+        angles: wraps position errors on continuous joints; ``None`` (vector space). Set by
+            :class:`~ftic.control.multimodal.MultiModalController`.
     """
 
     mode: Mode
+    angles: AngleMap | None = None
 
     def __init__(self, sta: SuperTwisting, dt: float) -> None:
         self.sta = sta
@@ -74,6 +86,8 @@ class _Tracking(ModeLaw):
         n = self.n
         self.q_ref = ref[:n]
         self.e = ref[:n] - q
+        if self.angles is not None:
+            self.angles.wrap(self.e, out=self.e)
         e_dot = ref[n : 2 * n] - v
         r = self.k * self.e
         r += e_dot
@@ -116,10 +130,17 @@ class ActiveInteraction(_Tracking):
         self.e = np.zeros(self.n)
 
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        """Start the reference at the robot's state: ``q_r = q``, ``q̇_r = q̇`` (bumpless)."""
+        """Start the reference at the robot's state: ``q_r = q``, ``q̇_r = q̇`` (bumpless).
+
+        On a continuous joint ``δ = wrap(θ − q_d)``: ``q_r`` is then ``θ`` up to a multiple of
+        2π, and ``e_a`` (wrapped) is zero.
+        """
         super().enter(t, q, v)
         ref = self.q_d.stacked(t)  # the same evaluation as in acceleration(): r = 0 exactly
-        self.admittance.reset(q - ref[: self.n], v - ref[self.n : 2 * self.n])
+        delta = q - ref[: self.n]
+        if self.angles is not None:
+            self.angles.wrap(delta, out=delta)
+        self.admittance.reset(delta, v - ref[self.n : 2 * self.n])
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick
