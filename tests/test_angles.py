@@ -176,3 +176,22 @@ def test_aim_entry_wraps_the_deviation():
     np.testing.assert_allclose(aim.r, 0.0, atol=1e-12)
     # the reference stays within π of the joint: q_r = q_d + δ is θ + 2π, and e_a is wrapped
     assert aim.q_ref[0] == pytest.approx(theta[0] + 2 * np.pi)
+
+
+def test_an_identity_map_takes_the_vector_space_path():
+    # A map with no continuous joint is dropped: the controller runs the paper's arithmetic,
+    # torque for torque the same as with no map.
+    _, rev = two_arms()
+
+    def torques(angles):
+        law = PassiveTracking(
+            Sine(0.3, 1.0, 0.0, 0.2, dim=2), np.full(2, 2.0), SuperTwisting(*GAINS, 2), DT
+        )
+        ctrl = controller(rev, [law, SafetyStop(SuperTwisting(*GAINS, 2), DT)], [0.0], angles)
+        assert ctrl.angles is None
+        q, v = np.array([0.1, -0.2]), np.array([0.3, 0.0])
+        return [ctrl.step(k * DT, q, v, np.zeros(2)) for k in range(50)]
+
+    identity = AngleMap.from_model(rev)
+    assert identity.is_identity
+    np.testing.assert_array_equal(torques(identity), torques(None))

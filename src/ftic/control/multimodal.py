@@ -204,7 +204,7 @@ class MultiModalController:
         """Clamp ``tau`` in place, set :attr:`saturated`, and drop the windup increments of
         ``z`` (conditional integration, module docstring)."""
         sat, excess = self.saturated, self._excess
-        np.greater(np.abs(tau), limit, out=sat)
+        np.greater(np.abs(tau, out=excess), limit, out=sat)  # no allocation while unsaturated
         if not sat.any():
             return
         np.clip(tau, -limit, limit, out=excess)
