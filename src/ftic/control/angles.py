@@ -89,7 +89,9 @@ class AngleMap:
         if out is None:
             theta = np.take(q, self.q_index, axis=-1)
         else:
-            theta = np.take(q, self.q_index, axis=-1, out=out)
+            # mode="clip": the indices are valid (checked against the model), and numpy buffers
+            # the output of the default mode="raise"
+            theta = np.take(q, self.q_index, axis=-1, out=out, mode="clip")
         if self._cont.size:
             theta[..., self._cont] = np.arctan2(q[..., self._sin], q[..., self._cos])
         return theta
