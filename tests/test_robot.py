@@ -261,20 +261,25 @@ def test_impossible_physics_in_a_nominal_urdf_is_refused(tmp_path):
 def test_a_massless_tool_frame_link_is_fine_but_a_massless_moving_link_is_not(tmp_path):
     # two_link's tool link has no inertial; fixed to link2, it is merged into joint2's body.
     load_robot(ROBOTS / "two_link.urdf", frame="tool")
-    # On a joint of its own it moves nothing: M(q) is singular whatever q.
+    # On a joint of its own it moves nothing: M(q) is singular whatever q, refused at load.
     revolute = TOOL_JOINT.replace('"fixed"', '"revolute"')
     limits = '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
     arm = variant(tmp_path, (TOOL_JOINT, revolute + limits))
-    r = load_robot(arm)  # each body is possible physics; M(q) is checked at a given q
-    assert r.joint_names == ["joint1", "joint2", "tool_joint"]
-    for model, what in ((r.model, "the true model"), (r.nominal, "the nominal model")):
-        with pytest.raises(
-            RobotError,
-            match=rf"^the mass matrix M\(q\) of {what} at q = \[0, 0, 0\] is singular \(smallest "
-            r"eigenvalue .*\): joint 'tool_joint' moves no mass \(link 'tool' and the links it "
-            r"carries have zero mass and inertia\); give every moving link",
-        ):
-            check_mass_matrix(model, r.neutral(), what)
+    refused(
+        r"^link 'tool' of the true model \('.*arm.urdf'\) \(moved by joint 'tool_joint'\) has no "
+        r"mass and no inertia, nor has anything it carries: the joint would move nothing; give "
+        r"the link an <inertial>, or lock the joint$",
+        arm,
+    )
+    # check_mass_matrix names it too, on a model built without ftic's checks
+    raw = pin.buildModelFromUrdf(str(arm))
+    with pytest.raises(
+        RobotError,
+        match=r"^the mass matrix M\(q\) of raw at q = \[0, 0, 0\] is singular \(smallest "
+        r"eigenvalue .*\): joint 'tool_joint' moves no mass \(link 'tool' and the links it "
+        r"carries have zero mass and inertia\); give every moving link",
+    ):
+        check_mass_matrix(raw, pin.neutral(raw), "raw")
     check_mass_matrix(load_robot(arm, locked={"tool_joint": 0.0}).model, np.zeros(2), "locked")
 
 
@@ -543,3 +548,205 @@ def test_shipped_urdfs_with_impossible_inertias_are_refused_naming_the_link():
         "romeo_laas_small",
     )
     assert load_robot("ur5_robot").nv == 6
+
+
+# --- any arm: continuous joints, mimic joints, limits, frames, nominal write-out ----------------
+
+from ftic.errors import FticWarning  # noqa: E402
+from ftic.robot import (  # noqa: E402
+    default_frame,
+    default_locks,
+    find_frame,
+    write_nominal_urdf,
+)
+
+JOINT2 = '<joint name="joint2" type="revolute">'
+
+
+def test_continuous_joints_are_angles_outside_and_cos_sin_inside():
+    r = load_robot("double_pendulum_continuous")
+    assert (r.nq, r.nv) == (4, 2)
+    np.testing.assert_array_equal(r.continuous, [True, True])
+    np.testing.assert_array_equal(r.q_index, [0, 2])
+    assert r.joint_types == ("continuous", "continuous")
+    angles = np.array([0.3, -2.9])
+    q = r.to_configuration(angles)
+    np.testing.assert_allclose(q, [np.cos(0.3), np.sin(0.3), np.cos(-2.9), np.sin(-2.9)])
+    np.testing.assert_allclose(r.to_angles(q), angles, atol=1e-15)
+    np.testing.assert_allclose(r.to_angles(r.to_configuration([4.0, 0.0])), [4.0 - 2 * np.pi, 0])
+    batch = np.random.default_rng(0).uniform(-3, 3, (5, 2))
+    np.testing.assert_allclose(r.to_angles(r.to_configuration(batch)), batch, atol=1e-14)
+    # q is a valid Pinocchio configuration: pin.difference agrees with the angles
+    np.testing.assert_allclose(
+        pin.difference(r.model, r.to_configuration([0, 0]), q), angles, atol=1e-14
+    )
+    lower, upper = r.position_limits
+    assert np.all(lower == -np.inf) and np.all(upper == np.inf)
+    # a kinova: 3 continuous joints among revolute ones
+    kinova = load_robot("kinova")
+    assert kinova.joint_types.count("continuous") == 3
+    np.testing.assert_array_equal(
+        kinova.continuous, [t == "continuous" for t in kinova.joint_types]
+    )
+    assert kinova.nq == kinova.nv + 3
+    np.testing.assert_array_equal(
+        kinova.q_index, [kinova.model.joints[i].idx_q for i in range(1, kinova.model.njoints)]
+    )
+
+
+def test_a_locked_continuous_joint_keeps_its_angle():
+    full = load_robot("double_pendulum_continuous")
+    locked = load_robot("double_pendulum_continuous", locked={"joint2": 1.2})
+    assert locked.nv == 1 and locked.locked == {"joint2": 1.2}
+    for model, q in ((full.model, full.to_configuration([0.4, 1.2])),
+                     (locked.model, locked.to_configuration([0.4]))):  # fmt: skip
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        tip = data.oMf[find_frame(model, "link2")].translation
+        if model is full.model:
+            expected = tip
+        else:
+            np.testing.assert_allclose(tip, expected, atol=1e-12)
+
+
+def test_joints_with_several_velocities_are_refused(tmp_path):
+    planar = variant(tmp_path, (JOINT2, '<joint name="joint2" type="planar">'))
+    refused(
+        r"^joint 'joint2' of '.*arm.urdf' is a planar joint \(nq = 4, nv = 3\): ftic supports "
+        r"revolute, prismatic and continuous joints \(one velocity each\)$",
+        planar,
+    )
+    floating = variant(tmp_path, (JOINT2, '<joint name="joint2" type="floating">'))
+    refused(r"^joint 'joint2' .* is a floating \(free-flyer\) joint \(nq = 7, nv = 6\)", floating)
+
+
+def test_limits_are_in_angle_coordinates_with_inf_where_none():
+    panda = load_robot("panda", locked=default_locks("panda"))
+    lower, upper = panda.position_limits
+    assert lower[3] == -3.0718 and upper[3] == -0.0698
+    assert panda.velocity_limit[0] == 2.175 and panda.effort_limit[4] == 12.0
+    # double_pendulum: limits 0, 0 and velocity and effort 0 in its URDF: none given
+    dp = load_robot("double_pendulum")
+    lower, upper = dp.position_limits
+    assert np.all(np.isinf(lower)) and np.all(np.isinf(upper)) and np.all(lower < 0)
+    assert np.all(dp.velocity_limit == np.inf) and np.all(dp.effort_limit == np.inf)
+    two = load_robot(ROBOTS / "two_link.urdf")
+    np.testing.assert_array_equal(two.position_limits[0], [-3.14159, -3.14159])
+    assert two.joint_types == ("revolute", "revolute")
+
+
+def _mimic_arm(tmp_path, multiplier="2", offset="0.1"):
+    """two_link with a revolute tool joint, tool_joint = multiplier · joint2 + offset."""
+    mimic = f'<mimic joint="joint2" multiplier="{multiplier}" offset="{offset}"/>'
+    revolute = TOOL_JOINT.replace('"fixed"', '"revolute"')
+    limits = '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>'
+    return variant(tmp_path, (TOOL_JOINT, revolute + limits + mimic))
+
+
+def test_mimic_joints_are_locked_never_independent(tmp_path):
+    arm = _mimic_arm(tmp_path)
+    notice = r"^joint 'tool_joint' of two_link mimics joint 'joint2' \(a <mimic> in its URDF\); "
+    with pytest.warns(FticWarning, match=notice + r".* locked at 0.1 while 'joint2' moves"):
+        r = load_robot(arm)
+    assert r.joint_names == ["joint1", "joint2"] and r.locked == {"tool_joint": 0.1}
+    assert r.lock_reasons == {"tool_joint": "mimic of joint2"}
+    # the leader locked: the follower sits where the mimic says, silently
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = load_robot(arm, locked={"joint2": 0.5})
+        assert r.joint_names == ["joint1"]
+        assert r.locked == {"joint2": 0.5, "tool_joint": pytest.approx(1.1)}
+        assert r.lock_reasons == {"joint2": "requested", "tool_joint": "mimic of joint2"}
+        assert default_locks(arm) == {"tool_joint": 0.1}
+    tool = r.model.frames[find_frame(r.model, "tool")]
+    # the tool's orientation: joint2 turned by 0.5 about −y (baked into joint1's body), then 1.1
+    # about z
+    expected = pin.utils.rotate("y", -0.5) @ pin.utils.rotate("z", 1.1)
+    np.testing.assert_allclose(tool.placement.rotation, expected, atol=1e-12)
+    refused(
+        r"^cannot load URDF .*: multiplier value \(x\) is not a valid float; Could not parse "
+        r"mimic element for joint \[tool_joint\]",
+        _mimic_arm(tmp_path, multiplier="x"),
+    )
+    refused(r"offset value \(inf\) is not a valid float", _mimic_arm(tmp_path, offset="inf"))
+
+
+def test_panda_alone_locks_its_mimic_finger_with_a_notice():
+    with pytest.warns(FticWarning, match=r"'panda_finger_joint2' of panda mimics joint "):
+        r = load_robot("panda")
+    assert r.nv == 8 and "panda_finger_joint2" not in r.joint_names
+
+
+def test_default_frame_is_a_tool_frame_or_the_tip_never_the_base(tmp_path):
+    two = load_robot(ROBOTS / "two_link.urdf")
+    assert two.frame == "tool"
+    no_tool = variant(
+        tmp_path,
+        (TOOL, '<link name="wrist">'),
+        ('<child link="tool"/>', '<child link="wrist"/>'),
+    )
+    r = load_robot(no_tool)
+    assert r.frame == "wrist"  # the last link frame on the deepest joint
+    assert r.model.frames[default_frame(r.model)].parentJoint == 2
+    with pytest.warns(FticWarning, match=r"interaction frame 'base_link' .* is on the fixed base"):
+        load_robot(ROBOTS / "two_link.urdf", frame="base_link")
+
+
+@pytest.fixture(scope="module")
+def panda_perturbed():
+    return load_robot(
+        "panda", locked=default_locks("panda"), nominal=Perturbation(random=0.3, seed=11)
+    )
+
+
+def _same_nominal(a, b, seed=0):
+    assert list(a.nominal.names) == list(b.nominal.names)
+    for x, y in zip(list(a.nominal.inertias)[1:], list(b.nominal.inertias)[1:], strict=True):
+        np.testing.assert_allclose(y.toDynamicParameters(), x.toDynamicParameters(), atol=1e-9)
+    rng = np.random.default_rng(seed)
+    da, db = a.nominal.createData(), b.nominal.createData()
+    for _ in range(10):
+        q = a.to_configuration(rng.uniform(-np.pi, np.pi, a.nv))
+        v, w = rng.normal(size=a.nv), rng.normal(size=a.nv)
+        np.testing.assert_allclose(
+            pin.rnea(b.nominal, db, q, v, w), pin.rnea(a.nominal, da, q, v, w), atol=1e-9, rtol=0
+        )
+    np.testing.assert_array_equal(b.nominal.damping, 0.0)
+
+
+@pytest.mark.parametrize("perturbation", [
+    Perturbation(random=0.4, seed=3),
+    Perturbation(mass_scale={"link2": 0.7}, com_scale=1.3, inertia_scale={"link1": 2.0}),
+])  # fmt: skip
+def test_nominal_urdf_reloads_as_the_same_nominal_two_link(tmp_path, perturbation):
+    r = load_robot(ROBOTS / "two_link.urdf", nominal=perturbation)
+    path = write_nominal_urdf(r, tmp_path / "nominal.urdf")
+    text = path.read_text()
+    assert "<dynamics" not in text and "<mesh" not in text and "<visual" not in text
+    back = load_robot(ROBOTS / "two_link.urdf", nominal=path, locked=r.locked)
+    _same_nominal(r, back)
+    # the file's own friction-free model is the nominal too
+    assert not np.allclose(back.nominal.inertias[1].mass, r.model.inertias[1].mass) or (
+        perturbation.random == 0
+    )
+
+
+def test_nominal_urdf_reloads_as_the_same_nominal_panda(tmp_path, panda_perturbed):
+    r = panda_perturbed
+    path = write_nominal_urdf(r, tmp_path / "nominal.urdf")
+    text = path.read_text()
+    assert "panda_finger_joint" not in text  # locked joints are gone from the file
+    back = load_robot("panda", nominal=path, locked=r.locked)
+    _same_nominal(r, back, seed=1)
+
+
+def test_a_nominal_missing_an_unlocked_joint_is_still_refused(tmp_path, panda_perturbed):
+    path = write_nominal_urdf(panda_perturbed, tmp_path / "nominal.urdf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # finger 2 mimics finger 1, which stays free here
+        refused(
+            r"^nominal model '.*nominal.urdf' has joints \['panda_joint1', .*'panda_joint7'\], "
+            r"expected those of panda: \['panda_joint1', .*'panda_finger_joint1'\]$",
+            "panda",
+            nominal=path,
+        )

@@ -6,20 +6,33 @@ A :class:`Robot` holds two models of one arm:
   (eq. (1)) comes from the URDF's ``<dynamics damping=…>`` and is kept in :attr:`Robot.friction`,
   since Pinocchio's ABA ignores it.
 * ``nominal``: what the controller believes (``M0, C0, G0`` of eq. (2)). Either a second URDF
-  (the paper's Section 4 model) or the true model with a :class:`Perturbation`.
+  (the paper's Section 4 model; :func:`write_nominal_urdf` writes one) or the true model with a
+  :class:`Perturbation`.
 
 Sources are a URDF path or the name of a robot shipped by ``example-robot-data`` (``panda``,
-``ur5``, …; see :func:`example_robot_names`). Joints can be locked at a fixed position (gripper
-fingers), which removes them from both models.
+``ur5``, ``ur5_robot``, ``kinova``…; see :mod:`ftic.catalogue` and ``ftic robots``).
+
+**Joints.** Revolute, prismatic and continuous joints (an unbounded revolute: ``nq = 2``,
+``nv = 1``, ``q = [cos θ, sin θ]``; :meth:`Robot.to_configuration` and :meth:`Robot.to_angles`
+convert from and to angles). Joints can be locked at a fixed position, which removes them from
+both models; :func:`default_locks` gives the gripper, wheel and mimic joints a robot locks unless
+the scenario says otherwise. Mimic joints are always locked (:func:`load_robot`).
+
+**Frames.** A URDF may give a joint and a link one name (z1, so100): :func:`find_frame` resolves
+a name by frame type, never with Pinocchio's "Several frames match". :func:`default_frame`
+chooses the interaction frame: a tool frame, else the tip of the longest chain, never the base.
+
+**Base.** Floating-base robots (legged robots, humanoids) are refused unless loaded with
+``fixed_base=True`` (see :func:`load_robot` for the rule).
 
 Loading refuses, with a one-line :class:`~ftic.errors.RobotError`, anything the simulator or the
 controller could not use: a path that is not a regular URDF file of at most 50 MB, a URDF the parser
 rejects or only half reads (its ``Error:`` lines are captured and folded into the message instead of
 reaching the console), impossible inertial parameters (negative or non-finite masses, rotational
 inertias that are not positive semidefinite or break the triangle inequality, negative friction),
-a robot with no movable joints, and a nominal model whose joints differ from the true one's.
-:func:`check_mass_matrix` checks ``M(q)`` at a given configuration (a joint that moves no mass
-makes it singular).
+a joint that moves nothing (its link and all it carries without mass and inertia), spherical,
+planar and floating joints, a robot with no movable joints, and a nominal model whose joints differ
+from the true one's. :func:`check_mass_matrix` checks ``M(q)`` at a given configuration.
 """
 
 from __future__ import annotations
@@ -28,20 +41,22 @@ import contextlib
 import errno
 import importlib.metadata
 import os
+import re
 import reprlib
 import stat
 import sys
 import tempfile
 import threading
+import warnings
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
+from .errors import FrameNotFound, FticWarning, JointNotFound, PerturbationError, RobotError
 
 
 @dataclass(frozen=True)
@@ -76,16 +91,37 @@ class Perturbation:
 class Robot:
     """An arm as the simulator (true model) and the controller (nominal model) see it.
 
+    Joint coordinates: a revolute or prismatic joint has one configuration entry, its angle
+    [rad] or position [m]; a **continuous** joint (an unbounded revolute, ``nq = 2``, ``nv = 1``)
+    has two, ``[cos θ, sin θ]``. Users write *angles* (one number per velocity coordinate,
+    ``(nv,)``): :meth:`to_configuration` and :meth:`to_angles` convert, using
+    :attr:`continuous` and :attr:`q_index`.
+
     Attributes:
         name: the model's name.
         model: true model (the simulated plant).
         nominal: nominal model (the controller's), same joints as ``model``.
         friction: viscous friction coefficients ``diag(F)`` of eq. (1), shape ``(nv,)`` [N·m·s/rad].
         frame: name of the interaction frame, where the human force acts.
-        frame_id: its index in ``model.frames``.
+        frame_id: its index in ``model.frames`` (names can repeat: use this, or
+            :func:`find_frame`, never ``model.getFrameId``).
         urdf: path of the true model's URDF.
         package_dirs: where ``package://`` mesh paths resolve.
-        locked: joints removed from the models, with the position they are locked at.
+        locked: joints removed from the models, with the position they are locked at (an angle
+            for a continuous joint).
+        lock_reasons: why each locked joint is locked: ``"gripper"``, ``"wheel"``,
+            ``"mimic of <leader>"`` or ``"requested"``.
+        fixed_base_welded: the robot is floating-base (legs, a humanoid…) and was loaded with
+            ``fixed_base=True``: its base is welded to the world.
+        continuous: ``(nv,)`` bool, ``True`` for the velocity coordinate of a continuous joint.
+        q_index: ``(nv,)`` int, ``idx_q`` of each velocity coordinate's joint (the ``cos θ``
+            entry of a continuous joint, followed by ``sin θ``).
+        joint_types: ``"revolute"``, ``"prismatic"`` or ``"continuous"`` per velocity coordinate.
+        position_limits: ``(lower, upper)``, each ``(nv,)``, in angle coordinates [rad or m];
+            ``±inf`` for a continuous joint or a joint whose URDF limits are equal (``0, 0``:
+            none given).
+        velocity_limit: ``(nv,)`` [rad/s or m/s], ``inf`` where the URDF gives 0 or none.
+        effort_limit: ``(nv,)`` [N·m or N], ``inf`` where the URDF gives 0 or none.
     """
 
     name: str
@@ -97,6 +133,19 @@ class Robot:
     urdf: Path
     package_dirs: tuple[str, ...] = ()
     locked: Mapping[str, float] = field(default_factory=dict)
+    lock_reasons: Mapping[str, str] = field(default_factory=dict)
+    fixed_base_welded: bool = False
+    continuous: np.ndarray = field(init=False, repr=False)
+    q_index: np.ndarray = field(init=False, repr=False)
+    joint_types: tuple[str, ...] = field(init=False)
+    position_limits: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
+    velocity_limit: np.ndarray = field(init=False, repr=False)
+    effort_limit: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        info = joint_coordinates(self.model)
+        for key, value in info.items():
+            object.__setattr__(self, key, value)
 
     @property
     def nq(self) -> int:
@@ -112,8 +161,83 @@ class Robot:
         return list(self.model.names)[1:]
 
     def neutral(self) -> np.ndarray:
-        """The zero configuration."""
+        """The zero configuration (all angles 0), shape ``(nq,)``."""
         return pin.neutral(self.model)
+
+    def to_configuration(self, angles: np.ndarray) -> np.ndarray:
+        """Angles ``(…, nv)`` to Pinocchio configurations ``(…, nq)``: θ → ``[cos θ, sin θ]``
+        on continuous joints, the value itself elsewhere."""
+        a = np.asarray(angles, dtype=float)
+        if a.shape[-1:] != (self.nv,):
+            raise ValueError(f"angles have shape {a.shape}, expected (..., {self.nv})")
+        q = np.empty((*a.shape[:-1], self.nq))
+        plain = ~self.continuous
+        q[..., self.q_index[plain]] = a[..., plain]
+        cont = self.q_index[self.continuous]
+        q[..., cont] = np.cos(a[..., self.continuous])
+        q[..., cont + 1] = np.sin(a[..., self.continuous])
+        return q
+
+    def to_angles(self, q: np.ndarray) -> np.ndarray:
+        """Configurations ``(…, nq)`` to angles ``(…, nv)``: ``atan2(sin, cos)`` on continuous
+        joints (in ``(−π, π]``), the value itself elsewhere."""
+        c = np.asarray(q, dtype=float)
+        if c.shape[-1:] != (self.nq,):
+            raise ValueError(f"q has shape {c.shape}, expected (..., {self.nq})")
+        a = np.empty((*c.shape[:-1], self.nv))
+        plain = ~self.continuous
+        a[..., plain] = c[..., self.q_index[plain]]
+        cont = self.q_index[self.continuous]
+        a[..., self.continuous] = np.arctan2(c[..., cont + 1], c[..., cont])
+        return a
+
+
+def _is_continuous(joint: pin.JointModel) -> bool:
+    return joint.nq == 2 and joint.nv == 1
+
+
+def _limit(value: float) -> float:
+    """A URDF velocity or effort limit: 0, negative, non-finite or huge means none (``inf``)."""
+    return float(value) if np.isfinite(value) and 0.0 < value < 1e300 else np.inf
+
+
+def joint_coordinates(model: pin.Model) -> dict[str, object]:
+    """Per velocity coordinate of a model with 1-DOF joints: what :class:`Robot` exposes.
+
+    Returns ``continuous``, ``q_index``, ``joint_types``, ``position_limits``,
+    ``velocity_limit`` and ``effort_limit`` (see :class:`Robot`).
+    """
+    nv = int(model.nv)
+    continuous = np.zeros(nv, dtype=bool)
+    q_index = np.zeros(nv, dtype=np.intp)
+    types = ["revolute"] * nv
+    lower, upper = np.full(nv, -np.inf), np.full(nv, np.inf)
+    velocity, effort = np.full(nv, np.inf), np.full(nv, np.inf)
+    for j in list(model.joints)[1:]:
+        if j.nv != 1:  # refused by load_robot; a hand-made model keeps the defaults
+            continue
+        i, iq = j.idx_v, j.idx_q
+        q_index[i] = iq
+        continuous[i] = _is_continuous(j)
+        kind = j.shortname()
+        prismatic = kind in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in kind
+        types[i] = "continuous" if continuous[i] else "prismatic" if prismatic else "revolute"
+        if not continuous[i]:
+            lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+            if np.isfinite(lo) and np.isfinite(hi) and lo < hi and max(-lo, hi) < 1e300:
+                lower[i], upper[i] = lo, hi
+        velocity[i] = _limit(model.velocityLimit[i])
+        effort[i] = _limit(model.effortLimit[i])
+    for a in (continuous, q_index, lower, upper, velocity, effort):
+        a.flags.writeable = False
+    return {
+        "continuous": continuous,
+        "q_index": q_index,
+        "joint_types": tuple(types),
+        "position_limits": (lower, upper),
+        "velocity_limit": velocity,
+        "effort_limit": effort,
+    }
 
 
 def example_robot_data_dir() -> Path:
@@ -134,15 +258,13 @@ def example_robot_data_dir() -> Path:
     )  # pragma: no cover
 
 
-@cache
-def _example_robots() -> dict[str, Path]:
-    robots = example_robot_data_dir() / "robots"
-    return {p.stem: p for p in sorted(robots.glob("*_description/urdf/*.urdf"))}
-
-
 def example_robot_names() -> list[str]:
-    """Names of the URDFs shipped by ``example-robot-data`` (file stems: ``panda``, ``ur5``…)."""
-    return sorted(_example_robots())
+    """Every name :func:`resolve_urdf` accepts for an ``example-robot-data`` model: the names of
+    its Python loaders (``ur5``, ``kinova``, ``talos_arm``…) and the file stems (``ur5_robot``,
+    ``talos_left_arm``…). See :mod:`ftic.catalogue`."""
+    from .catalogue import model_files
+
+    return sorted(model_files().names)
 
 
 MAX_URDF_BYTES = 50 * 2**20
@@ -172,10 +294,9 @@ def _short(text: str, limit: int = 80) -> str:
 
 
 def _hint() -> str:
-    robots = _example_robots()
-    return "expected a URDF file or one of example-robot-data's robots: " + ", ".join(
-        sorted(robots)
-    )
+    from .catalogue import arm_names
+
+    return "expected a URDF file or one of example-robot-data's robots: " + ", ".join(arm_names())
 
 
 def _stat(path: Path) -> tuple[os.stat_result | None, str | None]:
@@ -213,7 +334,8 @@ def _file_kind(mode: int) -> str:
 
 
 def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tuple[str, ...]]:
-    """Find a URDF: a file path (relative to ``base``), else an ``example-robot-data`` name.
+    """Find a URDF: a file path (relative to ``base``), else an ``example-robot-data`` name
+    (any name of :func:`ftic.catalogue.model_files`: ``ur5``, ``ur5_robot``, ``talos_arm``…).
 
     A path is only opened if it is a readable regular file of at most :data:`MAX_URDF_BYTES`
     (so a FIFO never blocks and ``/dev/zero`` is never read).
@@ -241,10 +363,11 @@ def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tu
             raise RobotError(f"URDF {_q(path)} is not readable: expected a readable URDF file")
         return path, (str(path.parent),)
     name = str(source)
-    robots = _example_robots()
-    if name in robots:
-        share = example_robot_data_dir().parent
-        return robots[name], (str(share),)
+    from .catalogue import model_path
+
+    found = model_path(name)
+    if found is not None:
+        return found, (str(example_robot_data_dir().parent),)
     if st is not None:
         raise RobotError(
             f"robot {_q(name)} is {_file_kind(st.st_mode)}, not a URDF file: {_hint()}"
@@ -326,41 +449,368 @@ def _build_model(urdf: Path) -> pin.Model:
     return model
 
 
+_MULTI_DOF = {
+    "JointModelFreeFlyer": "a floating (free-flyer) joint",
+    "JointModelPlanar": "a planar joint",
+    "JointModelSpherical": "a spherical joint",
+    "JointModelSphericalZYX": "a spherical joint",
+    "JointModelTranslation": "a 3-D translation joint",
+}
+
+
 def _check_arm(model: pin.Model, urdf: Path) -> None:
+    """Refuse joints with several velocities: ftic runs revolute, prismatic and continuous ones."""
     for j in list(model.joints)[1:]:
-        if j.nq == 1 and j.nv == 1:  # revolute or prismatic
+        if j.nv == 1 and j.nq in (1, 2):  # revolute, prismatic, continuous ([cos θ, sin θ])
             continue
+        kind = _MULTI_DOF.get(j.shortname(), f"a {j.shortname()} joint")
         raise RobotError(
-            f"joint {_q(model.names[j.id])} of {_q(urdf)} is {j.shortname()} (nq = {j.nq}, "
-            f"nv = {j.nv}): ftic supports revolute and prismatic joints for now "
-            "(continuous joints, nq ≠ nv, are planned)"
+            f"joint {_q(model.names[j.id])} of {_q(urdf)} is {kind} (nq = {j.nq}, nv = {j.nv}): "
+            "ftic supports revolute, prismatic and continuous joints (one velocity each)"
         )
 
 
-def _lock(model: pin.Model, locked: Mapping[str, float], robot: str) -> pin.Model:
-    if not locked:
-        return model
+_FRAME_ORDER = {
+    pin.FrameType.BODY: 0,
+    pin.FrameType.OP_FRAME: 1,
+    pin.FrameType.JOINT: 2,
+    pin.FrameType.FIXED_JOINT: 3,
+    pin.FrameType.SENSOR: 4,
+}
+
+
+def _frame_rank(frame: pin.Frame) -> int:
+    return _FRAME_ORDER.get(frame.type, 5)
+
+
+def find_frame(model: pin.Model, name: str, robot: str | None = None) -> int:
+    """The index of the frame called ``name``, resolving names that several frames share.
+
+    A URDF may give a joint and a link the same name (z1's ``gripperStator``, so100's
+    ``gripper``): Pinocchio then has several frames of that name and ``model.getFrameId(name)``
+    raises. This takes the BODY frame (the link), else an OP_FRAME, else the JOINT frame, else the
+    FIXED_JOINT frame, else a SENSOR; among frames of one type, the first.
+
+    Raises:
+        FrameNotFound: no frame has that name (the message lists the frames).
+    """
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not ids:
+        raise FrameNotFound(_short(str(name)), robot or model.name, frame_names(model))
+    return min(ids, key=lambda i: (_frame_rank(model.frames[i]), i))
+
+
+def frame_names(model: pin.Model) -> list[str]:
+    """The model's frame names, each once, in model order."""
+    return list(dict.fromkeys(f.name for f in model.frames))
+
+
+_RENAMED = "\x1fftic"  # marks a frame renamed around pin.buildReducedModel
+
+
+def _reduce(model: pin.Model, ids: list[int], q_ref: np.ndarray) -> pin.Model:
+    """``pin.buildReducedModel`` that copes with frames sharing a name.
+
+    The reduction finds each joint's frame by the joint's name and raises "Several frames match"
+    when a link (or a fixed joint) has that name too (z1, so100). Every such frame other than a
+    joint's own JOINT frame is renamed for the reduction, then given its name back.
+    """
+    counts: dict[str, int] = {}
+    for f in model.frames:
+        counts[f.name] = counts.get(f.name, 0) + 1
+    if any(c > 1 for c in counts.values()):
+        model = pin.Model(model)
+        for i, f in enumerate(model.frames):
+            if counts[f.name] > 1 and f.type != pin.FrameType.JOINT:
+                f.name = f"{f.name}{_RENAMED}{i}"
+                model.frames[i] = f
+    reduced = pin.buildReducedModel(model, sorted(ids), q_ref)
+    for i, f in enumerate(reduced.frames):
+        if _RENAMED in f.name:
+            f.name = f.name.split(_RENAMED, 1)[0]
+            reduced.frames[i] = f
+    return reduced
+
+
+def _position(name: str, value: object) -> float:
+    try:
+        position = float("nan") if isinstance(value, bool) else float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        position = float("nan")
+    if not np.isfinite(position):
+        raise RobotError(
+            f"cannot lock joint {_q(name)} at {_q(value)}: expected a finite position [rad or m]"
+        )
+    return position
+
+
+def _lock(
+    model: pin.Model, locked: Mapping[str, float], robot: str, *, present_only: bool = False
+) -> pin.Model:
+    """Remove the ``locked`` joints (positions already checked), fixing them at their position.
+
+    With ``present_only``, joints the model does not have are skipped (a nominal URDF written by
+    :func:`write_nominal_urdf` has the locked joints removed already).
+    """
     names = list(model.names)[1:]
     q_ref = pin.neutral(model)
     ids = []
-    for name, value in locked.items():
-        if not isinstance(name, str) or name not in names:
+    for name, position in locked.items():
+        if name not in names:
+            if present_only:
+                continue
             raise JointNotFound(_short(str(name)), robot, names)
         jid = model.getJointId(name)
-        if model.joints[jid].nq != 1:
-            raise RobotError(f"cannot lock joint {_q(name)}: only 1-DOF joints can be locked")
-        try:
-            position = float("nan") if isinstance(value, bool) else float(value)
-        except (TypeError, ValueError, OverflowError):
-            position = float("nan")
-        if not np.isfinite(position):
+        joint = model.joints[jid]
+        if joint.nv != 1:
             raise RobotError(
-                f"cannot lock joint {_q(name)} at {_q(value)}: expected a finite position "
-                "[rad or m]"
+                f"cannot lock joint {_q(name)}: only revolute, prismatic and continuous joints "
+                "can be locked"
             )
-        q_ref[model.joints[jid].idx_q] = position
+        if _is_continuous(joint):
+            q_ref[joint.idx_q : joint.idx_q + 2] = np.cos(position), np.sin(position)
+        else:
+            q_ref[joint.idx_q] = position
         ids.append(jid)
-    return pin.buildReducedModel(model, ids, q_ref)
+    return _reduce(model, ids, q_ref) if ids else model
+
+
+# --------------------------------------------------------------------------- URDF text
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """What ftic reads from a URDF's XML itself (Pinocchio's parser does not keep it).
+
+    Attributes:
+        root: the root link's name (``None`` if the XML has no single root).
+        mimic: ``{follower: (leader, multiplier, offset)}`` of the ``<mimic>`` tags on moving
+            joints (``follower = multiplier · leader + offset``).
+        links: the link names.
+    """
+
+    root: str | None = None
+    mimic: Mapping[str, tuple[str, float, float]] = field(default_factory=dict)
+    links: tuple[str, ...] = ()
+
+
+def _mimic_number(joint: str, tag: ET.Element, key: str, default: float) -> float:
+    text = tag.get(key)
+    if text is None:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value):  # pragma: no cover - urdfdom refuses these before
+        raise RobotError(
+            f"joint {_q(joint)} has a <mimic> {key} of {_q(text)}: expected a finite number"
+        )
+    return value
+
+
+def urdf_info(urdf: Path) -> UrdfInfo:
+    """Root link, links and ``<mimic>`` tags of a URDF (an XML error gives an empty result:
+    Pinocchio's parser, which runs first, reports it)."""
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError, ValueError):
+        return UrdfInfo()
+    links = tuple(str(link.get("name")) for link in root.findall("link"))
+    children = set()
+    mimic: dict[str, tuple[str, float, float]] = {}
+    for joint in root.findall("joint"):  # direct children only: <transmission> has <joint>s too
+        child = joint.find("child")
+        if child is not None:
+            children.add(child.get("link"))
+        tag = joint.find("mimic")
+        name = joint.get("name")
+        if tag is None or name is None or joint.get("type") in (None, "fixed"):
+            continue
+        leader = tag.get("joint")
+        if leader:
+            mimic[name] = (
+                leader,
+                _mimic_number(name, tag, "multiplier", 1.0),
+                _mimic_number(name, tag, "offset", 0.0),
+            )
+    roots = [link for link in links if link not in children]
+    return UrdfInfo(roots[0] if len(roots) == 1 else None, mimic, links)
+
+
+def _tokens(name: str) -> set[str]:
+    """The words of a name: ``jointGripper`` → {joint, gripper}; ``tool0`` → {tool, 0}."""
+    spaced = re.sub(r"([a-z])([A-Z])", r"\1 \2", name)
+    spaced = re.sub(r"([A-Za-z])(\d)", r"\1 \2", spaced)
+    return {t for t in re.split(r"[^a-z0-9]+", spaced.lower()) if t}
+
+
+#: Words of a joint name that make it a gripper or hand joint (locked by default).
+GRIPPER_WORDS = frozenset(
+    {"finger", "fingertip", "gripper", "jaw", "thumb", "index", "middle", "ring", "little",
+     "pinky", "knuckle", "claw", "hand", "palm"}
+)  # fmt: skip
+#: Words of a joint name that make it a wheel of a mobile base (locked by default).
+WHEEL_WORDS = frozenset({"wheel", "caster"})
+#: Words of a frame name that make it a tool frame, best first (``gripper`` only in a frame
+#: name without finger words: ``left_gripper``, not ``l_gripper_l_finger``).
+TOOL_WORDS = ("tcp", "tool", "eef", "ee", "effector", "endeffector", "flange", "gripper")
+_TOOL_RANK = {
+    "tcp": 0, "tool": 1, "eef": 2, "ee": 2, "effector": 2, "endeffector": 2, "flange": 3,
+    "gripper": 4,
+}  # fmt: skip
+_FINGER_WORDS = GRIPPER_WORDS - {"gripper", "hand", "palm"}
+
+
+def _implied(
+    joint: str, mimic: Mapping[str, tuple[str, float, float]], locked: Mapping[str, float]
+) -> tuple[float, str | None]:
+    """A mimic joint's position when its leader sits at its locked position, or at its neutral
+    position 0 if it is free; and the free leader at the end of the chain, if any."""
+    return _implied_chain(joint, mimic, locked, {joint})
+
+
+def _implied_chain(
+    joint: str,
+    mimic: Mapping[str, tuple[str, float, float]],
+    locked: Mapping[str, float],
+    seen: set[str],
+) -> tuple[float, str | None]:
+    leader, multiplier, offset = mimic[joint]
+    if leader in locked:
+        return multiplier * locked[leader] + offset, None
+    if leader in mimic and leader not in seen:
+        seen.add(leader)
+        position, free = _implied_chain(leader, mimic, locked, seen)
+        return multiplier * position + offset, free
+    return offset, leader
+
+
+def _lock_reason(name: str, mimic: Mapping[str, tuple[str, float, float]]) -> str:
+    if name in mimic:
+        return f"mimic of {mimic[name][0]}"
+    words = _tokens(name)
+    if words & GRIPPER_WORDS:
+        return "gripper"
+    if words & WHEEL_WORDS:
+        return "wheel"
+    return "requested"
+
+
+def _zero_in_range(model: pin.Model, jid: int) -> float:
+    joint = model.joints[jid]
+    if _is_continuous(joint):
+        return 0.0
+    lo = float(model.lowerPositionLimit[joint.idx_q])
+    hi = float(model.upperPositionLimit[joint.idx_q])
+    return float(np.clip(0.0, lo, hi)) if lo < hi else 0.0
+
+
+def _default_locks(model: pin.Model, info: UrdfInfo) -> tuple[dict[str, float], dict[str, str]]:
+    moving = [str(model.names[j.id]) for j in list(model.joints)[1:] if j.nv == 1]
+    mimic = {f: m for f, m in info.mimic.items() if f in moving}
+    independent = [n for n in moving if n not in mimic]
+    grip = [n for n in independent if _tokens(n) & GRIPPER_WORDS]
+    wheel = [n for n in independent if n not in grip and _tokens(n) & WHEEL_WORDS]
+    chosen = grip + wheel
+    if len(chosen) >= len(independent):  # a hand, a finger: never lock every joint
+        chosen = wheel if len(wheel) < len(independent) else []
+    locks = {n: _zero_in_range(model, model.getJointId(n)) for n in moving if n in chosen}
+    for follower in (n for n in moving if n in mimic):
+        locks[follower] = _implied(follower, mimic, locks)[0]
+    return locks, {n: _lock_reason(n, mimic) for n in locks}
+
+
+def default_locks(source: str | Path, base: Path | None = None) -> dict[str, float]:
+    """The joints ftic locks on a robot unless the scenario names its own, with their position.
+
+    * **gripper and hand joints**: a joint whose name has one of the words of
+      :data:`GRIPPER_WORDS` (``panda_finger_joint1``, ``jointGripper``, ``Jaw``…), at 0 clipped
+      into its limits;
+    * **wheels** of a mobile base (:data:`WHEEL_WORDS`), at 0;
+    * **mimic joints** (a ``<mimic>`` tag), at the position their leader implies.
+
+    Never every joint: if the gripper and wheel joints are all the robot has (a hand, a finger),
+    none of them is locked. Names are split into words at ``_``, case changes and digits.
+    The reasons are in :func:`ftic.catalogue.entry` and in :attr:`Robot.lock_reasons`.
+
+    Raises:
+        RobotError: as :func:`resolve_urdf` and the URDF parser.
+    """
+    urdf, _ = resolve_urdf(source, base)
+    return _default_locks(_build_model(urdf), urdf_info(urdf))[0]
+
+
+def _joint_depths(model: pin.Model) -> list[int]:
+    """How many moving joints each joint sits under, itself included (0 for the universe)."""
+    return [len(model.supports[j]) - 1 for j in range(model.njoints)]
+
+
+def _tool_rank(name: str) -> int | None:
+    """How good a tool frame name is (0 best), ``None`` for no tool word."""
+    words = _tokens(name)
+    if words & _FINGER_WORDS:
+        words = words - {"gripper"}
+    ranks = [_TOOL_RANK[w] for w in words if w in _TOOL_RANK]
+    return min(ranks) if ranks else None
+
+
+def default_frame(model: pin.Model) -> int:
+    """The default interaction frame of a model, never one on the fixed base.
+
+    1. A **tool frame**: a link (BODY) or operational frame moved by some joint, whose name has
+       a word of :data:`TOOL_WORDS` (``panda_hand_tcp``, ``tool0``, ``link_eef``,
+       ``j2s6s200_end_effector``, baxter's ``left_gripper``…). Among several: the one under the
+       most joints, then the best word (``tcp``; ``tool``; ``eef``, ``ee``, ``effector``;
+       ``flange``; ``gripper``), then the one farthest from its joint, then the first.
+    2. Else the **tip of the longest kinematic chain**: the joint under the most moving joints
+       (the first of equals), and the last link frame it moves.
+
+    Names are split into words at ``_``, case changes and digits (``tool0`` → tool, 0).
+
+    Returns:
+        The frame's index in ``model.frames``.
+    """
+    depth = _joint_depths(model)
+    frames = list(model.frames)
+    movable = [
+        i
+        for i, f in enumerate(frames)
+        if f.parentJoint != 0 and f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+    ]
+    tools = []
+    for i in movable:
+        rank = _tool_rank(frames[i].name)
+        if rank is not None:
+            reach = float(np.linalg.norm(frames[i].placement.translation))
+            tools.append((-depth[frames[i].parentJoint], rank, -reach, i))
+    if tools:
+        return min(tools)[3]
+    tip = min(range(1, model.njoints), key=lambda j: (-depth[j], j))
+    bodies = [i for i in movable if frames[i].parentJoint == tip]
+    if bodies:
+        return max(bodies)
+    return max(i for i, f in enumerate(frames) if f.parentJoint == tip)  # pragma: no cover
+
+
+def _floating_base(model: pin.Model, info: UrdfInfo, urdf: Path) -> str | None:
+    """Why the robot is meant to be floating-base, or ``None`` for a fixed-base robot."""
+    if info.root == "world":
+        return None
+    chains = [str(model.names[j]) for j in range(1, model.njoints) if model.parents[j] == 0]
+    if len(chains) < 2:
+        return None
+    from .catalogue import loader_for
+
+    loader = loader_for(urdf)
+    if loader is not None and not loader.free_flyer:
+        return None
+    shown = ", ".join(_q(c) for c in chains[:3]) + (", …" if len(chains) > 3 else "")
+    root = f"its root link {_q(info.root)}" if info.root else "its root link"
+    why = f"{root} carries {len(chains)} kinematic chains ({shown}) and no link 'world'"
+    if loader is not None:
+        why += f"; example-robot-data loads it ({loader.name!r}) with a free-flyer joint"
+    return why
 
 
 def _link_names(model: pin.Model) -> dict[int, str]:
@@ -642,6 +1092,19 @@ def _no_joints(name: str, urdf: Path, locked: Mapping[str, float]) -> RobotError
     )
 
 
+def _check_moves_something(model: pin.Model, what: str) -> None:
+    """Refuse a joint whose whole subtree has no mass and no inertia (``M(q)`` singular at
+    every ``q``), naming its link."""
+    names = _link_names(model)
+    for j in range(1, model.njoints):
+        if _massless(model, j):
+            raise RobotError(
+                f"link {_q(names[j])} of {what} (moved by joint {_q(model.names[j])}) has no "
+                "mass and no inertia, nor has anything it carries: the joint would move nothing; "
+                "give the link an <inertial>, or lock the joint"
+            )
+
+
 def load_robot(
     source: str | Path,
     *,
@@ -649,23 +1112,43 @@ def load_robot(
     frame: str | None = None,
     locked: Mapping[str, float] | None = None,
     base: Path | None = None,
+    fixed_base: bool = False,
 ) -> Robot:
     """Load an arm as a true model and a nominal model.
 
+    * **Mimic joints** (a ``<mimic>`` tag on a moving joint) are always locked, at the position
+      their leader implies at its locked position (or at its neutral position 0 if the leader
+      stays free: an :class:`~ftic.errors.FticWarning` says so). They are never left
+      independent. Gripper joints are not locked here: pass :func:`default_locks` for that.
+    * **Continuous joints** (``nq = 2``, ``nv = 1``) are supported; spherical, planar and
+      floating joints are refused.
+    * **Floating-base robots** are refused unless ``fixed_base``, which welds the base to the
+      world (:attr:`Robot.fixed_base_welded`). A robot is floating-base when its root link carries
+      two or more kinematic chains (legs, arms and a head…), it has no link named ``world``, and
+      example-robot-data's loader does not load that file with a fixed base (it loads baxter,
+      the allegro hands, tiago, alex… fixed). A single chain from the root is an arm on its mount
+      (so100 and so101, which the loader puts on a free flyer, are arms here).
+
     Args:
         source: URDF path, or an ``example-robot-data`` robot name.
-        nominal: a second URDF (same joints), a :class:`Perturbation` of the true model, or
+        nominal: a second URDF (same joints; joints in ``locked`` may be absent from it, as in
+            a file of :func:`write_nominal_urdf`), a :class:`Perturbation` of the true model, or
             ``None`` for an exact (friction-free) copy of it.
-        frame: interaction frame where the human force acts (default: the last frame).
-        locked: joints to remove, with their fixed position [rad or m].
+        frame: interaction frame where the human force acts (default: :func:`default_frame`).
+            A name that several frames share is resolved as :func:`find_frame` says.
+        locked: joints to remove, with their fixed position [rad or m; an angle for a
+            continuous joint].
         base: folder that relative paths are relative to.
+        fixed_base: weld a floating-base robot's base to the world instead of refusing it.
 
     Raises:
         RobotError: file not found or unusable, bad URDF, unknown joint or frame, bad locked
-            position, unsupported joint type, no movable joint left, impossible inertial
-            parameters or friction (in either model), or a nominal model whose joints differ from
-            the true one's (names, types, axes). A joint that moves no mass is a valid body
-            here; :func:`check_mass_matrix` refuses the singular ``M(q)`` it gives.
+            position, unsupported joint type, a floating-base robot without ``fixed_base``, no
+            movable joint left, a joint of the true model that moves nothing (its link and all
+            it carries without mass and inertia), impossible inertial parameters or friction
+            (in either model), or a nominal model whose joints differ from the true one's
+            (names, types, axes).
+            :func:`check_mass_matrix` checks ``M(q)`` at a given ``q``.
     """
     urdf, package_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
@@ -676,10 +1159,41 @@ def load_robot(
         raise RobotError(
             f"locked joints are {_q(locked)}: expected a mapping {{joint name: position}}"
         )
-    locked = dict(locked or {})
-    model = _lock(raw, locked, name)
+    names = list(raw.names)[1:]
+    requested: dict[str, float] = {}
+    for joint, value in (locked or {}).items():
+        if not isinstance(joint, str) or joint not in names:
+            raise JointNotFound(_short(str(joint)), name, names)
+        requested[joint] = _position(joint, value)
+    info = urdf_info(urdf)
+    floating = _floating_base(raw, info, urdf)
+    if floating is not None and not fixed_base:
+        raise RobotError(
+            f"robot {name} is a floating-base robot ({floating}): ftic controls fixed-base arms; "
+            "load it with fixed_base=True (robot.fixed_base: true in a scenario) to weld its base "
+            "to the world"
+        )
+    mimic = {f: m for f, m in info.mimic.items() if f in names}
+    all_locked = dict(requested)
+    for follower in (n for n in names if n in mimic and n not in requested):
+        position, free = _implied(follower, mimic, requested)
+        all_locked[follower] = position
+        if free is not None:
+            why = (
+                f"while {_q(free)} moves; lock {_q(free)} too to keep them consistent"
+                if free in names
+                else f"({_q(free)} is not a joint of {name})"
+            )
+            warnings.warn(
+                FticWarning(
+                    f"joint {_q(follower)} of {name} mimics joint {_q(free)} (a <mimic> in its "
+                    f"URDF); ftic does not couple joints, so it is locked at {position:.6g} {why}"
+                ),
+                stacklevel=2,
+            )
+    model = _lock(raw, all_locked, name)
     if model.nv == 0:
-        raise _no_joints(name, urdf, locked)
+        raise _no_joints(name, urdf, all_locked)
     _check_arm(model, urdf)
     if isinstance(nominal, Perturbation):
         nominal_model = perturbed(model, nominal)
@@ -692,10 +1206,13 @@ def load_robot(
         nominal_raw = _build_model(nominal_urdf)
         nominal_what = f"the nominal model ({_q(nominal_urdf)})"
         _check_inertias(nominal_raw, nominal_what, links=True)
-        nominal_model = _lock(nominal_raw, locked, nominal_raw.name or nominal_urdf.stem)
+        nominal_model = _lock(
+            nominal_raw, all_locked, nominal_raw.name or nominal_urdf.stem, present_only=True
+        )
         _check_same_joints(model, nominal_model, nominal_urdf, name)
     for m, what in ((model, true_what), (nominal_model, nominal_what)):
         _check_inertias(m, what, links=False)
+    _check_moves_something(model, true_what)  # the nominal's M0(q): check_mass_matrix at build
     friction = np.array(model.damping, dtype=float).copy()
     for i, value in enumerate(friction):
         if not (np.isfinite(value) and value >= 0.0):
@@ -704,18 +1221,173 @@ def load_robot(
                 "N·m·s/rad: expected a finite viscous friction ≥ 0"
             )
     nominal_model.damping[:] = 0.0  # the controller does not know the friction
-    frames = [f.name for f in model.frames]
-    frame = frames[-1] if frame is None or frame == "" else frame
-    if not isinstance(frame, str) or frame not in frames:
-        raise FrameNotFound(_short(str(frame)), name, frames)
+    if frame is None or frame == "":
+        frame_id = default_frame(model)
+        frame = str(model.frames[frame_id].name)
+    else:
+        if not isinstance(frame, str) or frame not in frame_names(model):
+            raise FrameNotFound(_short(str(frame)), name, frame_names(model))
+        frame_id = find_frame(model, frame, name)
+        if model.frames[frame_id].parentJoint == 0:
+            warnings.warn(
+                FticWarning(
+                    f"interaction frame {_q(frame)} of {name} is on the fixed base: a force "
+                    "there moves nothing"
+                ),
+                stacklevel=2,
+            )
     return Robot(
         name=name,
         model=model,
         nominal=nominal_model,
         friction=friction,
         frame=frame,
-        frame_id=int(model.getFrameId(frame)),
+        frame_id=frame_id,
         urdf=urdf,
         package_dirs=package_dirs,
-        locked=locked,
+        locked=all_locked,
+        lock_reasons={j: _lock_reason(j, mimic) for j in all_locked},
+        fixed_base_welded=floating is not None,
     )
+
+
+def home_configuration(robot: Robot) -> np.ndarray:
+    """The robot's home configuration, as angles ``(nv,)`` [rad, or m for prismatic joints].
+
+    An SRDF reference state where example-robot-data ships one, else inside the joint limits,
+    and away from singularity: see :func:`ftic.catalogue.home_configuration` for the rule.
+    """
+    from .catalogue import home_configuration as home
+
+    return home(robot)
+
+
+def _axis(joint: pin.JointModel) -> np.ndarray:
+    kind = joint.shortname()
+    for suffix, axis in (("X", (1.0, 0.0, 0.0)), ("Y", (0.0, 1.0, 0.0)), ("Z", (0.0, 0.0, 1.0))):
+        if kind in (f"JointModelR{suffix}", f"JointModelP{suffix}", f"JointModelRUB{suffix}"):
+            return np.array(axis)
+    return np.array(joint.extract().axis, dtype=float)
+
+
+def _homogeneous(placement: pin.SE3) -> np.ndarray:
+    return np.array(placement.homogeneous, dtype=float)
+
+
+def nominal_urdf_text(robot: Robot) -> str:
+    """The URDF text of :func:`write_nominal_urdf`."""
+    from yourdfpy import URDF
+    from yourdfpy import urdf as y
+
+    model = robot.nominal
+    true_links = _link_names(robot.model)
+    root = next(
+        (f.name for f in robot.model.frames if f.type == pin.FrameType.BODY and f.parentJoint == 0),
+        "base_link",
+    )
+    link_of = {0: root}
+    links = [y.Link(name=root)]
+    placements: dict[str, pin.SE3] = {}
+    joints = []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        link = true_links.get(j, str(model.names[j]))
+        if link in link_of.values():
+            link = f"{model.names[j]}_link"
+        link_of[j] = link
+        inertia = model.inertias[j]
+        inertial = None
+        if inertia.mass > 0.0 or np.any(inertia.inertia):
+            origin = np.eye(4)
+            origin[:3, 3] = np.asarray(inertia.lever, dtype=float)
+            inertial = y.Inertial(
+                origin=origin,
+                mass=float(inertia.mass),
+                inertia=np.array(inertia.inertia, dtype=float),
+            )
+        links.append(y.Link(name=link, inertial=inertial))
+        i, iq = joint.idx_v, joint.idx_q
+        effort, velocity = float(model.effortLimit[i]), float(model.velocityLimit[i])
+        effort = effort if np.isfinite(effort) and effort < 1e300 else 0.0
+        velocity = velocity if np.isfinite(velocity) and velocity < 1e300 else 0.0
+        if _is_continuous(joint):
+            kind, limit = "continuous", y.Limit(effort=effort, velocity=velocity)
+        else:
+            kind = "prismatic" if robot.joint_types[i] == "prismatic" else "revolute"
+            limit = y.Limit(
+                effort=effort,
+                velocity=velocity,
+                lower=float(model.lowerPositionLimit[iq]),
+                upper=float(model.upperPositionLimit[iq]),
+            )
+        placements[str(model.names[j])] = model.jointPlacements[j]
+        joints.append(
+            y.Joint(
+                name=str(model.names[j]),
+                type=kind,
+                parent=link_of[int(model.parents[j])],
+                child=link,
+                origin=_homogeneous(model.jointPlacements[j]),
+                axis=_axis(joint),
+                limit=limit,
+            )
+        )
+    frame = robot.model.frames[robot.frame_id]
+    if robot.frame not in link_of.values():  # the interaction frame, as a massless link
+        links.append(y.Link(name=robot.frame))
+        names = {str(n) for n in model.names}
+        joint_name = next(
+            n for n in (f"{robot.frame}_joint", f"{robot.frame}_fixed") if n not in names
+        )
+        placements[joint_name] = frame.placement
+        joints.append(
+            y.Joint(
+                name=joint_name,
+                type="fixed",
+                parent=link_of[int(frame.parentJoint)],
+                child=robot.frame,
+                origin=_homogeneous(frame.placement),
+            )
+        )
+    urdf = URDF(
+        robot=y.Robot(name=robot.name, links=links, joints=joints),
+        build_scene_graph=False,
+        load_meshes=False,
+    )
+    from lxml import etree  # yourdfpy's XML library
+
+    xml = urdf.write_xml()
+    # yourdfpy's matrix → rpy loses digits near pitch = ±π/2 (baxter, tiago): Pinocchio's
+    # conversion handles it, so joint origins are written from the placements directly.
+    for element in xml.iter("joint"):
+        origin = element.find("origin")
+        if origin is not None:
+            placement = placements[element.get("name")]
+            origin.set("xyz", " ".join(repr(float(x)) for x in placement.translation))
+            origin.set(
+                "rpy", " ".join(repr(float(a)) for a in pin.rpy.matrixToRpy(placement.rotation))
+            )
+    # write_xml_string() drops its keyword arguments and gives ASCII bytes: serialise here
+    text: bytes = etree.tostring(xml, xml_declaration=True, encoding="utf-8", pretty_print=True)
+    return text.decode("utf-8")
+
+
+def write_nominal_urdf(robot: Robot, path: str | Path) -> Path:
+    """Write the model the controller uses (:attr:`Robot.nominal`) as a URDF, through yourdfpy.
+
+    The nominal model as it is: perturbed, locked joints removed (merged into their parents),
+    no friction (no ``<dynamics>``), no meshes. One link per joint body, named after the true
+    model's link, with the nominal inertia (mass, centre of mass, rotational inertia about it);
+    the root link; joints with their placements, axes, types and limits; and the interaction
+    frame as a massless link if it is not a body. Loading it back as the nominal,
+    ``load_robot(source, nominal=path, locked=robot.locked)``, gives the same nominal inertias
+    and dynamics (the locked joints, absent from the file, are skipped there).
+
+    Returns:
+        ``path``, written atomically.
+    """
+    from .files import write_atomic
+
+    target = Path(path)
+    write_atomic(target, nominal_urdf_text(robot).encode("utf-8"))
+    return target

@@ -41,14 +41,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import run, view
+    from . import robots, run, view
 
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (run, view):
+    for module in (run, view, robots):
         command = module.add_parser(sub)
         command.set_defaults(handler=module.main)
         command.add_argument(
