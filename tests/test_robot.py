@@ -647,7 +647,7 @@ def test_mimic_joints_are_locked_never_independent(tmp_path):
     arm = _mimic_arm(tmp_path)
     notice = r"^joint 'tool_joint' of two_link mimics joint 'joint2' \(a <mimic> in its URDF\); "
     with pytest.warns(FticWarning, match=notice + r".* locked at 0.1 while 'joint2' moves"):
-        r = load_robot(arm)
+        r = load_robot(arm, locked={})
     assert r.joint_names == ["joint1", "joint2"] and r.locked == {"tool_joint": 0.1}
     assert r.lock_reasons == {"tool_joint": "mimic of joint2"}
     # the leader locked: the follower sits where the mimic says, silently
@@ -658,6 +658,7 @@ def test_mimic_joints_are_locked_never_independent(tmp_path):
         assert r.locked == {"joint2": 0.5, "tool_joint": pytest.approx(1.1)}
         assert r.lock_reasons == {"joint2": "requested", "tool_joint": "mimic of joint2"}
         assert default_locks(arm) == {"tool_joint": 0.1}
+        assert load_robot(arm).locked == {"tool_joint": 0.1}  # None: the default locks
     tool = r.model.frames[find_frame(r.model, "tool")]
     # the tool's orientation: joint2 turned by 0.5 about −y (baked into joint1's body), then 1.1
     # about z
@@ -671,10 +672,16 @@ def test_mimic_joints_are_locked_never_independent(tmp_path):
     refused(r"offset value \(inf\) is not a valid float", _mimic_arm(tmp_path, offset="inf"))
 
 
-def test_panda_alone_locks_its_mimic_finger_with_a_notice():
-    with pytest.warns(FticWarning, match=r"'panda_finger_joint2' of panda mimics joint "):
+def test_panda_locks_its_fingers_by_default_and_its_mimic_finger_always():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         r = load_robot("panda")
+    assert r.nv == 7 and r.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    assert r.lock_reasons["panda_finger_joint1"] == "gripper"
+    with pytest.warns(FticWarning, match=r"'panda_finger_joint2' of panda mimics joint "):
+        r = load_robot("panda", locked={})
     assert r.nv == 8 and "panda_finger_joint2" not in r.joint_names
+    assert load_robot(ROBOTS / "two_link.urdf").locked == {}
 
 
 def test_default_frame_is_a_tool_frame_or_the_tip_never_the_base(tmp_path):
@@ -749,4 +756,5 @@ def test_a_nominal_missing_an_unlocked_joint_is_still_refused(tmp_path, panda_pe
             r"expected those of panda: \['panda_joint1', .*'panda_finger_joint1'\]$",
             "panda",
             nominal=path,
+            locked={},
         )

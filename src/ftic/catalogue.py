@@ -579,6 +579,9 @@ def _entry(path: Path, names: tuple[str, ...]) -> Entry:
     except RobotError as exc:
         floating = "is a floating-base robot" in str(exc)
         return Entry(base.name, base.aliases, path, floating_base=floating, error=str(exc))
+    except Exception as exc:  # pragma: no cover - a model Pinocchio chokes on: listed, not fatal
+        first = (str(exc).strip().splitlines() or [""])[0]
+        return Entry(base.name, base.aliases, path, error=f"{type(exc).__name__}: {first}")
     return Entry(
         base.name,
         base.aliases,

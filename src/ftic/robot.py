@@ -524,7 +524,11 @@ def _reduce(model: pin.Model, ids: list[int], q_ref: np.ndarray) -> pin.Model:
             if counts[f.name] > 1 and f.type != pin.FrameType.JOINT:
                 f.name = f"{f.name}{_RENAMED}{i}"
                 model.frames[i] = f
-    reduced = pin.buildReducedModel(model, sorted(ids), q_ref)
+    try:
+        reduced = pin.buildReducedModel(model, sorted(ids), q_ref)
+    except (RuntimeError, ValueError) as exc:  # pragma: no cover - after the renaming above
+        locked = ", ".join(_q(model.names[i]) for i in sorted(ids))
+        raise RobotError(f"cannot lock joints {locked}: {_short(str(exc), 200)}") from exc
     for i, f in enumerate(reduced.frames):
         if _RENAMED in f.name:
             f.name = f.name.split(_RENAMED, 1)[0]
@@ -722,7 +726,10 @@ def _default_locks(model: pin.Model, info: UrdfInfo) -> tuple[dict[str, float], 
 
 
 def default_locks(source: str | Path, base: Path | None = None) -> dict[str, float]:
-    """The joints ftic locks on a robot unless the scenario names its own, with their position.
+    """The joints ftic locks on a robot unless told otherwise, with their position.
+
+    :func:`load_robot` locks these when ``locked`` is ``None``; a scenario that names no locked
+    joints gets them too.
 
     * **gripper and hand joints**: a joint whose name has one of the words of
       :data:`GRIPPER_WORDS` (``panda_finger_joint1``, ``jointGripper``, ``Jaw``…), at 0 clipped
@@ -1116,10 +1123,13 @@ def load_robot(
 ) -> Robot:
     """Load an arm as a true model and a nominal model.
 
+    * **Locks**: ``locked=None`` (the default) locks :func:`default_locks` (gripper, wheel and
+      mimic joints), so ``load_robot("panda")`` is the 7-DOF arm ``ftic robots`` lists; a
+      mapping, even ``{}``, locks exactly those joints, and the mimic joints.
     * **Mimic joints** (a ``<mimic>`` tag on a moving joint) are always locked, at the position
       their leader implies at its locked position (or at its neutral position 0 if the leader
       stays free: an :class:`~ftic.errors.FticWarning` says so). They are never left
-      independent. Gripper joints are not locked here: pass :func:`default_locks` for that.
+      independent.
     * **Continuous joints** (``nq = 2``, ``nv = 1``) are supported; spherical, planar and
       floating joints are refused.
     * **Floating-base robots** are refused unless ``fixed_base``, which welds the base to the
@@ -1137,7 +1147,7 @@ def load_robot(
         frame: interaction frame where the human force acts (default: :func:`default_frame`).
             A name that several frames share is resolved as :func:`find_frame` says.
         locked: joints to remove, with their fixed position [rad or m; an angle for a
-            continuous joint].
+            continuous joint]; ``None``: :func:`default_locks`.
         base: folder that relative paths are relative to.
         fixed_base: weld a floating-base robot's base to the world instead of refusing it.
 
@@ -1160,12 +1170,14 @@ def load_robot(
             f"locked joints are {_q(locked)}: expected a mapping {{joint name: position}}"
         )
     names = list(raw.names)[1:]
+    info = urdf_info(urdf)
     requested: dict[str, float] = {}
     for joint, value in (locked or {}).items():
         if not isinstance(joint, str) or joint not in names:
             raise JointNotFound(_short(str(joint)), name, names)
         requested[joint] = _position(joint, value)
-    info = urdf_info(urdf)
+    if locked is None:
+        requested = _default_locks(raw, info)[0]
     floating = _floating_base(raw, info, urdf)
     if floating is not None and not fixed_base:
         raise RobotError(
