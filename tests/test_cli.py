@@ -355,8 +355,16 @@ def test_output_folder_that_cannot_be_created(tmp_path: Path) -> None:
 
 # --------------------------------------------------------------------------- divergence
 
-#: A super-twisting gain of 1e9 blows the arm up within a few ticks of AIM.
-DIVERGE = ["--set", "controller.aim.l1=1e9", *SHORT, "--no-figures"]
+#: A super-twisting gain of 1e9 blows the arm up within a few ticks of AIM (with the effort
+#: limits ignored: clamped at them, the arm would survive it).
+DIVERGE = [
+    "--set",
+    "controller.aim.l1=1e9",
+    "--set",
+    "limits.effort=ignore",
+    *SHORT,
+    "--no-figures",
+]
 
 
 def test_divergence_exits_1_with_a_partial_log(
@@ -398,6 +406,7 @@ def test_divergence_names_the_mode_it_happened_in(
         "timeline.2.start=0.4",
         "timeline.2.end=0.6",
         "controller.pim.l1=1e9",
+        "limits.effort=ignore",
     ]
     argv = ["run", "--out", str(tmp_path / "boom"), "--no-figures"]
     for a in timeline:

@@ -190,6 +190,7 @@ _raw = st.one_of(
 @given(key=_keys, raw=_raw)
 @example(key="initial.q.²", raw="1")
 @example(key="controller.aim", raw='{"\\r"}')
+@example(key="str", raw="")
 @example(key="timeline.0.end", raw="9" * 5000)
 def test_hostile_overrides(key: str, raw: str) -> None:
     short = ["--set", "sim.duration=0.02", "--set", "sim.max_work=2000"]

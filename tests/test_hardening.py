@@ -141,7 +141,16 @@ def test_divergence_over_a_complete_run_keeps_it(tmp_path: Path, capsys) -> None
     out, before = _previous_run(tmp_path)
     capsys.readouterr()
     line = refused(
-        capsys, "run", "--out", str(out), "--set", "controller.aim.l1=1e9", *SHORT, code=1
+        capsys,
+        "run",
+        "--out",
+        str(out),
+        "--set",
+        "controller.aim.l1=1e9",
+        "--set",
+        "limits.effort=ignore",
+        *SHORT,
+        code=1,
     )
     partial = tmp_path / ".run.partial"
     assert line == (

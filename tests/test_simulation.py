@@ -108,11 +108,12 @@ def test_tracking_converges_on_other_arms(robot, locked):
                     "mode": "pim",
                     "start": 0.0,
                     "end": 6.0,
-                    "reference": {"sin": {"amplitude": 0.2, "omega": 1.0, "offset": 0.1}},
+                    # around the arm's home, inside its limits (the Panda's elbow is negative)
+                    "reference": {"around_home": {"sin": {"amplitude": 0.2, "omega": 1.0}}},
                 },
                 {"mode": "ssm", "start": 6.0, "end": 8.0},
             ],
-            "initial": {"q": 0.1},
+            "initial": {"q": "home"},
         },
         base=ROOT / "configs",
     )

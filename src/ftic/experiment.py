@@ -8,6 +8,7 @@ result, an :class:`Experiment`, runs with :meth:`Experiment.run`.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -17,6 +18,7 @@ import numpy as np
 from .control import (
     ActiveInteraction,
     AdmittanceModel,
+    AngleMap,
     Continuity,
     ModeLaw,
     MultiModalController,
@@ -25,9 +27,16 @@ from .control import (
     SuperTwisting,
 )
 from .dynamics import InteractionJacobian, Plant, choose_integrator
-from .errors import ConfigError, FrameNotFound, JointNotFound, PerturbationError, RobotError
-from .robot import Perturbation, Robot, check_mass_matrix, load_robot
-from .scenario import Scenario, STASpec, parse_signal, per_joint, spd_matrix
+from .errors import (
+    ConfigError,
+    FrameNotFound,
+    FticWarning,
+    JointNotFound,
+    PerturbationError,
+    RobotError,
+)
+from .robot import Perturbation, Robot, check_mass_matrix, home_configuration, load_robot
+from .scenario import RobotScale, Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
 from .supervisor import Supervisor
@@ -68,6 +77,14 @@ class Experiment:
             progress=progress,
             **kwargs,
         )
+
+
+def robot_scale(robot: Robot) -> RobotScale:
+    """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``)."""
+    lower, upper = robot.position_limits
+    half = np.where(np.isfinite(upper - lower), (upper - lower) / 2, np.inf)
+    cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
+    return RobotScale(home_configuration(robot), np.minimum(half, cap), robot_weight(robot))
 
 
 def robot_weight(robot: Robot) -> float:
@@ -116,19 +133,59 @@ def scenario_robot(s: Scenario) -> Robot:
         raise exc.at("robot") from None
 
 
-def _signal(spec: object, dim: int | tuple[int, ...], path: str, what: str) -> Signal:
-    sig = parse_signal(spec, path)
+def _signal(
+    spec: object, dim: int | tuple[int, ...], path: str, what: str, scale: RobotScale
+) -> Signal:
+    sig = parse_signal(spec, path, scale)
     dims = (dim,) if isinstance(dim, int) else dim
     if isinstance(dim, int) and sig.dim == 1 and dim > 1:  # a scalar for every joint
-        sig = parse_signal({"stack": [spec] * dim}, path)
+        sig = parse_signal({"stack": [spec] * dim}, path, scale)
     if sig.dim not in dims:
         expected = " or ".join(str(d) for d in dims)
         raise ConfigError(f"{what} has {sig.dim} components, expected {expected}", path)
     return sig
 
 
-def _check_finite(sig: Signal, start: float, end: float, dt: float, path: str, what: str) -> None:
-    """Refuse a signal whose value or derivatives overflow on the ticks of ``[start, end)``."""
+def _check_position(
+    q: np.ndarray, robot: Robot, path: str, what: str, t: np.ndarray | float, rule: str
+) -> None:
+    """Refuse (or warn about) positions outside the joint limits, naming joint and time.
+
+    Args:
+        q: positions in angle coordinates, ``(nv,)`` or ``(N, nv)`` at times ``t``.
+        rule: ``limits.position``: ``error``, ``warn`` or ``ignore``.
+    """
+    if rule == "ignore":
+        return
+    lower, upper = robot.position_limits
+    q2 = np.atleast_2d(q)
+    tol = 1e-9 * np.maximum(1.0, np.abs(q2))
+    bad = (q2 < lower - tol) | (q2 > upper + tol)
+    if not bad.any():
+        return
+    row, j = (int(x[0]) for x in np.nonzero(bad))
+    when = f" at t = {np.atleast_1d(t)[row]:.6g} s" if np.ndim(t) else ""
+    message = (
+        f"{what} puts joint {robot.joint_names[j]!r} at {q2[row, j]:.6g}{when}, outside its "
+        f"limits [{lower[j]:.6g}, {upper[j]:.6g}] (limits.position: warn lets it run)"
+    )
+    if rule == "warn":
+        warnings.warn(f"{path}: {message}", FticWarning, stacklevel=3)
+    else:
+        raise ConfigError(message, path)
+
+
+def _check_finite(
+    sig: Signal,
+    start: float,
+    end: float,
+    dt: float,
+    path: str,
+    what: str,
+    limits: tuple[Robot, str] | None = None,
+) -> None:
+    """Refuse a signal whose value or derivatives overflow on the ticks of ``[start, end)``;
+    with ``limits``, also a position reference that leaves the joint limits."""
     first, stop = math.ceil(start / dt - 1e-9), math.ceil(end / dt - 1e-9)
     if stop <= first:
         return
@@ -143,6 +200,8 @@ def _check_finite(sig: Signal, start: float, end: float, dt: float, path: str, w
                 raise ConfigError(
                     f"{what}'s {name} is not finite at t = {t[int(np.argmax(bad))]:.6g} s", path
                 )
+        if limits is not None:
+            _check_position(values[0], limits[0], path, what, t, limits[1])
 
 
 _CHUNK = 50_000
@@ -164,6 +223,7 @@ def _check_mass_matrices(robot: Robot, q0: np.ndarray) -> None:
 def build(s: Scenario) -> Experiment:
     """Assemble a scenario. Raises :class:`ConfigError` or :class:`RobotError` on bad input."""
     robot = scenario_robot(s)
+    scale = robot_scale(robot)
     names = robot.joint_names
     n = robot.nv
     dt = s.sim.dt
@@ -181,16 +241,28 @@ def build(s: Scenario) -> Experiment:
                 dt,
                 c.convention,
             )
-            q_d = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            q_d = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
             _check_finite(
-                q_d, seg.start, min(seg.end, s.duration), dt, f"{path}.reference", "the reference"
+                q_d,
+                seg.start,
+                min(seg.end, s.duration),
+                dt,
+                f"{path}.reference",
+                "the reference",
+                (robot, s.limits.position),
             )
             k = per_joint(aim.k, names, "controller.aim.k", positive=True)
             laws.append(ActiveInteraction(q_d, adm, k, _sta(aim, names, "controller.aim"), dt))
         elif seg.mode == "pim":
-            q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference")
+            q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
             _check_finite(
-                q_ref, seg.start, min(seg.end, s.duration), dt, f"{path}.reference", "the reference"
+                q_ref,
+                seg.start,
+                min(seg.end, s.duration),
+                dt,
+                f"{path}.reference",
+                "the reference",
+                (robot, s.limits.position),
             )
             k = per_joint(c.pim.k, names, "controller.pim.k", positive=True)
             laws.append(PassiveTracking(q_ref, k, _sta(c.pim, names, "controller.pim"), dt))
@@ -198,7 +270,7 @@ def build(s: Scenario) -> Experiment:
             laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))
         force = None
         if seg.force is not None:
-            force = _signal(seg.force, (3, 6), f"{path}.force", "the force")
+            force = _signal(seg.force, (3, 6), f"{path}.force", "the force", scale)
             end = min(seg.end, s.duration)
             _check_finite(force, seg.start, end, dt, f"{path}.force", "the force")
         forces.append(force)
@@ -217,15 +289,24 @@ def build(s: Scenario) -> Experiment:
         stop=len(laws) - 1,
         is_stop=[seg.mode == "ssm" for seg in s.timeline],
     )
+    angles = AngleMap(robot.continuous, robot.q_index)
     controller = MultiModalController(
-        robot.nominal, laws, Continuity(c.phi.k1, c.phi.k2, n), supervisor, dt
+        robot.nominal,
+        laws,
+        Continuity(c.phi.k1, c.phi.k2, n),
+        supervisor,
+        dt,
+        angles=None if angles.is_identity else angles,
+        effort_limit=robot.effort_limit if s.limits.effort == "clamp" else None,
     )
     q0 = (
-        robot.neutral()
+        scale.home
         if s.initial.q is None or s.initial.q == "home"
         else per_joint(s.initial.q, names, "initial.q")
     )
     v0 = np.zeros(n) if s.initial.v is None else per_joint(s.initial.v, names, "initial.v")
+    _check_position(q0, robot, "initial.q", "the initial position", 0.0, s.limits.position)
+    q0 = robot.to_configuration(q0)
     _check_mass_matrices(robot, q0)
     integrator = choose_integrator(robot, q0, dt, s.sim.substeps, s.sim.integrator)
     plant = Plant(robot, integrator, s.sim.substeps, q0, v0)

@@ -213,13 +213,16 @@ def write_outputs(
 def _write_outputs(
     result: Any, experiment: Any, folder: Path, figures: bool, replay: bool
 ) -> list[Any]:
-    from .metrics import save_metrics, segment_metrics
+    from .metrics import Limits, save_metrics, segment_metrics
 
     s = experiment.scenario
     target = folder / "log.npz"
     try:
         result.save(target)
-        metrics = segment_metrics(result)
+        robot = experiment.robot
+        lower, upper = robot.position_limits
+        limits = Limits(lower, upper, robot.velocity_limit, robot.q_index)
+        metrics = segment_metrics(result, limits=limits)
         target = folder / "metrics.json"
         save_metrics(
             metrics,

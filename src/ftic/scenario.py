@@ -417,7 +417,8 @@ def _first_error(exc: ValidationError) -> ConfigError:
     errors = exc.errors()
     first = errors[0]["loc"][:1]
     err = max((e for e in errors if e["loc"][:1] == first), key=lambda e: len(e["loc"]))
-    loc = tuple(p for p in err["loc"] if not _is_branch(p))
+    # a top-level key is a key even when it is called "str" or "list"; branches come deeper
+    loc = (*err["loc"][:1], *(p for p in err["loc"][1:] if not _is_branch(p)))
     path = _loc(loc)
     kind = err["type"]
     if kind == "extra_forbidden":

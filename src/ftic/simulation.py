@@ -277,7 +277,18 @@ def simulate(
 
 
 def fill_errors(result: Result, controller: MultiModalController) -> None:
-    """Compute ``e_im`` (AIM) and ``e_p`` (PIM) per segment from the log, vectorised."""
+    """Compute ``e_im`` (AIM) and ``e_p`` (PIM) per segment from the log, vectorised.
+
+    Position differences are taken in angle coordinates and, on continuous joints, wrapped to
+    (−π, π], as the laws take them.
+    """
+    angles = controller.angles
+
+    def minus(ref: np.ndarray, q: np.ndarray) -> np.ndarray:
+        if angles is None:
+            return ref - q
+        return angles.wrap(ref - angles.to_angles(q))
+
     for seg in result.segments:
         sl = slice(seg.first, seg.stop)
         lw = controller.laws[seg.law]
@@ -288,8 +299,8 @@ def fill_errors(result: Result, controller: MultiModalController) -> None:
             result.e_im[sl] = (
                 (ad - a) @ adm.M_d.T
                 + (vd - v) @ adm.B_d.T
-                + (qd - q) @ adm.K_d.T
+                + minus(qd, q) @ adm.K_d.T
                 - adm.sigma * result.tau_h[sl]
             )
         elif isinstance(lw, PassiveTracking):
-            result.e_p[sl] = lw.trajectory(t)[0] - q
+            result.e_p[sl] = minus(lw.trajectory(t)[0], q)

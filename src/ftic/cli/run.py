@@ -8,6 +8,7 @@ that fails, diverges over a complete one, or is interrupted never touches the pr
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -33,6 +34,12 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+    )
+    run.add_argument(
+        "--robot",
+        metavar="NAME_OR_URDF",
+        help="run the scenario on another arm: a name from 'ftic robots' or a URDF file "
+        "(its interaction frame and locked joints become the arm's defaults)",
     )
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--no-replay", action="store_true", help="skip replay.html")
@@ -90,6 +97,22 @@ def config_path(config: str | None) -> Path:
     )
 
 
+def robot_overrides(robot: str | None) -> list[str]:
+    """``--robot X`` as overrides: the arm, and its defaults for what was the old arm's."""
+    if robot is None:
+        return []
+    try:
+        if Path(robot).is_file():  # a path on the command line is relative to here
+            robot = str(Path(robot).resolve())
+    except (OSError, ValueError):
+        pass
+    return [
+        f"robot.urdf={json.dumps(robot)}",
+        "robot.interaction_frame=null",
+        "robot.locked_joints=null",
+    ]
+
+
 def _progress(name: str) -> Any:
     if not sys.stderr.isatty():
         return None
@@ -127,7 +150,7 @@ def main(args: argparse.Namespace) -> int:
 
     path = config_path(args.config)
     with held_warnings() as caught:
-        scenario = load_scenario(path, args.overrides)
+        scenario = load_scenario(path, robot_overrides(args.robot) + args.overrides)
         experiment = build(scenario)
     release(caught)
     out: Path = args.out if args.out is not None else Path("results") / scenario.name
