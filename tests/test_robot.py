@@ -595,18 +595,20 @@ def test_continuous_joints_are_angles_outside_and_cos_sin_inside():
 
 
 def test_a_locked_continuous_joint_keeps_its_angle():
+    def tip(robot, angles):
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, robot.to_configuration(angles))
+        return data.oMf[find_frame(robot.model, "link2")]
+
     full = load_robot("double_pendulum_continuous")
     locked = load_robot("double_pendulum_continuous", locked={"joint2": 1.2})
-    assert locked.nv == 1 and locked.locked == {"joint2": 1.2}
-    for model, q in ((full.model, full.to_configuration([0.4, 1.2])),
-                     (locked.model, locked.to_configuration([0.4]))):  # fmt: skip
-        data = model.createData()
-        pin.framesForwardKinematics(model, data, q)
-        tip = data.oMf[find_frame(model, "link2")].translation
-        if model is full.model:
-            expected = tip
-        else:
-            np.testing.assert_allclose(tip, expected, atol=1e-12)
+    assert (
+        locked.nv == 1 and locked.locked == {"joint2": 1.2} and locked.continuous.tolist() == [True]
+    )
+    expected, got = tip(full, [0.4, 1.2]), tip(locked, [0.4])
+    np.testing.assert_allclose(got.rotation, expected.rotation, atol=1e-12)
+    np.testing.assert_allclose(got.translation, expected.translation, atol=1e-12)
+    assert not np.allclose(tip(full, [0.4, 0.0]).rotation, expected.rotation)
 
 
 def test_joints_with_several_velocities_are_refused(tmp_path):

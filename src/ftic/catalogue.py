@@ -32,6 +32,7 @@ is at a singularity there, a deterministic nudge off it.
 from __future__ import annotations
 
 import json
+import threading
 import warnings
 import xml.etree.ElementTree as ET
 from collections import Counter
@@ -598,16 +599,25 @@ def _entry(path: Path, names: tuple[str, ...]) -> Entry:
     )
 
 
+_building = threading.local()
+
+
 @cache
 def catalogue() -> tuple[Entry, ...]:
     """Every URDF model of example-robot-data, loaded and described (cached per process)."""
     files = model_files()
-    entries = [_entry(path, files.names_of[path]) for path in files.files]
+    _building.active = True
+    try:
+        entries = [_entry(path, files.names_of[path]) for path in files.files]
+    finally:
+        _building.active = False
     return tuple(sorted(entries, key=lambda e: e.name))
 
 
 def arms() -> list[Entry]:
     """The entries ftic runs as arms (fixed base, loads), by name."""
+    if getattr(_building, "active", False):  # an error message while the catalogue is built
+        return []
     return [e for e in catalogue() if e.is_arm]
 
 
