@@ -107,6 +107,8 @@ def test_the_arms(entries):
         assert e.floating_base and not e.is_arm, legged
         assert legged not in arm_names()
     assert entry("romeo_laas_small").error is not None  # impossible inertia
+    assert entry("romeo_laas_small").floating_base  # and listed as floating-base as well
+    assert entry("icub_reduced").error is None  # its 1e-35 kg·m² of negative noise is zero
     assert all(e.dof >= 1 and e.frame for e in arms())
 
 
@@ -153,6 +155,10 @@ def test_default_locks_are_grippers_wheels_and_mimics_never_everything(entries):
         "wheel_left_joint": "wheel",
         "wheel_right_joint": "wheel",
     }
+    # finger names that are ordinary words count only beside another finger's
+    assert entry("alex_psyonic_hands").lock_reasons["Left_middle_q1"] == "gripper"
+    assert "middle_lumbar_Z" not in entry("human").locked
+    assert entry("romeo").lock_reasons["LHand"] == "gripper"  # L·Hand
     # a hand and a finger: every joint is a finger joint, so none is locked
     assert entry("allegro_right_hand").locked == {} and entry("allegro_right_hand").dof == 16
     assert entry("finger_edu").locked == {} and entry("finger_edu").dof == 3
@@ -279,4 +285,5 @@ def test_ftic_robots_json_and_all(capsys):
     assert len(lines) == len(catalogue())
     a1 = next(line for line in lines if line.startswith("a1 "))
     assert "floating base (runs with robot.fixed_base: true)" in a1
-    assert "refused: " in next(line for line in lines if line.startswith("romeo_laas_small "))
+    romeo = next(line for line in lines if line.startswith("romeo_laas_small "))
+    assert "refused (a floating-base robot too): link 'LHipPitch_link' of the true model" in romeo

@@ -48,10 +48,13 @@ from .errors import RobotError
 from .robot import (
     MAX_URDF_BYTES,
     Robot,
+    _build_model,
+    _floating_base,
     check_mass_matrix,
     default_locks,
     example_robot_data_dir,
     load_robot,
+    urdf_info,
 )
 
 
@@ -566,6 +569,16 @@ class Entry:
         }
 
 
+def _floating(path: Path) -> bool:
+    """Whether a model ftic refuses is floating-base too (for the listing)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return _floating_base(_build_model(path), urdf_info(path), path) is not None
+    except RobotError:
+        return False
+
+
 def _entry(path: Path, names: tuple[str, ...]) -> Entry:
     base = Entry(names[0], names[1:], path)
     try:
@@ -578,8 +591,7 @@ def _entry(path: Path, names: tuple[str, ...]) -> Entry:
                 robot.model, robot.to_configuration(angles), "the model at its home configuration"
             )
     except RobotError as exc:
-        floating = "is a floating-base robot" in str(exc)
-        return Entry(base.name, base.aliases, path, floating_base=floating, error=str(exc))
+        return Entry(base.name, base.aliases, path, floating_base=_floating(path), error=str(exc))
     except Exception as exc:  # pragma: no cover - a model Pinocchio chokes on: listed, not fatal
         first = (str(exc).strip().splitlines() or [""])[0]
         return Entry(base.name, base.aliases, path, error=f"{type(exc).__name__}: {first}")

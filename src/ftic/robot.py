@@ -271,6 +271,7 @@ MAX_URDF_BYTES = 50 * 2**20
 """The largest URDF file :func:`load_robot` parses [bytes]."""
 
 _INERTIA_RTOL = 1e-4  # tolerance on principal moments, relative to their sum (rounded URDFs)
+_INERTIA_ATOL = 1e-12  # kg·m², and absolute: float noise on a zero inertia (icub)
 _MASS_MATRIX_RTOL = 1e-12  # smallest eigenvalue of M(q) accepted, relative to max |M_ij| (or 1)
 _CAPTURE_LIMIT = 64 * 1024  # bytes of the URDF parser's console output that are read back
 
@@ -643,17 +644,22 @@ def urdf_info(urdf: Path) -> UrdfInfo:
 
 
 def _tokens(name: str) -> set[str]:
-    """The words of a name: ``jointGripper`` → {joint, gripper}; ``tool0`` → {tool, 0}."""
+    """The words of a name: ``jointGripper`` → {joint, gripper}; ``LHand`` → {l, hand};
+    ``tool0`` → {tool, 0}."""
     spaced = re.sub(r"([a-z])([A-Z])", r"\1 \2", name)
+    spaced = re.sub(r"([A-Z])([A-Z][a-z])", r"\1 \2", spaced)
     spaced = re.sub(r"([A-Za-z])(\d)", r"\1 \2", spaced)
     return {t for t in re.split(r"[^a-z0-9]+", spaced.lower()) if t}
 
 
 #: Words of a joint name that make it a gripper or hand joint (locked by default).
 GRIPPER_WORDS = frozenset(
-    {"finger", "fingertip", "gripper", "jaw", "thumb", "index", "middle", "ring", "little",
-     "pinky", "knuckle", "claw", "hand", "palm"}
-)  # fmt: skip
+    {"finger", "fingertip", "gripper", "jaw", "thumb", "pinky", "knuckle", "claw", "hand", "palm"}
+)
+#: Names of fingers that are also ordinary words (``middle_lumbar``): they make a joint a hand
+#: joint only if the robot has the same joint name with another of them (``Left_middle_q1`` and
+#: ``Left_index_q1``).
+DIGIT_WORDS = frozenset({"index", "middle", "ring", "little"})
 #: Words of a joint name that make it a wheel of a mobile base (locked by default).
 WHEEL_WORDS = frozenset({"wheel", "caster"})
 #: Words of a frame name that make it a tool frame, best first (``gripper`` only in a frame
@@ -663,7 +669,7 @@ _TOOL_RANK = {
     "tcp": 0, "tool": 1, "eef": 2, "ee": 2, "effector": 2, "endeffector": 2, "flange": 3,
     "gripper": 4,
 }  # fmt: skip
-_FINGER_WORDS = GRIPPER_WORDS - {"gripper", "hand", "palm"}
+_FINGER_WORDS = (GRIPPER_WORDS | DIGIT_WORDS) - {"gripper", "hand", "palm"}
 
 
 def _implied(
@@ -690,13 +696,24 @@ def _implied_chain(
     return offset, leader
 
 
-def _lock_reason(name: str, mimic: Mapping[str, tuple[str, float, float]]) -> str:
-    if name in mimic:
-        return f"mimic of {mimic[name][0]}"
+def _is_gripper(name: str, names: set[str]) -> bool:
+    """Whether a joint is a gripper or hand joint (:data:`GRIPPER_WORDS`, :data:`DIGIT_WORDS`)."""
     words = _tokens(name)
     if words & GRIPPER_WORDS:
+        return True
+    for word in words & DIGIT_WORDS:
+        for other in DIGIT_WORDS - {word}:
+            if re.sub(word, other, name, flags=re.IGNORECASE).lower() in names:
+                return True
+    return False
+
+
+def _lock_reason(name: str, mimic: Mapping[str, tuple[str, float, float]], names: set[str]) -> str:
+    if name in mimic:
+        return f"mimic of {mimic[name][0]}"
+    if _is_gripper(name, names):
         return "gripper"
-    if words & WHEEL_WORDS:
+    if _tokens(name) & WHEEL_WORDS:
         return "wheel"
     return "requested"
 
@@ -714,7 +731,8 @@ def _default_locks(model: pin.Model, info: UrdfInfo) -> tuple[dict[str, float], 
     moving = [str(model.names[j.id]) for j in list(model.joints)[1:] if j.nv == 1]
     mimic = {f: m for f, m in info.mimic.items() if f in moving}
     independent = [n for n in moving if n not in mimic]
-    grip = [n for n in independent if _tokens(n) & GRIPPER_WORDS]
+    lowered = {n.lower() for n in moving}
+    grip = [n for n in independent if _is_gripper(n, lowered)]
     wheel = [n for n in independent if n not in grip and _tokens(n) & WHEEL_WORDS]
     chosen = grip + wheel
     if len(chosen) >= len(independent):  # a hand, a finger: never lock every joint
@@ -722,7 +740,7 @@ def _default_locks(model: pin.Model, info: UrdfInfo) -> tuple[dict[str, float], 
     locks = {n: _zero_in_range(model, model.getJointId(n)) for n in moving if n in chosen}
     for follower in (n for n in moving if n in mimic):
         locks[follower] = _implied(follower, mimic, locks)[0]
-    return locks, {n: _lock_reason(n, mimic) for n in locks}
+    return locks, {n: _lock_reason(n, mimic, lowered) for n in locks}
 
 
 def default_locks(source: str | Path, base: Path | None = None) -> dict[str, float]:
@@ -732,8 +750,9 @@ def default_locks(source: str | Path, base: Path | None = None) -> dict[str, flo
     joints gets them too.
 
     * **gripper and hand joints**: a joint whose name has one of the words of
-      :data:`GRIPPER_WORDS` (``panda_finger_joint1``, ``jointGripper``, ``Jaw``…), at 0 clipped
-      into its limits;
+      :data:`GRIPPER_WORDS` (``panda_finger_joint1``, ``jointGripper``, ``LHand``…), or of
+      :data:`DIGIT_WORDS` when the robot also has that name with another finger's
+      (``Left_index_q1`` beside ``Left_middle_q1``), at 0 clipped into its limits;
     * **wheels** of a mobile base (:data:`WHEEL_WORDS`), at 0;
     * **mimic joints** (a ``<mimic>`` tag), at the position their leader implies.
 
@@ -848,7 +867,7 @@ def _inertia_problem(inertia: pin.Inertia, *, triangle: bool = True) -> str | No
         if not np.allclose(rot, rot.T, rtol=0.0, atol=1e-9 * scale):
             return "a rotational inertia that is not symmetric"
         moments = np.linalg.eigvalsh(rot)  # ascending
-        tol = _INERTIA_RTOL * float(np.abs(moments).sum()) + 1e-300
+        tol = _INERTIA_RTOL * float(np.abs(moments).sum()) + _INERTIA_ATOL
         if not np.isfinite(tol):
             return "a rotational inertia too large to compute with: expected finite ixx … izz"
         shown = _vec(moments)
@@ -1258,7 +1277,7 @@ def load_robot(
         urdf=urdf,
         package_dirs=package_dirs,
         locked=all_locked,
-        lock_reasons={j: _lock_reason(j, mimic) for j in all_locked},
+        lock_reasons={j: _lock_reason(j, mimic, {n.lower() for n in names}) for j in all_locked},
         fixed_base_welded=floating is not None,
     )
 

@@ -56,7 +56,8 @@ def line(entry: Any, width: int = 0) -> str:
     aliases = f" (also {', '.join(entry.aliases)})" if entry.aliases else ""
     head = f"{entry.name:<{width}}"
     if entry.error is not None:
-        return f"{head}  refused: {entry.error}  source={source}{aliases}"
+        floating = " (a floating-base robot too)" if entry.floating_base else ""
+        return f"{head}  refused{floating}: {entry.error}  source={source}{aliases}"
     mark = "  floating base (runs with robot.fixed_base: true)" if entry.floating_base else ""
     return (
         f"{head}  {entry.dof:>2} DOF{mark}  {entry.joint_summary()}  frame={entry.frame}  "
