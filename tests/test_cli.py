@@ -13,6 +13,8 @@ import pytest
 from ftic.cli import MARKER, main
 from ftic.errors import ConfigError
 from ftic.resources import shipped_configs
+from ftic.experiment import build
+from ftic.outputs import resolved
 from ftic.scenario import load_scenario
 
 SHORT = ["--set", "sim.duration=0.5"]
@@ -105,7 +107,9 @@ def test_short_run_writes_metrics_per_segment(short_run: Path) -> None:
 def test_resolved_scenario_round_trips(short_run: Path, tmp_path: Path) -> None:
     s = load_scenario(short_run / "scenario.yaml")
     original = load_scenario(Path(shipped_configs()["paper_two_link"]), ["sim.duration=0.5"])
-    assert s.to_dict() == original.to_dict()
+    # the file is the scenario with what the robot decided filled in (gains per joint, locks…)
+    assert s.to_dict() == resolved(build(original))
+    assert s.to_dict()["controller"]["aim"]["l1"] == [3.0, 3.0]
     assert s.duration == 0.5
     assert Path(s.robot.urdf).is_absolute()  # runs from anywhere
     # ...and running it gives the same log, bit for bit

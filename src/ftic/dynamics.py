@@ -237,6 +237,13 @@ def choose_integrator(
     return "rk4" if requested == "rk4" else "euler"
 
 
+def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """The diagonal of ``M(q)⁻¹`` [1/(kg·m²) or 1/kg]: each joint's acceleration per unit of
+    its own torque."""
+    Minv = pin.computeMinverse(model, model.createData(), q)
+    return np.diag(np.triu(Minv) + np.triu(Minv, 1).T).copy()
+
+
 class InteractionJacobian:
     """``τ_h = J(q)ᵀ f_h`` for a force (3) or wrench (6) in the world frame at a robot frame.
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ from .control import (
     SafetyStop,
     SuperTwisting,
 )
-from .dynamics import InteractionJacobian, Plant, choose_integrator
+from .dynamics import InteractionJacobian, Plant, choose_integrator, inverse_inertia_diagonal
 from .errors import (
     ConfigError,
     FrameNotFound,
@@ -61,6 +61,7 @@ class Experiment:
     plant: Plant
     interaction: InteractionJacobian
     force: Signal
+    gains: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def run(self, progress: Callable[[float], None] | None = None, **kwargs: Any) -> Result:
         """Simulate the scenario; keyword arguments go to :func:`ftic.simulation.simulate`.
@@ -80,11 +81,18 @@ class Experiment:
 
 
 def robot_scale(robot: Robot) -> RobotScale:
-    """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``)."""
+    """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``).
+
+    A joint's span is a quarter of its range, at most 1 rad (0.1 m for a prismatic joint); the
+    home is moved, where it lies closer than a span to a limit (SRDF states often sit on one),
+    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits.
+    """
     lower, upper = robot.position_limits
-    half = np.where(np.isfinite(upper - lower), (upper - lower) / 2, np.inf)
     cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
-    return RobotScale(home_configuration(robot), np.minimum(half, cap), robot_weight(robot))
+    with np.errstate(invalid="ignore"):
+        span = np.minimum(np.where(np.isfinite(upper - lower), (upper - lower) / 4, np.inf), cap)
+    home = np.clip(home_configuration(robot), lower + span, upper - span)
+    return RobotScale(home, span, robot_weight(robot))
 
 
 def robot_weight(robot: Robot) -> float:
@@ -92,12 +100,39 @@ def robot_weight(robot: Robot) -> float:
     return float(sum(inertia.mass for inertia in robot.model.inertias)) * 9.81
 
 
-def _sta(spec: STASpec, names: list[str], path: str) -> SuperTwisting:
-    l1, l2, l3, l4 = (
-        per_joint(getattr(spec, g), names, f"{path}.{g}", positive=True)
-        for g in ("l1", "l2", "l3", "l4")
-    )
-    return SuperTwisting(l1, l2, l3, l4, n=len(names))
+#: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's
+#: integral gains suffice, and the sliding-surface gain ``k`` of AIM and PIM.
+DAMPING_RATE_REF = 10.0
+ROBOT_K = 4.0
+
+
+def damping_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``max(1, λ_j / DAMPING_RATE_REF)`` with ``λ_j = D_j·(M0(q)⁻¹)_jj``: how much
+    faster than the paper's arm the joint's friction drags it, as the nominal model sees it."""
+    rate = robot.friction * inverse_inertia_diagonal(robot.nominal, q)
+    return np.maximum(1.0, rate / DAMPING_RATE_REF)
+
+
+def _gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
+    """A gain as given in the scenario, else ``default`` (a scalar or per-joint array)."""
+    value = getattr(spec, name) if name in spec.model_fields_set or default is None else default
+    if isinstance(value, np.ndarray):
+        return value
+    return per_joint(value, names, f"{path}.{name}", positive=True)
+
+
+def _sta(
+    spec: STASpec, names: list[str], path: str, scale: np.ndarray | None, gains: dict
+) -> SuperTwisting:
+    """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gains ``l3, l4``
+    not given in the scenario are the paper's times the joint's damping scale."""
+    defaults: dict[str, Any] = {"l1": None, "l2": None, "l3": None, "l4": None}
+    if scale is not None:
+        defaults["l3"] = 8.0 * scale
+        defaults["l4"] = 4.0 * scale
+    values = {g: _gain(spec, g, d, names, path) for g, d in defaults.items()}
+    gains.setdefault(path.rsplit(".", 1)[1], {}).update(values)
+    return SuperTwisting(values["l1"], values["l2"], values["l3"], values["l4"], n=len(names))
 
 
 def scenario_robot(s: Scenario) -> Robot:
@@ -120,7 +155,8 @@ def scenario_robot(s: Scenario) -> Robot:
             spec.urdf,
             nominal=nominal,
             frame=spec.interaction_frame,
-            locked=spec.locked_joints or {},
+            locked=spec.locked_joints,
+            fixed_base=spec.fixed_base,
             base=s.base,
         )
     except FrameNotFound as exc:
@@ -224,6 +260,10 @@ def build(s: Scenario) -> Experiment:
     """Assemble a scenario. Raises :class:`ConfigError` or :class:`RobotError` on bad input."""
     robot = scenario_robot(s)
     scale = robot_scale(robot)
+    gains: dict[str, dict[str, np.ndarray]] = {}
+    robot_tuned = s.controller.tuning == "robot"
+    scale_j = damping_scale(robot, robot.to_configuration(scale.home)) if robot_tuned else None
+    k_default = ROBOT_K if robot_tuned else None
     names = robot.joint_names
     n = robot.nv
     dt = s.sim.dt
@@ -251,8 +291,10 @@ def build(s: Scenario) -> Experiment:
                 "the reference",
                 (robot, s.limits.position),
             )
-            k = per_joint(aim.k, names, "controller.aim.k", positive=True)
-            laws.append(ActiveInteraction(q_d, adm, k, _sta(aim, names, "controller.aim"), dt))
+            k = _gain(aim, "k", k_default, names, "controller.aim")
+            gains.setdefault("aim", {})["k"] = k
+            sta = _sta(aim, names, "controller.aim", scale_j, gains)
+            laws.append(ActiveInteraction(q_d, adm, k, sta, dt))
         elif seg.mode == "pim":
             q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
             _check_finite(
@@ -264,10 +306,12 @@ def build(s: Scenario) -> Experiment:
                 "the reference",
                 (robot, s.limits.position),
             )
-            k = per_joint(c.pim.k, names, "controller.pim.k", positive=True)
-            laws.append(PassiveTracking(q_ref, k, _sta(c.pim, names, "controller.pim"), dt))
+            k = _gain(c.pim, "k", k_default, names, "controller.pim")
+            gains.setdefault("pim", {})["k"] = k
+            sta = _sta(c.pim, names, "controller.pim", scale_j, gains)
+            laws.append(PassiveTracking(q_ref, k, sta, dt))
         else:
-            laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))
+            laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm", None, gains), dt))
         force = None
         if seg.force is not None:
             force = _signal(seg.force, (3, 6), f"{path}.force", "the force", scale)
@@ -281,7 +325,8 @@ def build(s: Scenario) -> Experiment:
         )
     fdim = dims.pop() if dims else 3
     force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
-    laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm"), dt))  # force-triggered stop
+    stop_sta = _sta(c.ssm, names, "controller.ssm", None, gains)
+    laws.append(SafetyStop(stop_sta, dt))  # force-triggered stop
     R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
@@ -312,4 +357,4 @@ def build(s: Scenario) -> Experiment:
     plant = Plant(robot, integrator, s.sim.substeps, q0, v0)
     force = Piecewise([seg.start for seg in s.timeline[1:]], force_pieces)
     interaction = InteractionJacobian(robot.model, robot.frame_id, fdim)
-    return Experiment(s, robot, controller, plant, interaction, force)
+    return Experiment(s, robot, controller, plant, interaction, force, gains)

@@ -33,7 +33,7 @@ from .files import FileError, FolderLock, exchange, show_path, write_atomic
 
 MARKER = ".ftic-run"
 #: What a run writes into its folder (and figures/).
-OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "replay.html", "figures")
+OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "nominal.urdf", "replay.html", "figures")
 Status = Literal["complete", "diverged", "interrupted"]
 
 
@@ -159,6 +159,20 @@ class RunFolder:
         _remove(self.staging)
 
 
+def resolved(experiment: Any) -> dict[str, Any]:
+    """The scenario as it ran: defaults the robot decided (locks, frame, integrator) filled in,
+    so that ``ftic run scenario.yaml`` reproduces the run."""
+    d: dict[str, Any] = experiment.scenario.to_dict()
+    robot = experiment.robot
+    d["robot"]["locked_joints"] = {k: float(v) for k, v in robot.locked.items()}
+    d["robot"]["interaction_frame"] = robot.frame
+    d["sim"]["integrator"] = experiment.plant.integrator
+    for mode, values in experiment.gains.items():  # the gains used, per joint
+        for name, value in values.items():
+            d["controller"][mode][name] = [float(x) for x in value]
+    return d
+
+
 def _link_or_copy(src: str, dst: str) -> None:
     try:
         os.link(src, dst, follow_symlinks=False)
@@ -233,8 +247,12 @@ def _write_outputs(
             duration=float(result.t[-1] + result.dt) if len(result.t) else 0.0,
         )
         target = folder / "scenario.yaml"
-        text = yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True)
+        text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)
         write_atomic(target, text.encode())
+        from .robot import write_nominal_urdf
+
+        target = folder / "nominal.urdf"
+        write_nominal_urdf(experiment.robot, target)
         if figures and len(result.t) > 1:
             from .plots import save_figures
 

@@ -138,8 +138,14 @@ class PhiSpec(_Strict):
 
 
 class ControllerSpec(_Strict):
+    """Gains per mode. ``tuning: paper`` (default): gains left out are the paper's Section 4
+    values. ``tuning: robot``: gains left out fit the robot: ``k = 4`` for AIM and PIM, and the
+    integral gains ``l3, l4`` of every mode are the paper's times each joint's damping scale
+    ``max(1, D_j (M0⁻¹)_jj / 10 s⁻¹)`` at home (see the README)."""
+
     R: Annotated[float, Field(gt=0)] | WeightSpec = 15.0  # .inf disables the forced stop
     convention: Literal["paper", "compliant"] = "paper"
+    tuning: Literal["paper", "robot"] = "paper"
     phi: PhiSpec = PhiSpec()
     aim: AIMSpec = AIMSpec()
     pim: PIMSpec = PIMSpec()

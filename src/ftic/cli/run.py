@@ -223,6 +223,11 @@ def main(args: argparse.Namespace) -> int:
         return exit_code(failure.signum)
     if folder.previous is not None:
         print(f"replaced the previous run in {out}/", file=sys.stderr)
+    if experiment.robot.fixed_base_welded:
+        print(
+            f"note: {experiment.robot.name}'s floating base was welded to the world "
+            "(robot.fixed_base: true)"
+        )
     print(summary_table(metrics))
     steps = len(result.t)
     simulated = steps * result.dt
