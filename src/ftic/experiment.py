@@ -35,7 +35,14 @@ from .errors import (
     PerturbationError,
     RobotError,
 )
-from .robot import Perturbation, Robot, check_mass_matrix, home_configuration, load_robot
+from .robot import (
+    Perturbation,
+    Robot,
+    chain_mass,
+    check_mass_matrix,
+    home_configuration,
+    load_robot,
+)
 from .scenario import RobotScale, Scenario, STASpec, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
@@ -96,8 +103,9 @@ def robot_scale(robot: Robot) -> RobotScale:
 
 
 def robot_weight(robot: Robot) -> float:
-    """The arm's weight ``m·g`` [N] (its moving links, true model)."""
-    return float(sum(inertia.mass for inertia in robot.model.inertias)) * 9.81
+    """The weight ``m·g`` [N] of the links that carry the interaction frame (true model): the
+    arm the human holds, not a torso, a base or the other arm."""
+    return chain_mass(robot) * 9.81
 
 
 #: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's

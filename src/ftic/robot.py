@@ -1282,6 +1282,16 @@ def load_robot(
     )
 
 
+def chain_mass(robot: Robot) -> float:
+    """Mass [kg] of the moving links between the base and the interaction frame, and of all
+    they carry beyond it (the true model): the arm a human pushing that frame moves."""
+    model = robot.model
+    joint = int(model.frames[robot.frame_id].parentJoint)
+    chain = set(model.supports[joint]) - {0}
+    carried = {j for j in range(1, model.njoints) if joint in set(model.supports[j])}
+    return float(sum(model.inertias[j].mass for j in chain | carried))
+
+
 def home_configuration(robot: Robot) -> np.ndarray:
     """The robot's home configuration, as angles ``(nv,)`` [rad, or m for prismatic joints].
 
