@@ -150,12 +150,15 @@ def test_explicit_bounds_are_where_the_plant_turns_unstable(integrator, bound):
     assert RK4_BOUND == pytest.approx(-real[0], rel=1e-14)
 
 
-def test_implicit_reports_the_start_acceleration(arm):
+def test_implicit_reports_the_realised_acceleration(arm):
+    # (v⁺ − v)/dt over the control step: with stiff damping the start acceleration −D v/M is
+    # meaningless (what e_im of Fig. 2 needs is the motion's own acceleration)
     plant = Plant(arm, "implicit", 3, q0=np.array([0.2, -0.4]), v0=np.array([0.5, 1.0]))
     tau = np.array([3.0, -1.0])
-    q, v = plant.q.copy(), plant.v.copy()
+    v = plant.v.copy()
     plant.step(tau, 0.01)
-    np.testing.assert_allclose(plant.a, plant.acceleration(q, v, tau), atol=1e-10)
+    np.testing.assert_allclose(plant.a, (plant.v - v) / 0.01, rtol=1e-12)
+    assert not np.allclose(plant.a, plant.acceleration(plant.q, v, tau))
 
 
 def test_implicit_step_against_pinocchio(arm):

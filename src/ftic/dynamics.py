@@ -91,7 +91,8 @@ class Plant:
             )
         self._advance = advance[integrator]
         # the substeps after the first (the implicit scheme skips the start acceleration there)
-        self._rest = self._implicit if integrator == "implicit" else self._advance
+        self._implicit_rest = self._implicit
+        self._rest = self._implicit_rest if integrator == "implicit" else self._advance
         self._h = math.nan  # the step the cached h·D is for
         self._hD = np.zeros((robot.nv, robot.nv))
         vector_space = self.model.nq == self.model.nv
@@ -106,13 +107,18 @@ class Plant:
     def step(self, tau: np.ndarray, dt: float) -> None:
         """Advance the state by ``dt`` [s] with the total joint torque ``tau`` held constant.
 
-        Afterwards :attr:`a` holds the acceleration at the start of the step, eq. (1) at the
-        state before the step (for every integrator).
+        Afterwards :attr:`a` holds the acceleration over the step: for the explicit integrators
+        eq. (1) at the state before the step; for ``implicit`` the realised mean acceleration
+        ``(v⁺ − v)/dt`` (with stiff damping the explicit acceleration at the start, ``−D v/M``
+        for a light link, says nothing about the motion).
         """
         h = dt / self.substeps
+        v0 = self.v
         self.a = self._advance(h, tau)
         for _ in range(self.substeps - 1):
             self._rest(h, tau)
+        if self._rest is self._implicit_rest:
+            self.a = (self.v - v0) / dt
 
     def _euler(self, h: float, tau: np.ndarray) -> np.ndarray:
         a = self.acceleration(self.q, self.v, tau)
