@@ -155,6 +155,19 @@ def test_default_locks_are_grippers_wheels_and_mimics_never_everything(entries):
         "wheel_left_joint": "wheel",
         "wheel_right_joint": "wheel",
     }
+    # tiago_dual's mobile base: wheels, casters and a prismatic suspension carrying the robot
+    tiago_dual = entry("tiago_dual").lock_reasons
+    assert {j: r for j, r in tiago_dual.items() if r != "gripper"} == {
+        **{f"caster_{s}_{k}_joint": "wheel" for s in ("back_left", "back_right",
+                                                      "front_left", "front_right")
+           for k in (1, 2)},
+        "wheel_left_joint": "wheel",
+        "wheel_right_joint": "wheel",
+        "suspension_left_joint": "suspension",
+        "suspension_right_joint": "suspension",
+    }  # fmt: skip
+    assert entry("tiago_dual").locked["suspension_left_joint"] == 0.0
+    assert "suspension_left_joint" not in load_robot("tiago_dual").joint_names
     # finger names that are ordinary words count only beside another finger's
     assert entry("alex_psyonic_hands").lock_reasons["Left_middle_q1"] == "gripper"
     assert "middle_lumbar_Z" not in entry("human").locked
@@ -176,6 +189,37 @@ def test_home_is_the_srdf_state_where_there_is_one(robots):
     j3 = kinova.joint_names.index("j2s6s200_joint_3")
     assert home[j3] == pytest.approx(-1.5707 + 2 * np.pi)
     assert entry("ur5").home_source == "middle of the joint limits"  # ur5.srdf has no state
+
+
+def _gravity_share(robot, home):
+    """``max_j |g_j(home)| / effort_j`` on the true model, joints without an effort limit aside."""
+    g = pin.computeGeneralizedGravity(
+        robot.model, robot.model.createData(), robot.to_configuration(home)
+    )
+    return np.max(np.abs(g) / robot.effort_limit)
+
+
+def test_home_is_moved_until_the_arm_can_hold_it_against_gravity():
+    # baxter's SRDF 'neutral' and pr2's 'tuck_left_arm' need more than the effort limit
+    # (baxter left_s1: 50.7 N·m of 50; pr2 r_shoulder_lift_joint: 39.7 of 30)
+    for name, state in (("baxter", "'neutral'"), ("pr2", "'tuck_left_arm'")):
+        robot = load_robot(name, locked=default_locks(name))
+        home = home_configuration(robot)
+        assert _gravity_share(robot, home) <= 0.5, name
+        assert state in entry(name).home_source
+        assert "within half the effort limits" in entry(name).home_source
+        lower, upper = robot.position_limits
+        assert np.all((lower <= home) & (home <= upper)), name
+        np.testing.assert_array_equal(home, home_configuration(robot))  # deterministic
+    # panda's SRDF state and ur5's middle of the limits are holdable as they are: unmoved
+    panda, ur5 = load_robot("panda", locked=default_locks("panda")), load_robot("ur5")
+    np.testing.assert_array_equal(
+        home_configuration(panda), [0, -0.785398, 0, -2.35619, 0, 1.5707, 0.785398]
+    )
+    lower, upper = ur5.position_limits
+    np.testing.assert_array_equal(home_configuration(ur5), (lower + upper) / 2)
+    assert _gravity_share(panda, home_configuration(panda)) <= 0.5
+    assert "effort" not in entry("panda").home_source + entry("ur5").home_source
 
 
 def _linear_ratio(robot, home):

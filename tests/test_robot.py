@@ -760,3 +760,15 @@ def test_a_nominal_missing_an_unlocked_joint_is_still_refused(tmp_path, panda_pe
             nominal=path,
             locked={},
         )
+
+
+def test_a_base_suspension_joint_is_locked_by_default(tmp_path):
+    suspension = TOOL_JOINT.replace(
+        '"tool_joint" type="fixed"', '"suspension_joint" type="prismatic"'
+    )
+    limits = '<axis xyz="0 0 1"/><limit lower="-0.01" upper="0.02" effort="100" velocity="1"/>'
+    arm = variant(tmp_path, (TOOL_JOINT, suspension + limits))
+    assert default_locks(arm) == {"suspension_joint": 0.0}
+    r = load_robot(arm)
+    assert r.joint_names == ["joint1", "joint2"]
+    assert r.lock_reasons == {"suspension_joint": "suspension"}

@@ -351,6 +351,11 @@ _SINGULAR_RATIO = (
     0.05  # σ_r / σ_1 of the frame's linear Jacobian below this: too near a singularity
 )
 _NUDGES = 40
+#: The home's gravity torque must stay within this share of each joint's effort limit; the
+#: search aims a little below it, for at most so many steps.
+_GRAVITY_SHARE = 0.5
+_GRAVITY_AIM = 0.45
+_GRAVITY_STEPS = 300
 
 
 def _srdf_state(robot: Robot) -> tuple[dict[str, float], str] | None:
@@ -461,6 +466,58 @@ def _off_singularity(robot: Robot, home: np.ndarray) -> tuple[np.ndarray, bool]:
     return best, True
 
 
+def _home_margin(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """The box ``experiment.robot_scale`` clips the home into: a quarter of each range, at most
+    1 rad (0.1 m for a prismatic joint), inside the limits (``±inf`` where there are none)."""
+    lo, hi = robot.position_limits
+    cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
+    with np.errstate(invalid="ignore"):
+        span = np.minimum(np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf), cap)
+    return lo + span, hi - span
+
+
+def _gravity_share(robot: Robot, data: pin.Data, angles: np.ndarray) -> tuple[np.ndarray, float]:
+    """The gravity torque ``g(q)`` (true model) and ``max_j |g_j| / effort_j`` over the joints
+    with a finite effort limit."""
+    g = pin.computeGeneralizedGravity(robot.model, data, robot.to_configuration(angles))
+    return g, float(np.max(np.abs(g) / robot.effort_limit, initial=0.0))
+
+
+def _gravity_feasible(robot: Robot, home: np.ndarray) -> tuple[np.ndarray, bool, float]:
+    """``home``, or one the arm can hold: where gravity needs more than half the effort limit of
+    a joint (``|g_j(q)| > 0.5·effort_j``), projected gradient steps on the excess
+    ``½ Σ_j max(0, |g_j|/effort_j − 0.45)²`` (the largest step 0.05 rad or 0.005 m), kept inside
+    the box ``experiment.robot_scale`` clips the home into, until every joint is within half its
+    limit or 300 steps. Deterministic. Whether it moved, and the share reached."""
+    data = robot.model.createData()
+    _, share = _gravity_share(robot, data, home)
+    low, high = _home_margin(robot)
+    angles = np.clip(home, low, high)
+    g, share_inside = _gravity_share(robot, data, angles)
+    if max(share, share_inside) <= _GRAVITY_SHARE:
+        return home, False, share
+    prismatic = np.array([t == "prismatic" for t in robot.joint_types])
+    step = np.where(prismatic, 0.005, 0.05)
+    best, best_share = angles, share_inside
+    for _ in range(_GRAVITY_STEPS):
+        if best_share <= _GRAVITY_SHARE:
+            break
+        q = robot.to_configuration(angles)
+        dg = pin.computeGeneralizedGravityDerivatives(robot.model, data, q)
+        share_j = np.abs(g) / robot.effort_limit
+        excess = np.maximum(0.0, share_j - _GRAVITY_AIM) * np.sign(g) / robot.effort_limit
+        direction = dg.T @ excess
+        moving = np.abs(direction) > 1e-12
+        if not moving.any():
+            break
+        eta = np.min(step[moving] / np.abs(direction[moving]))
+        angles = np.clip(angles - eta * direction, low, high)
+        g, share_now = _gravity_share(robot, data, angles)
+        if share_now < best_share:
+            best, best_share = angles, share_now
+    return best, True, best_share
+
+
 def home(robot: Robot) -> tuple[np.ndarray, str]:
     """:func:`home_configuration` and how it was chosen (for ``ftic robots``)."""
     lo, hi = robot.position_limits
@@ -478,6 +535,11 @@ def home(robot: Robot) -> tuple[np.ndarray, str]:
     angles, moved = _off_singularity(robot, angles)
     if moved:
         how += ", moved off a singularity"
+    angles, moved, share = _gravity_feasible(robot, angles)
+    if moved and share <= _GRAVITY_SHARE:
+        how += ", moved until gravity is within half the effort limits"
+    elif moved:
+        how += f", moved to lower gravity, still {share:.0%} of an effort limit"
     return angles, how
 
 
@@ -493,6 +555,11 @@ def home_configuration(robot: Robot) -> np.ndarray:
     3. Away from singularity: if the interaction frame's linear Jacobian is nearly rank-deficient
        there (``σ_r / σ_1 < 0.05``), a seeded search perturbs the joints that move the frame,
        within their limits, until it is not (the same result on every run).
+    4. Within the effort limits: if holding it against gravity takes more than half the effort
+       limit of a joint (true model; joints without a limit aside), it is moved, inside the
+       margin ``experiment.robot_scale`` keeps from the limits, by projected gradient steps on
+       the excess torque until it does not (or 300 steps: the best found, and ``home`` says
+       so). Deterministic; a home that already is within half the limits does not move.
     """
     return home(robot)[0]
 

@@ -110,7 +110,7 @@ class Robot:
         locked: joints removed from the models, with the position they are locked at (an angle
             for a continuous joint).
         lock_reasons: why each locked joint is locked: ``"gripper"``, ``"wheel"``,
-            ``"mimic of <leader>"`` or ``"requested"``.
+            ``"suspension"``, ``"mimic of <leader>"`` or ``"requested"``.
         fixed_base_welded: the robot is floating-base (legs, a humanoid…) and was loaded with
             ``fixed_base=True``: its base is welded to the world.
         continuous: ``(nv,)`` bool, ``True`` for the velocity coordinate of a continuous joint.
@@ -662,6 +662,9 @@ GRIPPER_WORDS = frozenset(
 DIGIT_WORDS = frozenset({"index", "middle", "ring", "little"})
 #: Words of a joint name that make it a wheel of a mobile base (locked by default).
 WHEEL_WORDS = frozenset({"wheel", "caster"})
+#: Words of a joint name that make it a suspension of a mobile base (locked by default):
+#: ``tiago_dual``'s prismatic ``suspension_left_joint`` carries the whole robot.
+SUSPENSION_WORDS = frozenset({"suspension"})
 #: Words of a frame name that make it a tool frame, best first (``gripper`` only in a frame
 #: name without finger words: ``left_gripper``, not ``l_gripper_l_finger``).
 TOOL_WORDS = ("tcp", "tool", "eef", "ee", "effector", "endeffector", "flange", "gripper")
@@ -715,6 +718,8 @@ def _lock_reason(name: str, mimic: Mapping[str, tuple[str, float, float]], names
         return "gripper"
     if _tokens(name) & WHEEL_WORDS:
         return "wheel"
+    if _tokens(name) & SUSPENSION_WORDS:
+        return "suspension"
     return "requested"
 
 
@@ -733,7 +738,8 @@ def _default_locks(model: pin.Model, info: UrdfInfo) -> tuple[dict[str, float], 
     independent = [n for n in moving if n not in mimic]
     lowered = {n.lower() for n in moving}
     grip = [n for n in independent if _is_gripper(n, lowered)]
-    wheel = [n for n in independent if n not in grip and _tokens(n) & WHEEL_WORDS]
+    base_words = WHEEL_WORDS | SUSPENSION_WORDS
+    wheel = [n for n in independent if n not in grip and _tokens(n) & base_words]
     chosen = grip + wheel
     if len(chosen) >= len(independent):  # a hand, a finger: never lock every joint
         chosen = wheel if len(wheel) < len(independent) else []
@@ -754,11 +760,13 @@ def default_locks(source: str | Path, base: Path | None = None) -> dict[str, flo
       :data:`DIGIT_WORDS` when the robot also has that name with another finger's
       (``Left_index_q1`` beside ``Left_middle_q1``), at 0 clipped into its limits;
     * **wheels** of a mobile base (:data:`WHEEL_WORDS`), at 0;
+    * **suspension joints** of a mobile base (:data:`SUSPENSION_WORDS`: ``tiago_dual``'s
+      ``suspension_left_joint``), at 0 clipped into their limits;
     * **mimic joints** (a ``<mimic>`` tag), at the position their leader implies.
 
-    Never every joint: if the gripper and wheel joints are all the robot has (a hand, a finger),
-    none of them is locked. Names are split into words at ``_``, case changes and digits.
-    The reasons are in :func:`ftic.catalogue.entry` and in :attr:`Robot.lock_reasons`.
+    Never every joint: if the gripper, wheel and suspension joints are all the robot has (a
+    hand, a finger), none of them is locked. Names are split into words at ``_``, case changes
+    and digits. The reasons are in :func:`ftic.catalogue.entry` and in :attr:`Robot.lock_reasons`.
 
     Raises:
         RobotError: as :func:`resolve_urdf` and the URDF parser.
@@ -1303,12 +1311,20 @@ def home_configuration(robot: Robot) -> np.ndarray:
     return home(robot)
 
 
-def _axis(joint: pin.JointModel) -> np.ndarray:
+def _axis(joint: pin.JointModel, model: pin.Model, j: int) -> np.ndarray:
     kind = joint.shortname()
     for suffix, axis in (("X", (1.0, 0.0, 0.0)), ("Y", (0.0, 1.0, 0.0)), ("Z", (0.0, 0.0, 1.0))):
         if kind in (f"JointModelR{suffix}", f"JointModelP{suffix}", f"JointModelRUB{suffix}"):
             return np.array(axis)
-    return np.array(joint.extract().axis, dtype=float)
+    inner = joint.extract()
+    if hasattr(inner, "axis"):
+        return np.array(inner.axis, dtype=float)
+    # an unaligned continuous joint does not expose its axis: read it off the joint's own
+    # Jacobian column (angular part, in the joint frame)
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    column = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)[:, joint.idx_v]
+    return np.array(column[3:] if "P" not in kind else column[:3], dtype=float)
 
 
 def _homogeneous(placement: pin.SE3) -> np.ndarray:
@@ -1369,7 +1385,7 @@ def nominal_urdf_text(robot: Robot) -> str:
                 parent=link_of[int(model.parents[j])],
                 child=link,
                 origin=_homogeneous(model.jointPlacements[j]),
-                axis=_axis(joint),
+                axis=_axis(joint, model, j),
                 limit=limit,
             )
         )
