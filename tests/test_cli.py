@@ -12,9 +12,9 @@ import pytest
 
 from ftic.cli import MARKER, main
 from ftic.errors import ConfigError
-from ftic.resources import shipped_configs
 from ftic.experiment import build
 from ftic.outputs import resolved
+from ftic.resources import shipped_configs
 from ftic.scenario import load_scenario
 
 SHORT = ["--set", "sim.duration=0.5"]

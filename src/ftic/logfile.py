@@ -168,7 +168,7 @@ def _check_headers(
         elif name == "f_h":
             expected = (n_rows, shape[1] if len(shape) == 2 and shape[1] in (3, 6) else "3 or 6")
         else:
-            expected = (n_rows, nq if name in ("q", "q_ref") else nv)
+            expected = (n_rows, nq if name == "q" else nv)  # q_ref is in angles, like v
         if shape != expected or (name == "q" and nq < 1):
             raise LogError(f"{name} has shape {shape}, expected {expected}")
     if total > MAX_BYTES:

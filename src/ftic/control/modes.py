@@ -107,6 +107,12 @@ class ActiveInteraction(_Tracking):
         k: ``k_a1`` of ``r_a = ė_a + k_a1·e_a``, scalar or ``(n,)``.
         sta: super-twisting term with gains ``l_a1..l_a4``.
         dt: control period [s].
+        bounds: ``(lower, upper)`` in angle coordinates, or ``None``: the reference ``q_r`` is
+            held inside them, a virtual wall. Where the admittance model would take ``q_r``
+            past a bound, ``q_r`` stops on it (its velocity and acceleration zeroed) and the
+            model's state ``δ`` is reset there, so it does not wind up behind the wall. The
+            paper's (7) knows no limits; this keeps a human from pushing the arm into its
+            stops through the reference.
 
     Attributes:
         e: admittance error ``e_a = q_r − q`` after the last call.
@@ -121,10 +127,12 @@ class ActiveInteraction(_Tracking):
         k: np.ndarray,
         sta: SuperTwisting,
         dt: float,
+        bounds: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         super().__init__(sta, dt)
         self.q_d = q_d
         self.admittance = admittance
+        self.bounds = bounds
         self.k = k
         self.n = admittance.n
         self.e = np.zeros(self.n)
@@ -144,7 +152,34 @@ class ActiveInteraction(_Tracking):
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick
-        return self._track(self.q_d.stacked(t) + self.admittance.advance(tau_h), q, v)
+        desired = self.q_d.stacked(t)
+        ref = desired + self.admittance.advance(tau_h)
+        if self.bounds is not None:
+            self._wall(ref, desired)
+        return self._track(ref, q, v)
+
+    def _wall(self, ref: np.ndarray, desired: np.ndarray) -> None:
+        """Hold ``q_r`` inside :attr:`bounds` (see the class docstring), in place."""
+        n = self.n
+        lower, upper = self.bounds  # type: ignore[misc]
+        position, velocity, acceleration = ref[:n], ref[n : 2 * n], ref[2 * n :]
+        # within 1e-6 of the wall counts as on it: the model's own restoring pull moves a held
+        # reference a hair inwards in a tick while the human still pushes it out
+        above, below = position >= upper - 1e-6, position <= lower + 1e-6
+        if not (above.any() or below.any()):
+            return
+        # past the wall, or on it and heading out: the wall holds (on it and heading back in,
+        # the reference leaves it freely)
+        out = (above & ((velocity > 0) | (acceleration > 0) | (position > upper))) | (
+            below & ((velocity < 0) | (acceleration < 0) | (position < lower))
+        )
+        wall = np.clip(position, lower, upper)
+        ref[:n] = wall
+        ref[n : 2 * n][out] = 0.0
+        ref[2 * n :][out] = 0.0
+        x = self.admittance.x  # the next tick's (δ, δ̇): restart them on the wall
+        x[:n][out] = (wall - desired[:n])[out]
+        x[n:][out] = 0.0
 
 
 class PassiveTracking(_Tracking):
