@@ -2,8 +2,11 @@
 
 Prints, for the paper's two-link arm and a 7-DOF Panda (example-robot-data, fingers locked):
 the cost of one ``MultiModalController.step`` in each mode and of one plant step, and the
-real-time factor of the paper scenario (20 s at 1 kHz). Nothing here is asserted: speed is
-measured, not tested.
+real-time factor of the paper scenario (20 s at 1 kHz). Then, for every catalogued arm
+(``ftic.catalogue.arms()``), the cost of one tick of ``generic_arm`` and its ratio to the
+Pinocchio calls the tick makes, and how both grow with the number of joints n
+(``benchmarks/arms.py``, which says how it measures; about 30 s on a 2-core machine).
+``--arms`` runs only that second part. Nothing here is asserted: speed is measured, not tested.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import arms  # benchmarks/arms.py, next to this file
 import numpy as np
 
 from ftic.experiment import build
@@ -62,17 +66,18 @@ def panda_scenario():
                     "mode": "aim",
                     "start": 0.0,
                     "end": 4.0,
-                    "reference": {"sin": {"amplitude": 0.2, "omega": 1.0}},
+                    "reference": {"around_home": {"sin": {"amplitude": 0.2, "omega": 1.0}}},
                     "force": {"sin": {"amplitude": [3.0, 0.0, 2.0], "omega": 0.5}},
                 },
                 {
                     "mode": "pim",
                     "start": 4.0,
                     "end": 8.0,
-                    "reference": {"sin": {"amplitude": 0.2, "omega": 1.0}},
+                    "reference": {"around_home": {"sin": {"amplitude": 0.2, "omega": 1.0}}},
                 },
                 {"mode": "ssm", "start": 8.0, "end": 10.0},
             ],
+            "initial": {"q": "home"},
         }
     )
 
@@ -80,7 +85,18 @@ def panda_scenario():
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2000, help="calls per timing")
+    parser.add_argument(
+        "--arms", action="store_true", help="only the per-arm tick cost (benchmarks/arms.py)"
+    )
+    arms.add_arguments(parser)
     args = parser.parse_args()
+    if not args.arms:
+        paper_and_panda(args)
+        print()
+    arms.run(args)
+
+
+def paper_and_panda(args: argparse.Namespace) -> None:
     warm_up = build(load_scenario(default_scenario()))
     controller_costs(warm_up, args.repeat)  # the first timings of a process run slow: discard
     cases = {
