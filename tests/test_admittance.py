@@ -59,3 +59,41 @@ def test_acceleration_is_the_model_equation():
     tau = np.array([1.0, 2.0])
     lhs = M @ adm.acceleration(tau) + B @ adm.delta_dot + K @ adm.delta
     np.testing.assert_allclose(lhs, -tau, atol=1e-12)
+
+
+def _aim_with_walls(upper: float):
+    from ftic.control import ActiveInteraction, SuperTwisting
+    from ftic.signals import Constant
+
+    I = np.eye(1)
+    adm = AdmittanceModel(I, 8 * I, 16 * I, 1e-3, "compliant")
+    sta = SuperTwisting(3.0, 5.0, 8.0, 4.0, n=1)
+    bounds = (np.array([-1.0]), np.array([upper]))
+    law = ActiveInteraction(Constant([0.0]), adm, np.array([2.0]), sta, 1e-3, bounds=bounds)
+    law.enter(0.0, np.zeros(1), np.zeros(1))
+    return law
+
+
+def test_the_aim_reference_stops_at_the_wall_and_leaves_it_smoothly():
+    # A push of 16 N·m would take q_r to 1 rad (compliant: δ∞ = K_d⁻¹ τ_h); a wall at 0.3 stops
+    # it there. When the push fades, q_r leaves the wall with no step in its acceleration.
+    law = _aim_with_walls(0.3)
+    refs = []
+    for k in range(6000):
+        t = k * 1e-3
+        push = 16.0 if t < 3.0 else 16.0 * np.exp(-(t - 3.0) * 3.0)
+        q = law.q_ref.copy() if k else np.zeros(1)  # a perfect arm: it is where q_r was
+        law.acceleration(t, q, np.zeros(1), np.array([push]))
+        refs.append(law.q_ref[0])
+    refs = np.array(refs)
+    assert refs.max() <= 0.3 + 1e-12  # never past the wall
+    assert refs[2900] > 0.3 - 1e-3  # resting against it while pushed
+    assert refs[-1] < 0.05  # and back towards q_d once the push is gone
+    # without the wall the same push takes it far beyond: the wall is what held it
+    free = _aim_with_walls(10.0)
+    for k in range(3000):
+        free.acceleration(k * 1e-3, np.zeros(1), np.zeros(1), np.array([16.0]))
+    assert free.q_ref[0] > 0.9
+    # the reference's second difference (its acceleration) has no spike at catch or release
+    acc = np.diff(refs, 2) / 1e-6
+    assert np.abs(acc).max() < 20.0  # the push alone accelerates it at 16 rad/s² at most

@@ -272,10 +272,10 @@ def build(s: Scenario) -> Experiment:
     robot_tuned = s.controller.tuning == "robot"
     scale_j = damping_scale(robot, robot.to_configuration(scale.home)) if robot_tuned else None
     k_default = ROBOT_K if robot_tuned else None
-    walls = None  # AIM's reference is held a quarter of a span inside the position limits
+    walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
     if s.limits.position != "ignore":
         lower, upper = robot.position_limits
-        walls = (lower + 0.25 * scale.span, upper - 0.25 * scale.span)
+        walls = (lower + 0.1 * scale.span, upper - 0.1 * scale.span)
     names = robot.joint_names
     n = robot.nv
     dt = s.sim.dt
@@ -306,7 +306,9 @@ def build(s: Scenario) -> Experiment:
             k = _gain(aim, "k", k_default, names, "controller.aim")
             gains.setdefault("aim", {})["k"] = k
             sta = _sta(aim, names, "controller.aim", scale_j, gains)
-            laws.append(ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls))
+            laws.append(
+                ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls, bend=0.15 * scale.span)
+            )
         elif seg.mode == "pim":
             q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
             _check_finite(

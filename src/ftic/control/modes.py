@@ -108,11 +108,10 @@ class ActiveInteraction(_Tracking):
         sta: super-twisting term with gains ``l_a1..l_a4``.
         dt: control period [s].
         bounds: ``(lower, upper)`` in angle coordinates, or ``None``: the reference ``q_r`` is
-            held inside them, a virtual wall. Where the admittance model would take ``q_r``
-            past a bound, ``q_r`` stops on it (its velocity and acceleration zeroed) and the
-            model's state ``δ`` is reset there, so it does not wind up behind the wall. The
-            paper's (7) knows no limits; this keeps a human from pushing the arm into its
-            stops through the reference.
+            kept inside them by a smooth (C²) saturation over a band ``bend`` wide inside
+            each bound (default a tenth of the range, at most 0.2; :meth:`_wall`). The paper's (7) knows no
+            limits; this keeps a human from pushing the arm into its stops through the
+            reference, without a step in the torque.
 
     Attributes:
         e: admittance error ``e_a = q_r − q`` after the last call.
@@ -128,11 +127,17 @@ class ActiveInteraction(_Tracking):
         sta: SuperTwisting,
         dt: float,
         bounds: tuple[np.ndarray, np.ndarray] | None = None,
+        bend: np.ndarray | float | None = None,
     ) -> None:
         super().__init__(sta, dt)
         self.q_d = q_d
         self.admittance = admittance
         self.bounds = bounds
+        #: width of the band inside each bound over which q_r bends towards it
+        if bend is None:  # a tenth of the range, at most 0.2
+            bend = 0.2 if bounds is None else np.minimum(0.1 * (bounds[1] - bounds[0]), 0.2)
+        width = np.broadcast_to(np.asarray(bend, dtype=float), (admittance.n,))
+        self.bend = np.maximum(width, 1e-9)
         self.k = k
         self.n = admittance.n
         self.e = np.zeros(self.n)
@@ -159,27 +164,30 @@ class ActiveInteraction(_Tracking):
         return self._track(ref, q, v)
 
     def _wall(self, ref: np.ndarray, desired: np.ndarray) -> None:
-        """Hold ``q_r`` inside :attr:`bounds` (see the class docstring), in place."""
+        """Bend ``[q_r, q̇_r, q̈_r]`` (in place) so ``q_r`` never passes :attr:`bounds`.
+
+        Within ``w`` of a bound ``b`` (``w`` from :attr:`bend`) the position is mapped through
+        ``s(x) = b − w + w·tanh((x − b + w)/w)``, which is the identity up to there, has
+        ``s' = 1, s'' = 0`` where it starts (so the torque stays continuous) and tends to
+        ``b``; velocity and acceleration follow by the chain rule,
+        ``q̇ ← s'·q̇``, ``q̈ ← s''·q̇² + s'·q̈``. The admittance state itself is not touched.
+        """
         n = self.n
         lower, upper = self.bounds  # type: ignore[misc]
+        w = self.bend
         position, velocity, acceleration = ref[:n], ref[n : 2 * n], ref[2 * n :]
-        # within 1e-6 of the wall counts as on it: the model's own restoring pull moves a held
-        # reference a hair inwards in a tick while the human still pushes it out
-        above, below = position >= upper - 1e-6, position <= lower + 1e-6
-        if not (above.any() or below.any()):
-            return
-        # past the wall, or on it and heading out: the wall holds (on it and heading back in,
-        # the reference leaves it freely)
-        out = (above & ((velocity > 0) | (acceleration > 0) | (position > upper))) | (
-            below & ((velocity < 0) | (acceleration < 0) | (position < lower))
-        )
-        wall = np.clip(position, lower, upper)
-        ref[:n] = wall
-        ref[n : 2 * n][out] = 0.0
-        ref[2 * n :][out] = 0.0
-        x = self.admittance.x  # the next tick's (δ, δ̇): restart them on the wall
-        x[:n][out] = (wall - desired[:n])[out]
-        x[n:][out] = 0.0
+        for side, bound in ((1.0, upper), (-1.0, lower)):
+            y = side * (position - bound) + w  # > 0: inside the band of this bound
+            near = y > 0
+            if not near.any():
+                continue
+            th = np.tanh(y[near] / w[near])
+            d1 = 1.0 - th * th
+            d2 = -2.0 * th * d1 / w[near] * side
+            v = velocity[near]
+            position[near] = bound[near] - side * w[near] * (1.0 - th)
+            acceleration[near] = d2 * v * v + d1 * acceleration[near]
+            velocity[near] = d1 * v
 
 
 class PassiveTracking(_Tracking):
