@@ -109,9 +109,10 @@ class ActiveInteraction(_Tracking):
         dt: control period [s].
         bounds: ``(lower, upper)`` in angle coordinates, or ``None``: the reference ``q_r`` is
             kept inside them by a smooth (C²) saturation over a band ``bend`` wide inside
-            each bound (default a tenth of the range, at most 0.2; :meth:`_wall`). The paper's (7) knows no
-            limits; this keeps a human from pushing the arm into its stops through the
-            reference, without a step in the torque.
+            each bound (default a tenth of the range, at most 0.2; :meth:`_wall`). The
+            paper's (7) knows no limits; this keeps a human from pushing the arm into its
+            stops through the reference, without a step in the torque.
+        bend: width of that band, scalar or ``(n,)``.
 
     Attributes:
         e: admittance error ``e_a = q_r − q`` after the last call.
