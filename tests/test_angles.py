@@ -17,6 +17,7 @@ from ftic.control import (
     SuperTwisting,
 )
 from ftic.dynamics import Plant
+from ftic.robot import angle_map
 from ftic.signals import Constant, Polynomial, Sine, Stack
 from ftic.supervisor import Supervisor
 from urdf_chains import chain_urdf, model_of, plant_robot
@@ -34,17 +35,17 @@ def mixed():
 
 
 def test_map_of_the_model(mixed):
-    m = AngleMap.from_model(mixed)
+    m = angle_map(mixed)
     np.testing.assert_array_equal(m.continuous, [False, True, False, True])
     np.testing.assert_array_equal(m.q_index, [0, 1, 3, 4])
     assert (m.nv, m.nq) == (4, 6)
     assert not m.is_identity
-    assert AngleMap.from_model(model_of(chain_urdf(["revolute"] * 3))).is_identity
+    assert angle_map(model_of(chain_urdf(["revolute"] * 3))).is_identity
 
 
 def test_to_angles_is_pinocchio_difference_from_neutral(mixed):
     # pin.difference(neutral, q) is the angle on a continuous joint, wrapped to (−π, π].
-    m = AngleMap.from_model(mixed)
+    m = angle_map(mixed)
     rng = np.random.default_rng(1)
     qs = []
     for _ in range(20):
@@ -64,7 +65,7 @@ def test_to_angles_is_pinocchio_difference_from_neutral(mixed):
 
 def test_wrap_is_pinocchio_difference_between_configurations(mixed):
     # wrap(θ2 − θ1) is the displacement pin.difference(q1, q2): shortest on continuous joints.
-    m = AngleMap.from_model(mixed)
+    m = angle_map(mixed)
     rng = np.random.default_rng(2)
     for _ in range(50):
         t1, t2 = rng.uniform(-12.0, 12.0, size=(2, 4))
@@ -91,7 +92,7 @@ def test_bad_maps_and_models_are_refused():
     sphere = pin.Model()
     sphere.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
     with pytest.raises(ValueError, match="'ball' is JointModelSpherical"):
-        AngleMap.from_model(sphere)
+        angle_map(sphere)
 
 
 # --- the controller on a continuous joint ----------------------------------------------------
@@ -127,7 +128,7 @@ def test_pim_tracks_past_pi_as_the_revolute_arm_does():
     # controller sees θ in (−π, π] and a reference given 2π ahead of the revolute arm's;
     # with wrapped errors both loops apply the same torques (no 2π jump at ±π) and converge.
     cont, rev = two_arms()
-    angles = AngleMap.from_model(cont)
+    angles = angle_map(cont)
 
     def reference(shift):
         return Stack([Polynomial([2.5 + shift, 1.5]), Sine(0.3, 2.0, 0.0, 0.2)])
@@ -161,7 +162,7 @@ def test_aim_entry_wraps_the_deviation():
     # Entering AIM with θ = π − 0.1 while q_d(0) = 3π + 0.2: δ = wrap(θ − q_d) = −0.3, not
     # −2π − 0.3, and the first tick has r = 0.
     cont, _ = two_arms()
-    angles = AngleMap.from_model(cont)
+    angles = angle_map(cont)
     adm = AdmittanceModel(np.eye(2), 8 * np.eye(2), 16 * np.eye(2), DT)
     q_d = Constant([3 * np.pi + 0.2, 0.5])
     aim = ActiveInteraction(q_d, adm, np.full(2, 2.0), SuperTwisting(*GAINS, 2), DT)
@@ -192,6 +193,6 @@ def test_an_identity_map_takes_the_vector_space_path():
         q, v = np.array([0.1, -0.2]), np.array([0.3, 0.0])
         return [ctrl.step(k * DT, q, v, np.zeros(2)) for k in range(50)]
 
-    identity = AngleMap.from_model(rev)
+    identity = angle_map(rev)
     assert identity.is_identity
     np.testing.assert_array_equal(torques(identity), torques(None))

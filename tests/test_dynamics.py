@@ -10,7 +10,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ftic.control import AngleMap
 from ftic.dynamics import (
     AUTO_MARGIN,
     EULER_BOUND,
@@ -21,7 +20,7 @@ from ftic.dynamics import (
     damping_stiffness,
 )
 from ftic.errors import ConfigError
-from ftic.robot import load_robot
+from ftic.robot import angle_map, load_robot
 from urdf_chains import chain_urdf, model_of, plant_robot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
@@ -197,7 +196,7 @@ def test_implicit_with_a_continuous_joint_matches_the_revolute_model():
     cont = model_of(chain_urdf(types, damping=[0.5, 0.2]))
     rev = model_of(chain_urdf(["revolute", "revolute"], damping=[0.5, 0.2]))
     assert (cont.nq, cont.nv) == (3, 2)
-    angles = AngleMap.from_model(cont)
+    angles = angle_map(cont)
     theta0 = np.array([2.9, -0.3])
     pc = Plant(plant_robot(cont, cont.damping), "implicit", 2, angles.to_configuration(theta0, 3))
     pr = Plant(plant_robot(rev, rev.damping), "implicit", 2, theta0)

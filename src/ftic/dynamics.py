@@ -243,6 +243,31 @@ def choose_integrator(
     return "rk4" if requested == "rk4" else "euler"
 
 
+class Statics:
+    """Gravity and the interaction frame's Jacobian on the true model, for choosing poses
+    (a home the arm can hold, away from singularities). Owns its ``pin.Data``."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.data = robot.model.createData()
+
+    def linear_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The interaction frame's linear Jacobian in world axes, ``(3, nv)``."""
+        model, frame = self.robot.model, self.robot.frame_id
+        J = pin.computeFrameJacobian(
+            model, self.data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(J[:3])
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """``G(q)`` [N·m or N], ``(nv,)``."""
+        return np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q))
+
+    def gravity_derivative(self, q: np.ndarray) -> np.ndarray:
+        """``∂G/∂q`` (in velocity coordinates), ``(nv, nv)``."""
+        return np.array(pin.computeGeneralizedGravityDerivatives(self.robot.model, self.data, q))
+
+
 def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
     """The diagonal of ``M(q)⁻¹`` [1/(kg·m²) or 1/kg]: each joint's acceleration per unit of
     its own torque."""

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .catalogue import home_configuration
 from .control import (
     ActiveInteraction,
     AdmittanceModel,
@@ -40,7 +41,6 @@ from .robot import (
     Robot,
     chain_mass,
     check_mass_matrix,
-    home_configuration,
     load_robot,
 )
 from .scenario import RobotScale, Scenario, STASpec, parse_signal, per_joint, spd_matrix

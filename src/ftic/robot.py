@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import importlib.metadata
 import os
 import re
 import reprlib
@@ -56,7 +55,16 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .control.angles import AngleMap
 from .errors import FrameNotFound, FticWarning, JointNotFound, PerturbationError, RobotError
+from .robot_files import (
+    MAX_URDF_BYTES,
+    example_robot_data_dir,
+    listed_names,
+    loader_for,
+    model_files,
+    model_path,
+)
 
 
 @dataclass(frozen=True)
@@ -201,6 +209,29 @@ def _limit(value: float) -> float:
     return float(value) if np.isfinite(value) and 0.0 < value < 1e300 else np.inf
 
 
+def angle_map(model: pin.Model) -> AngleMap:
+    """The :class:`~ftic.control.AngleMap` of a Pinocchio model whose joints are 1-DOF
+    (revolute, prismatic or continuous ``JointModelRUB*``) or other vector-space joints.
+
+    Raises:
+        ValueError: a joint with ``nq ≠ nv`` that is not a continuous joint (spherical, free,
+            planar…).
+    """
+    continuous = np.zeros(model.nv, dtype=bool)
+    q_index = np.zeros(model.nv, dtype=np.intp)
+    for j in list(model.joints)[1:]:
+        if j.nq == j.nv:
+            q_index[j.idx_v : j.idx_v + j.nv] = np.arange(j.idx_q, j.idx_q + j.nq)
+        elif j.nq == 2 and j.nv == 1:
+            continuous[j.idx_v], q_index[j.idx_v] = True, j.idx_q
+        else:
+            raise ValueError(
+                f"joint {model.names[j.id]!r} is {j.shortname()} (nq = {j.nq}, nv = {j.nv}): "
+                "only continuous joints may have nq ≠ nv"
+            )
+    return AngleMap(continuous, q_index)
+
+
 def joint_coordinates(model: pin.Model) -> dict[str, object]:
     """Per velocity coordinate of a model with 1-DOF joints: what :class:`Robot` exposes.
 
@@ -240,35 +271,12 @@ def joint_coordinates(model: pin.Model) -> dict[str, object]:
     }
 
 
-def example_robot_data_dir() -> Path:
-    """The ``share/example-robot-data`` folder of the installed ``example-robot-data`` wheel."""
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError as exc:  # pragma: no cover - a dependency
-        raise RobotError(
-            "example-robot-data is not installed (pip install example-robot-data)"
-        ) from exc
-    for f in dist.files or []:
-        parts = Path(str(f)).parts
-        if "example-robot-data" in parts and "robots" in parts:
-            i = parts.index("example-robot-data")
-            return Path(str(dist.locate_file(Path(*parts[: i + 1]))))
-    raise RobotError(
-        "example-robot-data is installed but ships no robots folder"
-    )  # pragma: no cover
-
-
 def example_robot_names() -> list[str]:
     """Every name :func:`resolve_urdf` accepts for an ``example-robot-data`` model: the names of
     its Python loaders (``ur5``, ``kinova``, ``talos_arm``…) and the file stems (``ur5_robot``,
     ``talos_left_arm``…). See :mod:`ftic.catalogue`."""
-    from .catalogue import model_files
-
     return sorted(model_files().names)
 
-
-MAX_URDF_BYTES = 50 * 2**20
-"""The largest URDF file :func:`load_robot` parses [bytes]."""
 
 _INERTIA_RTOL = 1e-4  # tolerance on principal moments, relative to their sum (rounded URDFs)
 _INERTIA_ATOL = 1e-12  # kg·m², and absolute: float noise on a zero inertia (icub)
@@ -295,9 +303,9 @@ def _short(text: str, limit: int = 80) -> str:
 
 
 def _hint() -> str:
-    from .catalogue import arm_names
-
-    return "expected a URDF file or one of example-robot-data's robots: " + ", ".join(arm_names())
+    return "expected a URDF file or one of example-robot-data's robots: " + ", ".join(
+        listed_names()
+    )
 
 
 def _stat(path: Path) -> tuple[os.stat_result | None, str | None]:
@@ -336,7 +344,7 @@ def _file_kind(mode: int) -> str:
 
 def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tuple[str, ...]]:
     """Find a URDF: a file path (relative to ``base``), else an ``example-robot-data`` name
-    (any name of :func:`ftic.catalogue.model_files`: ``ur5``, ``ur5_robot``, ``talos_arm``…).
+    (any name of :func:`ftic.robot_files.model_files`: ``ur5``, ``ur5_robot``, ``talos_arm``…).
 
     A path is only opened if it is a readable regular file of at most :data:`MAX_URDF_BYTES`
     (so a FIFO never blocks and ``/dev/zero`` is never read).
@@ -364,8 +372,6 @@ def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tu
             raise RobotError(f"URDF {_q(path)} is not readable: expected a readable URDF file")
         return path, (str(path.parent),)
     name = str(source)
-    from .catalogue import model_path
-
     found = model_path(name)
     if found is not None:
         return found, (str(example_robot_data_dir().parent),)
@@ -834,8 +840,6 @@ def _floating_base(model: pin.Model, info: UrdfInfo, urdf: Path) -> str | None:
     chains = [str(model.names[j]) for j in range(1, model.njoints) if model.parents[j] == 0]
     if len(chains) < 2:
         return None
-    from .catalogue import loader_for
-
     loader = loader_for(urdf)
     if loader is not None and not loader.free_flyer:
         return None
@@ -1298,17 +1302,6 @@ def chain_mass(robot: Robot) -> float:
     chain = set(model.supports[joint]) - {0}
     carried = {j for j in range(1, model.njoints) if joint in set(model.supports[j])}
     return float(sum(model.inertias[j].mass for j in chain | carried))
-
-
-def home_configuration(robot: Robot) -> np.ndarray:
-    """The robot's home configuration, as angles ``(nv,)`` [rad, or m for prismatic joints].
-
-    An SRDF reference state where example-robot-data ships one, else inside the joint limits,
-    and away from singularity: see :func:`ftic.catalogue.home_configuration` for the rule.
-    """
-    from .catalogue import home_configuration as home
-
-    return home(robot)
 
 
 def _axis(joint: pin.JointModel, model: pin.Model, j: int) -> np.ndarray:

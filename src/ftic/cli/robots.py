@@ -50,7 +50,7 @@ def _locks(entry: Any, shown: int = 3) -> str:
 
 def line(entry: Any, width: int = 0) -> str:
     """One entry as one line of ``ftic robots``."""
-    from ..catalogue import model_files
+    from ..robot_files import model_files
 
     source = model_files().relative(entry.source)
     aliases = f" (also {', '.join(entry.aliases)})" if entry.aliases else ""

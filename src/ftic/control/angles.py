@@ -13,7 +13,6 @@ each one's first configuration entry is (``robot.continuous``, ``robot.q_index``
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike
 
 TWO_PI = 2.0 * np.pi
@@ -48,29 +47,6 @@ class AngleMap:
         self._cont = np.flatnonzero(cont)
         self._cos = idx[cont]
         self._sin = self._cos + 1
-
-    @classmethod
-    def from_model(cls, model: pin.Model) -> AngleMap:
-        """The map of a Pinocchio model whose joints are 1-DOF (revolute, prismatic or
-        continuous ``JointModelRUB*``) or other vector-space joints (``nq = nv``).
-
-        Raises:
-            ValueError: a joint with ``nq ≠ nv`` that is not a continuous joint (spherical, free,
-                planar…).
-        """
-        continuous = np.zeros(model.nv, dtype=bool)
-        q_index = np.zeros(model.nv, dtype=np.intp)
-        for j in list(model.joints)[1:]:
-            if j.nq == j.nv:
-                q_index[j.idx_v : j.idx_v + j.nv] = np.arange(j.idx_q, j.idx_q + j.nq)
-            elif j.nq == 2 and j.nv == 1:
-                continuous[j.idx_v], q_index[j.idx_v] = True, j.idx_q
-            else:
-                raise ValueError(
-                    f"joint {model.names[j.id]!r} is {j.shortname()} (nq = {j.nq}, nv = {j.nv}): "
-                    "only continuous joints may have nq ≠ nv"
-                )
-        return cls(continuous, q_index)
 
     @property
     def is_identity(self) -> bool:
