@@ -282,6 +282,17 @@ def build(s: Scenario) -> Experiment:
     c = s.controller
     laws: list[ModeLaw] = []
     forces: list[Signal | None] = []
+
+    def tracking(seg: Any, path: str, spec: Any, mode: str) -> tuple[Signal, np.ndarray, Any]:
+        """A tracking mode's reference (checked over its segment), ``k`` and STA term."""
+        ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
+        end = min(seg.end, s.duration)
+        limits = (robot, s.limits.position)
+        _check_finite(ref, seg.start, end, dt, f"{path}.reference", "the reference", limits)
+        k = _gain(spec, "k", k_default, names, f"controller.{mode}")
+        gains.setdefault(mode, {})["k"] = k
+        return ref, k, _sta(spec, names, f"controller.{mode}", scale_j, gains)
+
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
         if seg.mode == "aim":
@@ -293,36 +304,12 @@ def build(s: Scenario) -> Experiment:
                 dt,
                 c.convention,
             )
-            q_d = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
-            _check_finite(
-                q_d,
-                seg.start,
-                min(seg.end, s.duration),
-                dt,
-                f"{path}.reference",
-                "the reference",
-                (robot, s.limits.position),
-            )
-            k = _gain(aim, "k", k_default, names, "controller.aim")
-            gains.setdefault("aim", {})["k"] = k
-            sta = _sta(aim, names, "controller.aim", scale_j, gains)
+            q_d, k, sta = tracking(seg, path, aim, "aim")
             laws.append(
                 ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls, bend=0.15 * scale.span)
             )
         elif seg.mode == "pim":
-            q_ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
-            _check_finite(
-                q_ref,
-                seg.start,
-                min(seg.end, s.duration),
-                dt,
-                f"{path}.reference",
-                "the reference",
-                (robot, s.limits.position),
-            )
-            k = _gain(c.pim, "k", k_default, names, "controller.pim")
-            gains.setdefault("pim", {})["k"] = k
-            sta = _sta(c.pim, names, "controller.pim", scale_j, gains)
+            q_ref, k, sta = tracking(seg, path, c.pim, "pim")
             laws.append(PassiveTracking(q_ref, k, sta, dt))
         else:
             laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm", None, gains), dt))
