@@ -5,16 +5,41 @@ Typical use::
     from ftic import load_scenario, build
     experiment = build(load_scenario("configs/paper_two_link.yaml"))
     result = experiment.run()
+
+``import ftic`` is cheap: the public names below load their modules (Pinocchio, NumPy,
+pydantic…) on first access (PEP 562), so ``ftic --help`` and ``import ftic.errors`` stay fast.
 """
 
-from .control import Mode, MultiModalController
-from .errors import ConfigError, FticError, RobotError, SimulationDiverged
-from .experiment import Experiment, build
-from .robot import Perturbation, Robot, load_robot
-from .scenario import Scenario, load_scenario
-from .simulation import Result, simulate
+from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from .errors import ConfigError, FticError, RobotError, SimulationDiverged
+
+if TYPE_CHECKING:
+    from .control import Mode, MultiModalController
+    from .experiment import Experiment, build
+    from .robot import Perturbation, Robot, load_robot
+    from .scenario import Scenario, load_scenario
+    from .simulation import Result, simulate
+
+    __version__: str
+
+#: Each lazily loaded public name, by the module that defines it.
+_LAZY = {
+    "Mode": "control",
+    "MultiModalController": "control",
+    "Experiment": "experiment",
+    "build": "experiment",
+    "Perturbation": "robot",
+    "Robot": "robot",
+    "load_robot": "robot",
+    "Scenario": "scenario",
+    "load_scenario": "scenario",
+    "Result": "simulation",
+    "simulate": "simulation",
+}
 
 __all__ = [
     "ConfigError",
@@ -33,3 +58,35 @@ __all__ = [
     "load_scenario",
     "simulate",
 ]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ftic")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    """Load a public name (or a submodule, as ``ftic.robot``) on first access, then keep it."""
+    if name == "__version__":
+        value: Any = _version()
+    elif name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    elif not name.startswith("_"):
+        try:
+            value = importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise  # the submodule exists but one of its imports is missing
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | {"__version__"})

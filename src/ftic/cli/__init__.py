@@ -22,12 +22,27 @@ import sys
 import warnings
 from collections.abc import Iterator, Sequence
 from types import FrameType
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ..errors import FticError, Interrupt
-from ..outputs import MARKER, OUTPUTS
+
+if TYPE_CHECKING:
+    from ..outputs import MARKER, OUTPUTS
 
 __all__ = ["MARKER", "OUTPUTS", "main"]
+
+
+def __getattr__(name: str) -> Any:
+    """``MARKER`` and ``OUTPUTS`` load :mod:`ftic.outputs` (NumPy, YAML) on first access only,
+    so that ``ftic --help`` and usage errors stay cheap."""
+    if name in ("MARKER", "OUTPUTS"):
+        from .. import outputs
+
+        value = getattr(outputs, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: Exit codes by the signal that interrupted a command.
 SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
