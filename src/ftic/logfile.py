@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
+import tempfile
 import zipfile
 import zlib
 from collections.abc import Mapping, Sequence
@@ -20,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import FticError
-from .files import show_path, write_atomic
+from .files import _umask, show_path, write_atomic
 
 #: Most rows a log may have (as many as a run may have ticks).
 MAX_ROWS = 5_000_000
@@ -56,14 +58,39 @@ class LogError(FticError, ValueError):
     """A ``log.npz`` cannot be read or does not hold a valid log."""
 
 
+#: zlib level of ``log.npz``: 1 compresses a run's arrays within 1 % of the default level 6 (float
+#: trajectories barely compress; the NaN and constant columns compress at any level) at about
+#: 1.7 times the speed.
+COMPRESS_LEVEL = 1
+
+
 def write_log(
     path: Path, arrays: Mapping[str, np.ndarray], joint_names: Sequence[str], dt: float
 ) -> None:
-    """Write the per-tick ``arrays`` with ``joint_names`` and ``dt`` as a compressed npz."""
-    buf = io.BytesIO()
+    """Write the per-tick ``arrays`` with ``joint_names`` and ``dt`` as a compressed npz.
+
+    The archive (what :func:`numpy.savez_compressed` writes, at :data:`COMPRESS_LEVEL`) is
+    compressed straight into a temporary file beside ``path``, which is then renamed over it, as
+    :func:`~ftic.files.write_atomic` does and with the same ``0o666 & ~umask`` permissions: a
+    reader sees the old log or the new one, never half of one, and the compressed bytes are never
+    held in memory as a whole.
+    """
     members: dict[str, Any] = {**arrays, "joint_names": np.array(list(joint_names)), "dt": dt}
-    np.savez_compressed(buf, **members)
-    write_atomic(path, buf.getvalue())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with (
+            os.fdopen(fd, "wb") as f,
+            zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED, compresslevel=COMPRESS_LEVEL) as z,
+        ):
+            for name, value in members.items():
+                with z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 class ChunkWriter:

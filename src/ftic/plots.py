@@ -5,89 +5,202 @@
 * ``ssm.png`` (Fig. 4): joint velocities ``q̇`` and the control inputs during SSM;
 * ``torque.png`` (Fig. 5): the joint torques over the whole run with the switches marked, and the
   continuity term ``M0 ϕ`` below.
+
+Kept cheap, since every ``ftic run`` draws them: matplotlib is imported only by
+:func:`save_figures` (importing this module does not load it); the figures are
+:class:`matplotlib.figure.Figure` objects on their own Agg canvas, so pyplot's backend, its
+figure registry and the user's interactive state are never touched; the layout is fixed (no
+``tight_layout`` pass); and a long run is drawn from at most :data:`MAX_POINTS` points per line,
+keeping each bucket's minimum and maximum so that a one-tick torque spike still shows.
 """
 
 from __future__ import annotations
 
 import io
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .control import Mode
-from .simulation import Result, write_atomic
+from .files import write_atomic
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .simulation import Result
+
+#: Most points drawn per line (about five per pixel column of a figure 770 pixels wide).
+MAX_POINTS = 4000
+DPI = 110
+_SIZE = (7.0, 5.5)  # inches
+#: Fixed margins (fractions of the figure) that fit tick labels of up to 7 characters, the axis
+#: labels and the titles at matplotlib's default font sizes.
+_MARGINS = {"left": 0.125, "right": 0.975, "bottom": 0.09, "top": 0.925, "hspace": 0.1}
+
+#: By mode code of the log (``ftic.control.Mode``: 0 AIM, 1 PIM, 2 SSM; not imported, since
+#: :mod:`ftic.control` loads Pinocchio): file stem, array, axis label, title.
 _TITLES = {
-    Mode.AIM: ("aim", "e_im", "impedance error $e_{im}$", "Active interaction mode (cf. Fig. 2)"),
-    Mode.PIM: ("pim", "e_p", "tracking error $e_p$ [rad]", "Passive interaction mode (cf. Fig. 3)"),
-    Mode.SSM: ("ssm", "v", r"joint velocity $\dot q$ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
+    0: ("aim", "e_im", "impedance error $e_{im}$", "Active interaction mode (cf. Fig. 2)"),
+    1: ("pim", "e_p", "tracking error $e_p$ [rad]", "Passive interaction mode (cf. Fig. 3)"),
+    2: ("ssm", "v", r"joint velocity $\dot q$ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
 }
+_TORQUE = r"joint torque $\tau$ [N·m]"
 
 
-def _pyplot():
-    import matplotlib
+def decimate(
+    x: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
+    """At most ``max_points`` points per column of ``y`` that draw like all of them.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    The ``n`` samples are cut into consecutive buckets of ``k = ceil(n / (max_points // 2))``
+    samples (the last one may be shorter); each bucket gives its minimum and its maximum, in time
+    order, so every spike survives. With ``n ≤ max_points`` nothing is dropped.
 
-    return plt
+    Args:
+        x: the abscissae, ``(n,)``.
+        y: the values, ``(n,)`` or ``(n, m)``.
+        max_points: at most this many points (at least 2).
+
+    Returns:
+        ``(xs, ys)``, both ``(n_out, m)``: column ``j`` is the line of ``y[:, j]``.
+    """
+    x = np.asarray(x)
+    y2 = np.asarray(y).reshape(len(x), -1)
+    n, m = y2.shape
+    if n <= max_points:
+        return np.broadcast_to(x[:, None], (n, m)), y2
+    k = -(-n // max(max_points // 2, 1))
+    buckets = -(-n // k)
+    # Pad the last bucket with its last row: argmin/argmax return the first occurrence of an
+    # extreme, so a padded row is never chosen over the real one it copies.
+    padded = np.concatenate([y2, np.repeat(y2[-1:], buckets * k - n, axis=0)])
+    blocks = padded.reshape(buckets, k, m)
+    lo = blocks.argmin(axis=1)
+    hi = blocks.argmax(axis=1)
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    offsets = (np.arange(buckets) * k)[:, None]
+    idx = np.stack([first + offsets, second + offsets], axis=1).reshape(2 * buckets, m)
+    return x[idx], np.take_along_axis(y2, idx, axis=0)
 
 
-def _save(fig, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    write_atomic(path, buf.getvalue())
+def _runs(sel: np.ndarray) -> list[tuple[int, int]]:
+    """The ``[start, stop)`` stretches where ``sel`` holds."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], sel.astype(np.int8), [0]])))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
 
 
-def _switches(ax, result: Result) -> None:
-    for seg in result.segments[1:]:
-        ax.axvline(seg.start, color="0.5", lw=0.8, ls="--")
+def _select(
+    t: np.ndarray, y: np.ndarray, sel: np.ndarray, max_points: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The lines of ``y`` over the ticks in ``sel``, decimated, with a gap between stretches."""
+    runs = _runs(sel)
+    total = int(sel.sum())
+    m = y.shape[1]
+    gap = np.full((1, m), np.nan)
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    for a, b in runs:
+        budget = max(max_points * (b - a) // total, 2)
+        xd, yd = decimate(t[a:b], y[a:b], budget)
+        if xs:
+            xs.append(gap)
+            ys.append(gap)
+        xs.append(xd)
+        ys.append(yd)
+    return np.concatenate(xs), np.concatenate(ys)
 
 
-def save_figures(result: Result, folder: Path) -> list[Path]:
-    """Draw the figures of ``result`` into ``folder``; returns the files written."""
-    plt = _pyplot()
-    names = result.joint_names
-    written = []
+def _plot(ax: Any, xs: np.ndarray, ys: np.ndarray, names: list[str]) -> None:
+    for j, name in enumerate(names):
+        ax.plot(xs[:, j], ys[:, j], lw=1, label=name)
+
+
+def _legend(ax: Any, names: list[str]) -> None:
+    ax.legend(loc="upper right", fontsize=8, ncol=1 if len(names) <= 4 else 2)
+
+
+class _Sheet:
+    """One figure of two stacked axes, cleared and redrawn for each PNG.
+
+    Matplotlib builds an axes' ticks, fonts and transforms on its first draw; drawing every
+    figure on the same sheet pays that once instead of once per PNG (the pixels are the same as
+    with a fresh figure each time, checked on the configs' scenarios).
+    """
+
+    def __init__(self) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        self.fig = Figure(figsize=_SIZE, dpi=DPI, layout=None)
+        FigureCanvasAgg(self.fig)
+        self.ax1, self.ax2 = self.fig.subplots(2, 1, sharex=True)
+        self.fig.subplots_adjust(**_MARGINS)
+        for ax in (self.ax1, self.ax2):
+            ax.grid(alpha=0.3)
+            # A "1e6" scale above the axis goes to the margin, clear of the titles and mode names.
+            ax.yaxis.get_offset_text().set_horizontalalignment("right")
+        self.ax2.set_xlabel("time [s]")
+
+    def clear(self) -> None:
+        for ax in (self.ax1, self.ax2):
+            for artist in [*ax.lines, *ax.texts]:
+                artist.remove()
+            legend = ax.get_legend()
+            if legend is not None:
+                legend.remove()
+            ax.set_prop_cycle(None)  # colours start again at the first
+            ax.relim()  # forget the previous data limits
+            ax.autoscale()
+        self.ax1.set_title("", y=1.0)
+        self.fig.suptitle("")
+
+
+def figures(result: Result, max_points: int = MAX_POINTS) -> Iterator[tuple[str, Figure]]:
+    """The figures of ``result`` with their file stems, one after another.
+
+    Each is the same :class:`~matplotlib.figure.Figure`, redrawn: save it before asking for the
+    next.
+    """
+    names = list(result.joint_names)
+    t = np.asarray(result.t)
+    sheet = _Sheet()
+    fig, ax1, ax2 = sheet.fig, sheet.ax1, sheet.ax2
     for mode, (stem, attr, ylabel, title) in _TITLES.items():
-        sel = result.mode == int(mode)
+        sel = np.asarray(result.mode) == mode
         if not sel.any():
             continue
-        t = np.where(sel, result.t, np.nan)
-        fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
-        data = getattr(result, attr)
-        for j, name in enumerate(names):
-            ax1.plot(t, np.where(sel, data[:, j], np.nan), lw=1, label=name)
-            ax2.plot(t, np.where(sel, result.tau[:, j], np.nan), lw=1, label=name)
+        sheet.clear()
+        _plot(ax1, *_select(t, np.asarray(getattr(result, attr)), sel, max_points), names)
+        _plot(ax2, *_select(t, np.asarray(result.tau), sel, max_points), names)
         ax1.set_ylabel(ylabel)
-        ax2.set_ylabel(r"joint torque $\tau$ [N·m]")
-        ax2.set_xlabel("time [s]")
-        ax1.set_title(title)
-        ax1.legend(loc="upper right", fontsize=8)
-        for ax in (ax1, ax2):
-            ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = folder / f"{stem}.png"
-        _save(fig, path)
-        plt.close(fig)
-        written.append(path)
-    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
-    for j, name in enumerate(names):
-        ax1.plot(result.t, result.tau[:, j], lw=1, label=name)
-        ax2.plot(result.t, result.phi[:, j], lw=1, label=name)
+        ax2.set_ylabel(_TORQUE)
+        ax1.set_title(title, y=1.0)  # placed, not searched for (an auto title costs a layout)
+        _legend(ax1, names)
+        yield stem, fig
+    sheet.clear()
+    _plot(ax1, *decimate(t, result.tau, max_points), names)
+    _plot(ax2, *decimate(t, result.phi, max_points), names)
     for ax in (ax1, ax2):
-        _switches(ax, result)
-        ax.grid(alpha=0.3)
+        for seg in result.segments[1:]:
+            ax.axvline(seg.start, color="0.5", lw=0.8, ls="--")
     for seg in result.segments:
         ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
-    ax1.set_ylabel(r"joint torque $\tau$ [N·m]")
+    ax1.set_ylabel(_TORQUE)
     ax2.set_ylabel(r"continuity term $M_0\phi$ [N·m]")
-    ax2.set_xlabel("time [s]")
-    ax1.legend(loc="upper right", fontsize=8)
+    _legend(ax1, names)
     fig.suptitle("Control inputs over the run, switches dashed (cf. Fig. 5)")
-    fig.tight_layout()
-    path = folder / "torque.png"
-    _save(fig, path)
-    plt.close(fig)
-    written.append(path)
+    yield "torque", fig
+
+
+def save_figures(result: Result, folder: Path, max_points: int = MAX_POINTS) -> list[Path]:
+    """Draw the figures of ``result`` into ``folder``; returns the files written."""
+    written = []
+    for stem, fig in figures(result, max_points):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=DPI)
+        path = Path(folder) / f"{stem}.png"
+        write_atomic(path, buf.getvalue())
+        written.append(path)
     return written
