@@ -479,3 +479,17 @@ def test_impossible_true_model_is_one_line_and_nothing_else(
     assert len(lines) == 1 and lines[0].startswith("error: robot: "), err
     assert message in lines[0], lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_a_full_disk_while_streaming_the_log_is_one_line(tmp_path: Path, capsys, monkeypatch):
+    out, before = _previous_run(tmp_path)
+    capsys.readouterr()
+
+    def full_disk(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr("ftic.logfile.write_atomic", full_disk)  # the chunks of a running log
+    line = refused(capsys, "run", "--out", str(out), "--set", "sim.duration=1.5", *SHORT[2:])
+    chunk = tmp_path / ".run.partial" / "log.chunks" / "000000.npz"
+    assert line == f"error: cannot write {str(chunk)!r}: No space left on device"
+    assert (out / "log.npz").read_bytes() == before

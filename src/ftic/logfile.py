@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import FticError
-from .files import _umask, show_path, write_atomic
+from .files import FileError, _umask, show_path, write_atomic
 
 #: Most rows a log may have (as many as a run may have ticks).
 MAX_ROWS = 5_000_000
@@ -105,10 +105,19 @@ class ChunkWriter:
         self.count = 0
 
     def write(self, rows: Mapping[str, np.ndarray]) -> None:
+        """Write ``rows`` as the next chunk.
+
+        Raises:
+            FileError: the chunk cannot be written (a full disk…), naming it.
+        """
         buf = io.BytesIO()
         members: dict[str, Any] = dict(rows)
         np.savez(buf, **members)
-        write_atomic(self.folder / f"{self.count:06d}.npz", buf.getvalue())
+        path = self.folder / f"{self.count:06d}.npz"
+        try:
+            write_atomic(path, buf.getvalue())
+        except OSError as exc:
+            raise FileError(f"cannot write {show_path(path)}: {exc.strerror or exc}") from None
         self.count += 1
 
     def remove(self) -> None:

@@ -152,6 +152,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                     raise
                 print_error(exc)
                 return 2
+            except OSError as exc:  # a file the commands did not expect to fail (they name theirs)
+                if args.debug:
+                    raise
+                where = f": {exc.filename}" if exc.filename else ""
+                print_error(f"{exc.strerror or exc}{where}")
+                return 2
             except KeyboardInterrupt as exc:  # outside a run (a run reports its own)
                 if args.debug:
                     raise
