@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Mapping, Sequence
@@ -22,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .errors import FticError
-from .files import FileError, _umask, show_path, write_atomic
+from .files import FileError, atomic_file, show_path, write_atomic
 
 #: Most rows a log may have (as many as a run may have ticks).
 MAX_ROWS = 5_000_000
@@ -76,21 +74,13 @@ def write_log(
     held in memory as a whole.
     """
     members: dict[str, Any] = {**arrays, "joint_names": np.array(list(joint_names)), "dt": dt}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with (
-            os.fdopen(fd, "wb") as f,
-            zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED, compresslevel=COMPRESS_LEVEL) as z,
-        ):
-            for name, value in members.items():
-                with z.open(f"{name}.npy", "w", force_zip64=True) as member:
-                    np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with (
+        atomic_file(path) as f,
+        zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED, compresslevel=COMPRESS_LEVEL) as z,
+    ):
+        for name, value in members.items():
+            with z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
 class ChunkWriter:
