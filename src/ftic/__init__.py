@@ -3,7 +3,7 @@
 Typical use::
 
     from ftic import load_scenario, build
-    experiment = build(load_scenario("configs/paper_two_link.yaml"))
+    experiment = build(load_scenario("paper_two_link"))
     result = experiment.run()
 
 ``import ftic`` is cheap: the public names below load their modules (Pinocchio, NumPy,

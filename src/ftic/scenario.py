@@ -535,10 +535,16 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
     """Read, override and validate a scenario file.
 
     Args:
-        path: the YAML file.
+        path: the YAML file, or the name of a shipped scenario (``"paper_two_link"``; see
+            :func:`ftic.resources.shipped_configs` and ``ftic list``), as on the command line.
         overrides: ``key.path=value`` assignments applied before validation.
     """
-    path = Path(path)
+    from .resources import scenario_path
+
+    try:
+        path = scenario_path(path)
+    except FileNotFoundError as exc:
+        raise ConfigError(str(exc)) from None
     data = read_yaml(path)
     if data is None:
         data = {}

@@ -1,7 +1,8 @@
 """The ``ftic`` command line: one module per command, this one for what they share.
 
 ``ftic run [CONFIG]`` runs a scenario (default: the paper's Section 4) into a folder;
-``ftic view DIR`` replays a finished run in a live viewer.
+``ftic view DIR`` replays a finished run in a live viewer; ``ftic robots`` lists the arms,
+``ftic list`` the shipped scenarios, ``ftic show NAME`` prints one; ``ftic --version``.
 
 Exit codes:
     0 done; 1 the simulation diverged (the partial log is written); 2 bad input (one
@@ -55,17 +56,36 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
 
 
+class _Version(argparse.Action):
+    """``--version``: ftic's version from the package metadata (read only when asked)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
+        from .. import __version__
+
+        print(f"ftic {__version__}")
+        parser.exit(0)
+
+
 def _parser() -> argparse.ArgumentParser:
-    from . import robots, run, view
+    from . import listing, robots, run, view
 
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    p.add_argument("--version", action=_Version, help="print ftic's version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (run, view, robots):
-        command = module.add_parser(sub)
-        command.set_defaults(handler=module.main)
+    commands = [(module.add_parser, module.main) for module in (run, view, robots)]
+    commands += [
+        (listing.add_list_parser, listing.list_main),
+        (listing.add_show_parser, listing.show_main),
+    ]
+    for add, handler in commands:
+        command = add(sub)
+        command.set_defaults(handler=handler)
         command.add_argument(
             "--debug",
             action="store_true",

@@ -77,24 +77,12 @@ def _positive(text: str) -> float:
 
 def config_path(config: str | None) -> Path:
     """The scenario file ``config`` names: a path, or the name of a shipped scenario."""
-    from ..resources import default_scenario, shipped_configs
+    from ..resources import scenario_path
 
-    if config is None:
-        return default_scenario()
-    path = Path(config)
     try:
-        exists = path.exists()
-    except (OSError, ValueError):
-        exists = False
-    if exists or path.suffix in (".yaml", ".yml") or "/" in config or "\0" in config:
-        return path
-    shipped = shipped_configs()
-    if config in shipped:
-        return shipped[config]
-    raise ConfigError(
-        f"scenario {show_path(config)} not found: expected a YAML file or one of the shipped "
-        "scenarios: " + ", ".join(shipped)
-    )
+        return scenario_path(config)
+    except FileNotFoundError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def robot_overrides(robot: str | None) -> list[str]:

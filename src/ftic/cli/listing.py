@@ -1,0 +1,77 @@
+"""``ftic list`` and ``ftic show NAME``: the shipped scenarios, and one of them to start from.
+
+``ftic list`` prints one line per shipped scenario (its name and description) and points to
+``ftic robots`` for the arms; ``ftic show NAME > mine.yaml`` prints a shipped scenario's YAML as
+shipped, with its comments, and with its relative robot paths made absolute so the copy runs
+from any folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+
+def add_list_parser(sub: Any) -> argparse.ArgumentParser:
+    return sub.add_parser(
+        "list",
+        help="list the shipped scenarios (see also: ftic robots)",
+        description="List the shipped scenarios, one line each: name and description.",
+    )
+
+
+def add_show_parser(sub: Any) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "show",
+        help="print a shipped scenario to start your own from (ftic show NAME > mine.yaml)",
+        description="Print a shipped scenario's YAML, its robot paths made absolute.",
+    )
+    p.add_argument("name", help="a shipped scenario's name (see ftic list)")
+    return p
+
+
+def _description(path: Path) -> str:
+    from ..scenario import read_yaml
+
+    data = read_yaml(path)
+    text = data.get("description", "") if isinstance(data, dict) else ""
+    return " ".join(str(text).split())
+
+
+def list_main(args: argparse.Namespace) -> int:
+    from ..resources import shipped_configs
+
+    shipped = shipped_configs()
+    width = max(len(name) for name in shipped)
+    for name, path in shipped.items():
+        print(f"{name:<{width}}  {_description(path)}")
+    print("robots: see 'ftic robots'")
+    return 0
+
+
+#: ``urdf: ../robots/x.urdf`` lines of a shipped scenario (relative to its folder).
+_URDF = re.compile(r"^(?P<lead>\s*(?:-\s*)?(?:nominal:\s*\{\s*)?urdf:\s*)(?P<path>\.\.?/[^\s#}]+)")
+
+
+def show_main(args: argparse.Namespace) -> int:
+    from ..resources import shipped_configs
+
+    shipped = shipped_configs()
+    if args.name not in shipped:
+        raise ConfigError(
+            f"no shipped scenario {args.name!r}; the shipped ones are: " + ", ".join(shipped)
+        )
+    path = shipped[args.name]
+    lines = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        m = _URDF.match(line)
+        if m:
+            absolute = (path.parent / m["path"]).resolve()
+            line = m["lead"] + str(absolute) + line[m.end() :]
+        lines.append(line)
+    print("\n".join(lines))
+    return 0
