@@ -16,6 +16,7 @@ controller:
   R: {weight: 0.12}                 # the stop is forced when ‖f_h‖ ≥ 0.12 m·g
   convention: compliant             # the arm yields with the human force
   tuning: robot                     # gains left out fit the robot (k = 4, l3 and l4 by damping)
+  friction_compensation: urdf       # the URDF damping is known to the controller where stable
 
 timeline:
   - mode: aim                       # the human pushes the tool around home

@@ -28,11 +28,10 @@ KNOWN_GAPS = {
     "allegro_left_hand": "a hand: light, very high-friction fingers; PIM ends at 2.3e-3 rad",
     "allegro_right_hand": "a hand: light, very high-friction fingers; PIM ends at 2.3e-3 rad",
     "hextilt": "flying arm with 0.3 N·m effort limits; the timed stop ends at 2.9e-3 rad/s",
-    "pr2": "a sensor mount and the torso saturate; PIM ends at 6e-2",
-    "tiago": "the torso lift (damping 1000) chatters under the push; the head leaves its limits",
-    "tiago_dual": "the torso lift chatters under the push; joints leave their limits",
-    "tiago_no_hand": "the torso lift chatters under the push; joints leave their limits",
-    "tiago_pro": "the torso lift chatters under the push; joints leave their limits",
+    "pr2": "the torso lift is in the pushed chain; the push reaches poses a 30 N·m shoulder "
+    "cannot hold (the forced stop ends at 0.39 rad/s)",
+    "tiago": "near-co-axial wrist joints at home (damping rate 4e3/s): PIM ends at 1.4e-3",
+    "tiago_pro": "near-co-axial wrist joints at home: the timed stop ends at 1.4e-3 rad/s",
 }
 ARMS = [
     pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=True))

@@ -154,3 +154,29 @@ def test_mode_entry_is_bumpless_and_restarts_z(arm):
     ctrl.reset()
     ctrl.step(0.0, q, v, tau_h)  # enter AIM again: its old integral is gone
     np.testing.assert_array_equal(aim.sta.z, 0.0)
+
+
+def test_friction_compensation_adds_exactly_d_qdot(arm) -> None:
+    # controller.friction_compensation: the torque is the paper's plus D_c q̇, nothing else
+    import pinocchio as pin
+
+    D = np.array([0.3, 0.7])
+    q, v, tau_h = np.array([0.3, -0.2]), np.array([0.5, -1.1]), np.array([0.2, 0.1])
+    a = np.array([1.5, -2.0])
+
+    def torque(friction):
+        law = FixedAcceleration(a, 2)
+        ctrl = MultiModalController(
+            arm.nominal,
+            [law],
+            Continuity(5.0, 5.0, 2),
+            Supervisor([0.0], np.inf, stop=0),
+            1e-3,
+            friction=friction,
+        )
+        return ctrl.step(0.0, q, v, tau_h, force_norm=0.0)
+
+    expected = pin.rnea(arm.nominal, arm.nominal.createData(), q, v, a) - tau_h
+    np.testing.assert_allclose(torque(None), expected, atol=1e-12)
+    np.testing.assert_allclose(torque(D), expected + D * v, atol=1e-12)
+    np.testing.assert_allclose(torque(np.zeros(2)), expected, atol=1e-12)

@@ -112,6 +112,9 @@ def robot_weight(robot: Robot) -> float:
 #: integral gains suffice, and the sliding-surface gain ``k`` of AIM and PIM.
 DAMPING_RATE_REF = 10.0
 ROBOT_K = 4.0
+#: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
+#: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
+FRICTION_TICK_LIMIT = 0.5
 
 
 def damping_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -336,6 +339,11 @@ def build(s: Scenario) -> Experiment:
         is_stop=[seg.mode == "ssm" for seg in s.timeline],
     )
     angles = AngleMap(robot.continuous, robot.q_index)
+    friction = None
+    if c.friction_compensation == "urdf":
+        home_q = robot.to_configuration(scale.home)
+        rate = robot.friction * inverse_inertia_diagonal(robot.nominal, home_q)
+        friction = np.where(rate * dt <= FRICTION_TICK_LIMIT, robot.friction, 0.0)
     controller = MultiModalController(
         robot.nominal,
         laws,
@@ -344,6 +352,7 @@ def build(s: Scenario) -> Experiment:
         dt,
         angles=None if angles.is_identity else angles,
         effort_limit=robot.effort_limit if s.limits.effort == "clamp" else None,
+        friction=friction,
     )
     q0 = (
         scale.home

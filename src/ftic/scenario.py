@@ -146,6 +146,10 @@ class ControllerSpec(_Strict):
     R: Annotated[float, Field(gt=0)] | WeightSpec = 15.0  # .inf disables the forced stop
     convention: Literal["paper", "compliant"] = "paper"
     tuning: Literal["paper", "robot"] = "paper"
+    # none: friction is part of the disturbance (the paper). urdf: the controller compensates
+    # the URDF damping D_j q̇_j on the joints where one tick of it is stable
+    # (dt·D_j·(M0⁻¹)_jj ≤ 0.5); elsewhere it stays unknown.
+    friction_compensation: Literal["none", "urdf"] = "none"
     phi: PhiSpec = PhiSpec()
     aim: AIMSpec = AIMSpec()
     pim: PIMSpec = PIMSpec()

@@ -62,6 +62,9 @@ class MultiModalController:
             no limit on a joint, ``None`` for none at all.
         anti_windup: conditional integration of ``z`` while clamped (module docstring);
             ``False`` only to show what windup does.
+        friction: viscous friction the controller compensates, ``D_c q̇`` added to the torque
+            (``(nv,)`` [N·m·s/rad], zero where it is not known), or ``None``: the paper's
+            controller, for which friction is part of the disturbance. Not in the paper.
 
     Attributes:
         saturated: ``(nv,)`` bool, the joints clamped at the last :meth:`step` (a buffer
@@ -87,8 +90,12 @@ class MultiModalController:
         angles: AngleMap | None = None,
         effort_limit: ArrayLike | None = None,
         anti_windup: bool = True,
+        friction: ArrayLike | None = None,
     ) -> None:
         nv = nominal.nv
+        self.friction = None
+        if friction is not None and np.any(np.asarray(friction) != 0.0):
+            self.friction = np.array(np.broadcast_to(np.asarray(friction, dtype=float), (nv,)))
         if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
             raise ValueError(
                 f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
@@ -182,6 +189,8 @@ class MultiModalController:
             np.copyto(self._z_prev, current.sta.z)
         a = current.acceleration(t, theta, v, tau_h)
         tau = pin.rnea(self.model, self.data, q, v, a) - tau_h
+        if self.friction is not None:
+            tau += self.friction * v  # the known part of the friction, as M0, C0, G0 are
         M0 = None
         if switched and self.active >= 0:
             M0 = pin.crba(self.model, self.data, q)
