@@ -37,6 +37,12 @@ LOG_SHAPES = {
 }
 
 
+def load_log(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of a log.npz, its file closed (an open NpzFile warns when collected)."""
+    with np.load(path) as data:
+        return {name: data[name] for name in data.files}
+
+
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     """``ftic`` in a fresh interpreter, as a user runs it."""
     return subprocess.run(
@@ -77,7 +83,7 @@ def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_short_run_writes_the_documented_log(short_run: Path) -> None:
     assert (short_run / MARKER).is_file()
-    log = np.load(short_run / "log.npz")
+    log = load_log(short_run / "log.npz")
     for name, shape in LOG_SHAPES.items():
         assert log[name].shape == shape(N_SHORT), name
         if name != "e_p":
@@ -115,7 +121,7 @@ def test_resolved_scenario_round_trips(short_run: Path, tmp_path: Path) -> None:
     # ...and running it gives the same log, bit for bit
     argv = ["run", str(short_run / "scenario.yaml"), "--out", str(tmp_path / "again")]
     assert main([*argv, "--no-figures"]) == 0
-    first, again = np.load(short_run / "log.npz"), np.load(tmp_path / "again" / "log.npz")
+    first, again = load_log(short_run / "log.npz"), load_log(tmp_path / "again" / "log.npz")
     for name in LOG_SHAPES:
         np.testing.assert_array_equal(again[name], first[name], err_msg=name)
 
@@ -130,7 +136,7 @@ def test_full_default_run_writes_figures(full_run: Path) -> None:
     ]
     for png in figures.iterdir():
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
-    log = np.load(full_run / "log.npz")
+    log = load_log(full_run / "log.npz")
     assert log["t"].shape == (20000,)
     assert [int(m) for m in np.unique(log["mode"])] == [0, 1, 2]
     doc = json.loads((full_run / "metrics.json").read_text())
@@ -160,7 +166,7 @@ def test_every_shipped_config_runs(name: str, tmp_path: Path) -> None:
         main(["run", name, "--out", str(tmp_path), "--set", "sim.duration=0.2", "--no-figures"])
         == 0
     )
-    assert np.load(tmp_path / "log.npz")["t"].shape == (
+    assert load_log(tmp_path / "log.npz")["t"].shape == (
         round(0.2 / load_scenario(shipped_configs()[name]).sim.dt),
     )
 
@@ -288,7 +294,7 @@ def test_overwrite_writes_into_a_foreign_folder(tmp_path: Path) -> None:
     (out / "notes.txt").write_text("my notes")
     assert main(["run", "--out", str(out), *SHORT, "--no-figures", "--overwrite"]) == 0
     assert (out / "notes.txt").read_text() == "my notes"  # files ftic does not write stay
-    assert np.load(out / "log.npz")["t"].shape == (N_SHORT,)
+    assert load_log(out / "log.npz")["t"].shape == (N_SHORT,)
     # The folder stays the user's: no marker, so ftic never swaps it whole, and a rerun needs
     # --overwrite again.
     assert not (out / MARKER).exists()
@@ -312,7 +318,7 @@ def test_rerun_replaces_a_previous_ftic_run(
     capsys.readouterr()
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.2", "--no-figures"]) == 0
     assert capsys.readouterr().err == f"replaced the previous run in {out}/\n"
-    assert np.load(out / "log.npz")["t"].shape == (200,)
+    assert load_log(out / "log.npz")["t"].shape == (200,)
     assert json.loads((out / "metrics.json").read_text())["duration"] == pytest.approx(0.2)
 
 
@@ -381,7 +387,7 @@ def test_divergence_exits_1_with_a_partial_log(
         f"error: simulation diverged at t = 0.0020 s in mode AIM; partial log written to "
         f"{out}/log.npz\n"
     )
-    log = np.load(out / "log.npz")
+    log = load_log(out / "log.npz")
     assert log["t"].shape == (2,)  # ticks 0 and 1 of the 500 planned
     assert log["q"].shape == (2, NV)
     doc = json.loads((out / "metrics.json").read_text())
@@ -396,7 +402,7 @@ def test_divergence_from_the_command_line(tmp_path: Path) -> None:
     assert proc.stderr.splitlines()[-1].startswith(
         "error: simulation diverged at t = 0.0020 s in mode AIM"
     )
-    assert np.load(tmp_path / "boom" / "log.npz")["t"].shape[0] < N_SHORT
+    assert load_log(tmp_path / "boom" / "log.npz")["t"].shape[0] < N_SHORT
 
 
 def test_divergence_names_the_mode_it_happened_in(
@@ -416,7 +422,7 @@ def test_divergence_names_the_mode_it_happened_in(
     for a in timeline:
         argv += ["--set", a]
     assert main(argv) == 1
-    log = np.load(tmp_path / "boom" / "log.npz")
+    log = load_log(tmp_path / "boom" / "log.npz")
     assert log["mode"][-1] == 1  # the log itself says PIM was active
     assert "in mode PIM" in capsys.readouterr().err
 
@@ -437,4 +443,4 @@ def test_summary_reports_the_time_actually_simulated(tmp_path: Path, capsys) -> 
     args = ["run", "--out", str(tmp_path / "r"), "--no-figures", "--no-replay"]
     assert main([*args, "--set", "sim.duration=0.0015"]) == 0
     assert "paper_two_link: 0.002 s simulated" in capsys.readouterr().out
-    assert np.load(tmp_path / "r" / "log.npz")["t"].shape == (2,)
+    assert load_log(tmp_path / "r" / "log.npz")["t"].shape == (2,)
