@@ -55,3 +55,16 @@ def test_load_scenario_takes_the_names_the_cli_takes() -> None:
     assert load_scenario("generic_arm", ["sim.duration=1.0"]).duration == 1.0
     with pytest.raises(ConfigError, match="expected a YAML file or one of the shipped scenarios"):
         load_scenario("no_such_scenario")
+
+
+def test_docstrings_cite_only_files_that_exist() -> None:
+    # "Project files cite only files in the project": every ``something.md`` a module cites
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    cited = set()
+    for module in (root / "src" / "ftic").rglob("*.py"):
+        cited |= set(re.findall(r"``([\w./-]+\.md)``", module.read_text(encoding="utf-8")))
+    assert cited  # the notes are cited
+    missing = [name for name in cited if not (root / name).is_file()]
+    assert not missing, missing

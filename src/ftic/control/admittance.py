@@ -7,10 +7,11 @@ linear system
     M_d δ̈ + B_d δ̇ + K_d δ = −σ·τ_h ,        q_r = q_d + δ
 
 which needs no second derivative of the force. Here ``τ_h = Jᵀ f_h`` is the human torque in
-joint space (``NOTES.md`` §2: ``f_h`` in (6)–(7) must have dimension n). ``σ = +1`` is the
-paper's sign as printed (the robot yields *against* the human force); ``σ = −1`` is the usual
-compliant convention (it yields *with* it). Over one control period ``τ_h`` is held and the state
-``x = [δ, δ̇]`` advances by the exact zero-order-hold discretisation ``x ← Φx + Γτ_h``.
+joint space (``docs/paper-notes.md`` §2: ``f_h`` in (6)–(7) must have dimension n).
+``σ = +1`` is the paper's sign as printed (the robot yields *against* the human force);
+``σ = −1`` is the usual compliant convention (it yields *with* it). Over one control period
+``τ_h`` is held and the state ``x = [δ, δ̇]`` advances by the exact zero-order-hold
+discretisation ``x ← Φx + Γτ_h``.
 """
 
 from __future__ import annotations

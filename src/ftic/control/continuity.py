@@ -32,7 +32,7 @@ class Continuity:
 
     Attributes:
         phi: the current value, shape ``(n,)``, in the units of the commanded acceleration
-            [rad/s²] (the paper's ``τ`` is an acceleration, see ``NOTES.md`` §1).
+            [rad/s²] (the paper's ``τ`` is an acceleration, see ``docs/paper-notes.md`` §1).
     """
 
     def __init__(self, k1: float, k2: float, n: int) -> None:

@@ -2,7 +2,7 @@
 
 Each law returns the acceleration ``a`` that eqs. (13)–(15) ask for once the feed-through terms
 ``−τ_h`` and ``−g(q, q̇)`` are taken out (they are restored exactly by the nominal inverse dynamics,
-see :mod:`ftic.control.multimodal` and ``NOTES.md`` §1):
+see :mod:`ftic.control.multimodal` and ``docs/paper-notes.md`` §1):
 
 * AIM, eq. (13): ``a = q̈_r + k_a1·ė_a + STA(r_a)``, ``e_a = q_r − q``, ``r_a = ė_a + k_a1·e_a``,
   with ``q_r`` from the admittance model (7).

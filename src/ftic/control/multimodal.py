@@ -1,8 +1,8 @@
 """The multi-modal controller, eq. (11): mode law + continuity term ϕ → joint torque.
 
-The paper's control input ``τ = S + ϕ`` of eq. (11) is an acceleration (``NOTES.md`` §1). With
-``a`` the active mode law's acceleration (:mod:`ftic.control.modes`) the joint torque is one
-call of RNEA on the nominal model::
+The paper's control input ``τ = S + ϕ`` of eq. (11) is an acceleration
+(``docs/paper-notes.md`` §1). With ``a`` the active mode law's acceleration
+(:mod:`ftic.control.modes`) the joint torque is one call of RNEA on the nominal model::
 
     τ_joint = M0(q)(a + ϕ) + C0(q, q̇) q̇ + G0(q) − τ_h = rnea(nominal, q, q̇, a + ϕ) − τ_h
 
@@ -13,9 +13,9 @@ including its own ϕ and the ``−τ_h`` feed-through, and solve
     M0(q_k)·ϕ(t_k) = τ_{k−1} − τ_S,k ,   τ_S,k = rnea(nominal, q_k, q̇_k, a_k) − τ_h,k
 
 so the torque at the switch tick equals the previous tick's exactly, even when the human force
-jumps at the same instant (``NOTES.md`` §3) or a switch comes before ϕ has settled. This equals
-the paper's reset when ϕ had settled and S varies continuously; it needs no left limit of the
-force, so it works in a real control loop.
+jumps at the same instant (``docs/paper-notes.md`` §3) or a switch comes before ϕ has
+settled. This equals the paper's reset when ϕ had settled and S varies continuously; it needs
+no left limit of the force, so it works in a real control loop.
 
 **Continuous joints** (``nq ≠ nv``, an extension). With an
 :class:`~ftic.control.angles.AngleMap` the controller converts ``q`` to joint angles once per

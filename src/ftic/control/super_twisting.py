@@ -6,8 +6,8 @@ For a sliding variable ``r`` (shape ``(n,)``), per component::
 
 Closed with ``ṙ = −u + δ`` (eq. (18)–(19) with ``ρ = −z + δ``), ``r`` reaches zero in finite time
 for a disturbance ``δ`` with bounded derivative when the gains satisfy eq. (16) (a sufficient
-condition, see ``../NOTES.md`` §4). In discrete time with period ``h`` and the output held over the
-period, ``r`` stays in a band of size ``O(h²)``.
+condition, see ``docs/paper-notes.md`` §4). In discrete time with period ``h`` and the output
+held over the period, ``r`` stays in a band of size ``O(h²)``.
 """
 
 from __future__ import annotations
