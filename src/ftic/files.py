@@ -49,6 +49,42 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
 
+def read_regular(path: Path, cap: int, *, nofollow: bool = False) -> bytes:
+    """The bytes of the regular file at ``path``, at most ``cap`` of them (``nofollow``: a
+    symbolic link is refused, for callers that pass a path already resolved).
+
+    Devices, FIFOs and the like are refused before they are opened (``/dev/zero`` is never read),
+    and again on the opened file, in case it was swapped in between.
+
+    Raises:
+        ValueError: not a regular file, or larger than ``cap``.
+        OSError: it cannot be read.
+    """
+    if not path.is_file():
+        raise ValueError("not a regular file")
+    if path.stat().st_size > cap:
+        raise ValueError(f"larger than {cap} bytes")
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    if nofollow:
+        flags |= getattr(os, "O_NOFOLLOW", 0)
+    fd = os.open(path, flags)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError("not a regular file")
+        chunks, size = [], 0
+        while size <= cap:
+            chunk = os.read(fd, min(1 << 20, cap + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    finally:
+        os.close(fd)
+    if size > cap:
+        raise ValueError(f"larger than {cap} bytes")
+    return b"".join(chunks)
+
+
 def read_bytes(path: Path, limit: int, what: str = "file") -> bytes:
     """The content of a regular file of at most ``limit`` bytes.
 
@@ -67,18 +103,17 @@ def read_bytes(path: Path, limit: int, what: str = "file") -> bytes:
             raise FileError(
                 f"{what} {show_path(path)} is {st.st_size:,} bytes, more than the {limit:,} allowed"
             )
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-        with os.fdopen(fd, "rb") as f:
-            data = f.read(limit + 1)
+        data = read_regular(path, limit)  # checked again on the opened file: it can be swapped
     except FileError:
         raise
+    except ValueError as exc:
+        if "\0" in str(path):  # a NUL byte in the path
+            raise FileError(f"cannot read {what} {show_path(path)}: invalid path") from None
+        raise FileError(f"{what} {show_path(path)} is {exc}") from None
     except FileNotFoundError:
         raise FileError(f"{what} {show_path(path)} not found") from None
-    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
-        reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
-        raise FileError(f"cannot read {what} {show_path(path)}: {reason}") from None
-    if len(data) > limit:
-        raise FileError(f"{what} {show_path(path)} is larger than the {limit:,} bytes allowed")
+    except OSError as exc:
+        raise FileError(f"cannot read {what} {show_path(path)}: {_reason(exc)}") from None
     return data
 
 

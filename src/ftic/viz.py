@@ -45,7 +45,6 @@ import os
 import re
 import signal
 import socket
-import stat
 import subprocess
 import sys
 import tempfile
@@ -64,6 +63,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import FticError, FticWarning
+from .files import read_regular
 from .robot import Robot
 from .simulation import write_atomic
 
@@ -127,39 +127,6 @@ def _script_json(value: Any) -> str:
 
 
 # --- reading untrusted files ------------------------------------------------------------------
-
-
-def _read_regular(path: Path, cap: int) -> bytes:
-    """The bytes of the regular file at ``path`` (a real path), at most ``cap`` of them.
-
-    Devices, FIFOs and the like are refused before they are opened (``/dev/zero`` is never read),
-    and again on the opened file, in case it was swapped in between.
-
-    Raises:
-        ValueError: not a regular file, or larger than ``cap``.
-        OSError: it cannot be read.
-    """
-    if not path.is_file():
-        raise ValueError("not a regular file")
-    if path.stat().st_size > cap:
-        raise ValueError(f"larger than {cap} bytes")
-    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
-    fd = os.open(path, flags)
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ValueError("not a regular file")
-        chunks, size = [], 0
-        while size <= cap:
-            chunk = os.read(fd, min(1 << 20, cap + 1 - size))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    finally:
-        os.close(fd)
-    if size > cap:
-        raise ValueError(f"larger than {cap} bytes")
-    return b"".join(chunks)
 
 
 def _parse_xml(data: bytes, what: str) -> ET.Element:
@@ -311,7 +278,7 @@ def _load_mesh(
         fmt = Path(filename).suffix.lower()
         if fmt not in _MESH_FORMATS:
             raise ValueError(f"not a mesh format ftic draws ({', '.join(_MESH_FORMATS)})")
-        data = _read_regular(path, MESH_MAX_BYTES)
+        data = read_regular(path, MESH_MAX_BYTES, nofollow=True)
         if fmt == ".stl":
             _check_stl(data)
             return _Mesh(data, "stl", _scale(scale))
@@ -334,7 +301,9 @@ def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[_Mesh | None
     """
     urdf = Path(robot.urdf)
     try:
-        root = _parse_xml(_read_regular(Path(os.path.realpath(urdf)), URDF_MAX_BYTES), "the URDF")
+        root = _parse_xml(
+            read_regular(Path(os.path.realpath(urdf)), URDF_MAX_BYTES, nofollow=True), "the URDF"
+        )
     except (OSError, ValueError) as exc:
         _warn(f"cannot read the visual geometry of {str(urdf)!r} ({exc}); robot not drawn")
         return pin.GeometryModel(), []
