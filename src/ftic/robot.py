@@ -41,7 +41,6 @@ import contextlib
 import errno
 import os
 import re
-import reprlib
 import stat
 import sys
 import tempfile
@@ -57,6 +56,7 @@ import pinocchio as pin
 
 from .control.angles import AngleMap
 from .errors import FrameNotFound, FticWarning, JointNotFound, PerturbationError, RobotError
+from .files import brief
 from .robot_files import (
     MAX_URDF_BYTES,
     example_robot_data_dir,
@@ -283,15 +283,10 @@ _INERTIA_ATOL = 1e-12  # kg·m², and absolute: float noise on a zero inertia (i
 _MASS_MATRIX_RTOL = 1e-12  # smallest eigenvalue of M(q) accepted, relative to max |M_ij| (or 1)
 _CAPTURE_LIMIT = 64 * 1024  # bytes of the URDF parser's console output that are read back
 
-_repr = reprlib.Repr()
-_repr.maxstring = 80
-_repr.maxother = 80
-_repr.maxlist = 8
-
 
 def _q(value: object) -> str:
     """A user-supplied value quoted for a message, ``repr``-style, shortened to ~80 characters."""
-    return _repr.repr(str(value) if isinstance(value, Path) else value)
+    return brief(str(value) if isinstance(value, Path) else value)
 
 
 def _short(text: str, limit: int = 80) -> str:

@@ -202,7 +202,7 @@ def simulate(
     }
     law = np.zeros(N, dtype=np.int64)
     saturated = np.zeros((N, nv), dtype=bool)
-    clamps = getattr(controller, "saturated", None) is not None  # a controller with limits
+    clamps = controller.effort_limit is not None  # else nothing is ever clamped
     lq, lv, la, ltau, ltau_h, lr, lphi, lref = (
         log[k] for k in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
     )
