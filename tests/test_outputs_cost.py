@@ -9,15 +9,13 @@
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fresh import fresh
 from ftic import plots
 from ftic.control import Mode
 from ftic.logfile import read_log, write_log
@@ -26,12 +24,7 @@ from ftic.simulation import Result, find_segments
 
 def _fresh(code: str) -> list[str]:
     """Run ``code`` in a new interpreter; returns the top-level names of the modules it loaded."""
-    listing = "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"
-    script = f"import json, sys\n{code}\n{listing}"
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True
-    )
-    names = json.loads(done.stdout.splitlines()[-1])
+    names = fresh(f"{code}\nout = loaded()")
     assert isinstance(names, list)
     return names
 

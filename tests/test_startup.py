@@ -7,13 +7,11 @@ interpreter and looks at ``sys.modules``.
 from __future__ import annotations
 
 import importlib.metadata
-import json
-import subprocess
-import sys
 
 import pytest
 
 import ftic
+from fresh import fresh
 
 #: Modules that cost tens to hundreds of milliseconds to import.
 HEAVY = ("pinocchio", "pydantic", "matplotlib", "meshcat", "numpy")
@@ -21,11 +19,7 @@ HEAVY = ("pinocchio", "pydantic", "matplotlib", "meshcat", "numpy")
 
 def _fresh(code: str) -> dict[str, object]:
     """Run ``code`` in a new interpreter; it binds ``out`` (JSON), printed on stdout."""
-    script = f"import json, sys\nout = None\n{code}\nprint(json.dumps(out))\n"
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True
-    )
-    result = json.loads(done.stdout.splitlines()[-1])
+    result = fresh(code)
     assert isinstance(result, dict)
     return result
 
