@@ -53,7 +53,6 @@ from .robot import (
     check_mass_matrix,
     default_locks,
     load_robot,
-    urdf_info,
 )
 from .robot_files import (
     LOADERS as LOADERS,
@@ -64,6 +63,7 @@ from .robot_files import (
     model_files,
     model_path,
 )
+from .urdf_text import urdf_info
 
 # --------------------------------------------------------------------------- home configuration
 
