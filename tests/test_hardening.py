@@ -199,7 +199,7 @@ def test_signal_keeps_the_previous_run_and_a_partial_log(
     out, before = _previous_run(tmp_path)
     proc = _start_long_run(out)
     partial = tmp_path / ".run.partial"
-    _wait_for(partial, proc)
+    _wait_for(partial / "log.chunks" / "000000.npz", proc)  # well into the simulation loop
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err

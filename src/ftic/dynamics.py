@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError
+from .jit import kernel
 from .robot import Robot
 
 Integrator = Literal["rk4", "euler", "implicit"]
@@ -41,6 +42,60 @@ STABILITY_BOUNDS: dict[str, float] = {"rk4": RK4_BOUND, "euler": EULER_BOUND, "i
 #: ``"auto"`` takes RK4 while ``h·λmax ≤ AUTO_MARGIN·RK4_BOUND``: ``M(q)`` and so ``λmax`` change
 #: along the motion, and only the initial configuration is checked.
 AUTO_MARGIN = 0.5
+
+
+#: Rows of the RK4 workspace (``(9, n)``): the stage's state and torque handed to ABA, the
+#: accelerations and velocities of the stages kept for the final combination, and the new state.
+QS, VS, US, A1, A2, A3, V2, V3, NEW_Q = range(9)
+
+
+@kernel
+def rk4_stage(
+    stage: int,
+    h: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    friction: np.ndarray,
+    a: np.ndarray,
+    X: np.ndarray,
+    v_new: np.ndarray,
+) -> None:
+    """One stage of classic RK4 on eq. (1), ``q̈ = aba(q, q̇, τ − F q̇)``, in a vector space.
+
+    ``stage`` 0 writes the torque of the first ABA call (at ``q, v``); stage ``s`` = 1, 2, 3
+    takes that call's acceleration ``a`` and writes the state ``(QS, VS)`` and torque ``US`` of
+    the next one; stage 4 takes the last and writes the new position into row ``NEW_Q`` and the
+    new velocity into ``v_new``::
+
+        k_v = a(q + c·h·k_q, v + c·h·k_v),  c = ½, ½, 1
+        q⁺ = q + h/6·(v + v₄ + 2(v₂ + v₃)),  v⁺ = v + h/6·(a₁ + a₄ + 2(a₂ + a₃))
+    """
+    n = q.size
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for i in range(n):
+        if stage == 0:
+            X[US, i] = tau[i] - friction[i] * v[i]
+        elif stage == 1:
+            X[A1, i] = a[i]
+            X[V2, i] = v[i] + hh * a[i]
+            X[QS, i] = q[i] + hh * v[i]
+        elif stage == 2:
+            X[A2, i] = a[i]
+            X[V3, i] = v[i] + hh * a[i]
+            X[QS, i] = q[i] + hh * X[V2, i]
+        elif stage == 3:
+            X[A3, i] = a[i]
+            X[VS, i] = v[i] + h * a[i]  # v₄
+            X[QS, i] = q[i] + h * X[V3, i]
+        else:
+            X[NEW_Q, i] = q[i] + h6 * (v[i] + X[VS, i] + 2.0 * (X[V2, i] + X[V3, i]))
+            v_new[i] = v[i] + h6 * (X[A1, i] + a[i] + 2.0 * (X[A2, i] + X[A3, i]))
+        if 1 <= stage <= 3:
+            vs = X[V2, i] if stage == 1 else X[V3, i] if stage == 2 else X[VS, i]
+            X[VS, i] = vs
+            X[US, i] = tau[i] - friction[i] * vs
 
 
 class Plant:
@@ -99,6 +154,10 @@ class Plant:
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
         )
+        if integrator == "rk4" and vector_space:  # compiled stages (rk4_stage)
+            self._advance = self._rest = self._rk4_compiled
+        self._X = np.zeros((9, robot.nv))
+        self._rows = tuple(self._X[i] for i in (QS, VS, US))
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """``q̈ = M⁻¹(τ − C q̇ − G − F q̇)``, eq. (1), with ``τ`` the total applied torque."""
@@ -141,6 +200,25 @@ class Plant:
         h6 = h / 6.0
         self.q = step(q, h6 * (v + v4 + 2.0 * (v2 + v3)))
         self.v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
+        return a1
+
+    def _rk4_compiled(self, h: float, tau: np.ndarray) -> np.ndarray:
+        """:meth:`_rk4` with the arithmetic in :func:`rk4_stage`: the same numbers."""
+        model, data, F, X, aba = self.model, self.data, self.friction, self._X, pin.aba
+        q, v = self.q, self.v
+        qs, vs, us = self._rows
+        v_new = np.empty(v.size)
+        rk4_stage(0, h, q, v, tau, F, v, X, v_new)
+        a1 = aba(model, data, q, v, us)
+        rk4_stage(1, h, q, v, tau, F, a1, X, v_new)
+        a = aba(model, data, qs, vs, us)
+        rk4_stage(2, h, q, v, tau, F, a, X, v_new)
+        a = aba(model, data, qs, vs, us)
+        rk4_stage(3, h, q, v, tau, F, a, X, v_new)
+        a = aba(model, data, qs, vs, us)
+        rk4_stage(4, h, q, v, tau, F, a, X, v_new)
+        self.q = X[NEW_Q].copy()
+        self.v = v_new
         return a1
 
     def _implicit_step(self, h: float, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -83,6 +83,15 @@ class Signal(ABC):
         """
         return np.concatenate(self._eval(float(t)))
 
+    def harmonic(self) -> Array | None:
+        """The signal as the table the compiled laws evaluate, or ``None`` if it is not one.
+
+        A table ``H`` of shape ``(4, 3·dim)`` gives ``[s, ṡ, s̈] = H[0] + H[1]·sin(H[2]·t + H[3])``
+        (rows offset, gain, omega, phase): a :class:`Sine` or a :class:`Constant`. Any other
+        signal returns ``None`` and the law evaluates :meth:`stacked` instead.
+        """
+        return None
+
     @abstractmethod
     def _eval(self, t: float | Array) -> Triple:
         """Evaluate on a float or on an ``(N, 1)`` array; results broadcast to ``(…, dim)``."""
@@ -105,6 +114,11 @@ class Constant(Signal):
 
     def stacked(self, t: float) -> Array:
         return self._stacked
+
+    def harmonic(self) -> Array:
+        table = np.zeros((4, 3 * self.dim))
+        table[0] = self._stacked
+        return table
 
 
 class Sine(Signal):
@@ -142,6 +156,9 @@ class Sine(Signal):
 
     def stacked(self, t: float) -> Array:
         return self._offset3 + self._gain3 * np.sin(self._omega3 * t + self._phase3)
+
+    def harmonic(self) -> Array:
+        return np.array([self._offset3, self._gain3, self._omega3, self._phase3])
 
 
 class Exponential(Signal):

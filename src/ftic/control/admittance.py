@@ -20,6 +20,8 @@ from typing import Literal
 
 import numpy as np
 
+from ..jit import kernel
+
 Convention = Literal["paper", "compliant"]
 SIGN: dict[str, float] = {"paper": 1.0, "compliant": -1.0}
 
@@ -37,6 +39,21 @@ def expm(A: np.ndarray) -> np.ndarray:
     for _ in range(s):
         E = E @ E
     return E
+
+
+@kernel
+def zero_order_hold(W: np.ndarray, xu: np.ndarray, out: np.ndarray) -> None:
+    """One tick of (7): ``out = W·[δ, δ̇, τ_h]`` is ``[δ, δ̇, δ̈]`` now and ``[δ, δ̇]`` at the next
+    tick (:class:`AdmittanceModel`); the state ``xu[:2n]`` then moves on to the latter."""
+    rows, cols = W.shape
+    for r in range(rows):
+        acc = 0.0
+        for c in range(cols):
+            acc += W[r, c] * xu[c]
+        out[r] = acc
+    n = rows // 5
+    for i in range(2 * n):
+        xu[i] = out[3 * n + i]
 
 
 class AdmittanceModel:
@@ -111,8 +128,7 @@ class AdmittanceModel:
         """
         n = self.n
         self._xu[2 * n :] = tau_h
-        np.dot(self._W, self._xu, out=self._out)
-        self.x[:] = self._out[3 * n :]
+        zero_order_hold(self._W, self._xu, self._out)
         return self._out[: 3 * n]
 
     def step(self, tau_h: np.ndarray) -> None:

@@ -15,7 +15,24 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..jit import kernel
+
 TWO_PI = 2.0 * np.pi
+
+
+@kernel
+def wrap_angle(x: float) -> float:
+    """``x`` wrapped to ``(−π, π]``: ``π − mod(π − x, 2π)``."""
+    w = np.pi - (np.pi - x) % TWO_PI
+    if w <= -np.pi:  # the modulo may round up to 2π for a tiny negative argument
+        w += TWO_PI
+    return w
+
+
+@kernel
+def _wrap_each(values: np.ndarray) -> None:
+    for i in range(values.size):
+        values[i] = wrap_angle(values[i])
 
 
 class AngleMap:
@@ -84,10 +101,9 @@ class AngleMap:
         elif out is not e:
             np.copyto(out, e)
         if self._cont.size:
-            c = out[..., self._cont]
-            w = np.pi - np.mod(np.pi - c, TWO_PI)
-            w[w <= -np.pi] += TWO_PI  # np.mod may round up to 2π for a tiny negative argument
-            out[..., self._cont] = w
+            c = np.ascontiguousarray(out[..., self._cont], dtype=float)  # a copy: fancy index
+            _wrap_each(c.reshape(-1))
+            out[..., self._cont] = c
         return out
 
     def to_configuration(self, theta: ArrayLike, nq: int) -> np.ndarray:

@@ -16,6 +16,23 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..jit import kernel
+
+
+@kernel
+def settle(phi: np.ndarray, decay: float, drop: float) -> bool:
+    """Eq. (17) over one step, exactly, per component: ``|ϕ| ← max(|ϕ|·e^(−k1 h) −
+    (k2/k1)(1 − e^(−k1 h)), 0)`` with its sign kept (``decay``, ``drop`` those two factors).
+    Returns whether any component is still non-zero; if none is, ``ϕ`` is set to zero."""
+    active = False
+    for i in range(phi.size):
+        mag = abs(phi[i]) * decay - drop
+        phi[i] = np.copysign(np.maximum(mag, 0.0), phi[i])
+        active = active or mag > 0.0
+    if not active:
+        phi[:] = 0.0
+    return active
+
 
 def settling_time(phi0: ArrayLike, k1: float, k2: float) -> np.ndarray:
     """Time [s] for each component of ϕ to reach zero from ``phi0``: ``ln(1 + k1|ϕ0|/k2)/k1``."""
@@ -57,11 +74,7 @@ class Continuity:
             # |ϕ|e^(−k1 h) − (k2/k1)(1 − e^(−k1 h)), with expm1 so small k1·h loses no digits
             self._dt, self._decay = dt, float(np.exp(-self.k1 * dt))
             self._drop = float(self.k2 * -np.expm1(-self.k1 * dt) / self.k1)
-        mag = np.abs(self.phi) * self._decay - self._drop
-        np.copysign(np.maximum(mag, 0.0), self.phi, out=self.phi)
-        self.active = bool(np.any(mag > 0.0))
-        if not self.active:
-            self.phi[:] = 0.0
+        self.active = settle(self.phi, self._decay, self._drop)
 
     def settling_time(self) -> np.ndarray:
         """Time [s] until each component reaches zero, from now."""

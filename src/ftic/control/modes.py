@@ -10,8 +10,12 @@ see :mod:`ftic.control.multimodal` and ``docs/paper-notes.md`` §1):
   Eqs. (9) and (14) print ``q̈_r``; it is the PIM trajectory's ``q̄̈_r``.
 * SSM, eq. (15): ``a = −STA(q̇)``. Eq. (15) prints ``l_p4`` in the integral; it is ``l_s4``.
 
-Every law is pure NumPy on arrays of shape ``(n,)``. Its :attr:`r` is the unified error of
-Remark 1 after the last :meth:`~ModeLaw.acceleration` call.
+Each law is one compiled kernel on plain arrays (:mod:`ftic.jit`): :func:`track` (eqs. (8)–(9),
+(13)–(14)), :func:`admit` (AIM: (7) then :func:`track`) and :func:`stop` (15), written as a loop
+over the joints next to the equations, with the super-twisting term
+:func:`~ftic.control.super_twisting.twist` inlined. The classes hold their gains and state in
+small tables and call their kernel once a tick. After a call, :attr:`ModeLaw.r` is the unified
+error of Remark 1 (the arrays are buffers rewritten every tick: copy them to keep them).
 
 **Continuous joints.** The laws see joint *angles* ``θ`` (``n = nv``), not Pinocchio's
 configuration. With :attr:`ModeLaw.angles` set (the controller sets it, see
@@ -29,10 +33,154 @@ from enum import IntEnum
 
 import numpy as np
 
+from ..jit import kernel
 from ..signals import Signal
-from .admittance import AdmittanceModel
-from .angles import AngleMap
-from .super_twisting import SuperTwisting
+from .admittance import AdmittanceModel, zero_order_hold
+from .angles import AngleMap, wrap_angle
+from .super_twisting import SuperTwisting, twist
+
+#: Rows of a law's table (``(7, n)``): its gain ``k``, the AIM bounds and bend width, 1.0 on a
+#: continuous joint (its position error is wrapped), and the errors ``e`` and ``r`` it writes.
+K, LOWER, UPPER, BEND, WRAP, E, R = range(7)
+
+
+@kernel
+def harmonic(table: np.ndarray, t: float, i: int) -> float:
+    """Entry ``i`` of ``[s, ṡ, s̈]`` of a reference given as ``offset + gain·sin(omega·t +
+    phase)`` (:meth:`ftic.signals.Signal.harmonic`; a constant has ``gain = 0``)."""
+    return table[0, i] + table[1, i] * np.sin(table[2, i] * t + table[3, i])
+
+
+@kernel
+def harmonics(table: np.ndarray, t: float, out: np.ndarray) -> None:
+    """Every entry of :func:`harmonic` into ``out``."""
+    for i in range(out.size):
+        out[i] = harmonic(table, t, i)
+
+
+@kernel
+def track(
+    ref: np.ndarray, q: np.ndarray, v: np.ndarray, law: np.ndarray, sta: np.ndarray, a: np.ndarray
+) -> None:
+    """Finite-time tracking of ``ref = [q_r, q̇_r, q̈_r]``, eqs. (8)–(9) and (13)–(14), per joint::
+
+        e = q_r − q  (wrapped on a continuous joint),  ė = q̇_r − q̇,  r = ė + k·e
+        a = q̈_r + k·ė + STA(r)
+
+    Writes ``a``, and ``e``, ``r`` into the law's table; advances the STA integral.
+    """
+    n = q.size
+    for i in range(n):
+        e = ref[i] - q[i]
+        if law[WRAP, i] != 0.0:
+            e = wrap_angle(e)
+        e_dot = ref[n + i] - v[i]
+        r = law[K, i] * e + e_dot
+        law[E, i] = e
+        law[R, i] = r
+        a[i] = law[K, i] * e_dot + ref[2 * n + i] + twist(r, sta, i)
+
+
+@kernel
+def wall(ref: np.ndarray, law: np.ndarray) -> None:
+    """Bend ``ref = [q_r, q̇_r, q̈_r]`` in place so ``q_r`` never passes the law's bounds.
+
+    Within ``w`` of a bound ``b`` (``w`` from the table's :data:`BEND` row) the position is
+    mapped through ``s(x) = b − w + w·tanh((x − b + w)/w)``, which is the identity up to there,
+    has ``s' = 1, s'' = 0`` where it starts (so the torque stays continuous) and tends to ``b``;
+    velocity and acceleration follow by the chain rule, ``q̇ ← s'·q̇``, ``q̈ ← s''·q̇² + s'·q̈``.
+    The admittance state itself is not touched.
+    """
+    n = ref.size // 3
+    for i in range(n):
+        w = law[BEND, i]
+        for side in (1.0, -1.0):
+            bound = law[UPPER, i] if side > 0.0 else law[LOWER, i]
+            y = side * (ref[i] - bound) + w  # > 0: inside the band of this bound
+            if y > 0.0:
+                th = np.tanh(y / w)
+                d1 = 1.0 - th * th
+                d2 = -2.0 * th * d1 / w * side
+                vel = ref[n + i]
+                ref[i] = bound - side * w * (1.0 - th)
+                ref[2 * n + i] = d2 * vel * vel + d1 * ref[2 * n + i]
+                ref[n + i] = d1 * vel
+
+
+@kernel
+def admit(
+    t: float,
+    desired: np.ndarray,
+    W: np.ndarray,
+    xu: np.ndarray,
+    out: np.ndarray,
+    tau_h: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    law: np.ndarray,
+    sta: np.ndarray,
+    ref: np.ndarray,
+    walls: bool,
+    a: np.ndarray,
+) -> None:
+    """AIM, eqs. (7), (8), (13): ``[q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]`` with
+    ``(δ, δ̇)`` the admittance state advanced over the tick (``W``, ``xu``, ``out`` of
+    :class:`~ftic.control.admittance.AdmittanceModel`), bent inside the bounds if ``walls``,
+    then tracked by :func:`track`. ``desired`` is ``q_d`` as a :func:`harmonic` table."""
+    n = q.size
+    for i in range(n):
+        xu[2 * n + i] = tau_h[i]
+    zero_order_hold(W, xu, out)
+    for i in range(3 * n):
+        ref[i] = harmonic(desired, t, i) + out[i]
+    if walls:
+        wall(ref, law)
+    track(ref, q, v, law, sta, a)
+
+
+@kernel
+def tracking(
+    t: float,
+    trajectory: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    law: np.ndarray,
+    sta: np.ndarray,
+    ref: np.ndarray,
+    a: np.ndarray,
+) -> None:
+    """PIM, eqs. (9), (14): :func:`track` of ``q̄_r`` (a :func:`harmonic` table)."""
+    harmonics(trajectory, t, ref)
+    track(ref, q, v, law, sta, a)
+
+
+@kernel
+def stop(v: np.ndarray, law: np.ndarray, sta: np.ndarray, a: np.ndarray) -> None:
+    """SSM, eq. (15): ``r = q̇``, ``a = −STA(q̇)``."""
+    for i in range(v.size):
+        law[R, i] = v[i]
+        a[i] = -twist(v[i], sta, i)
+
+
+class Reference:
+    """A signal as the :func:`harmonic` table a law kernel reads.
+
+    A :class:`~ftic.signals.Sine` or :class:`~ftic.signals.Constant` is its own table, evaluated
+    inside the kernel; any other signal is evaluated by :meth:`~ftic.signals.Signal.stacked` in
+    :meth:`at` and handed over as the table's offset row (gain 0).
+    """
+
+    def __init__(self, signal: Signal) -> None:
+        self.signal = signal
+        table = signal.harmonic()
+        self.compiled = table is not None
+        self.table = table if table is not None else np.zeros((4, 3 * signal.dim))
+
+    def at(self, t: float) -> np.ndarray:
+        """The table, valid at time ``t``."""
+        if not self.compiled:
+            self.table[0] = self.signal.stacked(t)
+        return self.table
 
 
 class Mode(IntEnum):
@@ -75,27 +223,34 @@ class ModeLaw(ABC):
 
 
 class _Tracking(ModeLaw):
-    """A law that tracks a reference ``ref = [q_r, q̇_r, q̈_r]`` through ``r = ė + k·e``."""
+    """A law that tracks a reference ``[q_r, q̇_r, q̈_r]`` through ``r = ė + k·e``.
 
-    n: int
-    k: np.ndarray
-    e: np.ndarray
+    Attributes:
+        k: its gain, ``(n,)``.
+        e: the position error after the last call, ``(n,)``.
+        q_ref: the position reference it tracked.
+    """
 
-    def _track(self, ref: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """``a = q̈_r + k·ė + STA(r)``, ``e = q_r − q``, ``r = ė + k·e``: eqs. (8)–(9), (13)–(14)."""
-        n = self.n
-        self.q_ref = ref[:n]
-        self.e = ref[:n] - q
-        if self.angles is not None:
-            self.angles.wrap(self.e, out=self.e)
-        e_dot = ref[n : 2 * n] - v
-        r = self.k * self.e
-        r += e_dot
-        self.r = r
-        a = self.k * e_dot
-        a += ref[2 * n :]
-        a += self.sta(r, self.dt)
-        return a
+    def __init__(self, sta: SuperTwisting, dt: float, k: np.ndarray, n: int) -> None:
+        super().__init__(sta, dt)
+        self.n = n
+        self._angles: AngleMap | None = None
+        self.table = np.zeros((7, n))
+        self.table[K] = k
+        self.table[LOWER], self.table[UPPER], self.table[BEND] = -np.inf, np.inf, 1.0
+        self.k, self.e, self.r = self.table[K], self.table[E], self.table[R]
+        self._ref = np.zeros(3 * n)
+        self._a = np.zeros(n)
+        self.q_ref = self._ref[:n]
+
+    @property
+    def angles(self) -> AngleMap | None:
+        return self._angles
+
+    @angles.setter
+    def angles(self, value: AngleMap | None) -> None:
+        self._angles = value
+        self.table[WRAP] = 0.0 if value is None else value.continuous
 
 
 class ActiveInteraction(_Tracking):
@@ -109,7 +264,7 @@ class ActiveInteraction(_Tracking):
         dt: control period [s].
         bounds: ``(lower, upper)`` in angle coordinates, or ``None``: the reference ``q_r`` is
             kept inside them by a smooth (C²) saturation over a band ``bend`` wide inside
-            each bound (default a tenth of the range, at most 0.2; :meth:`_wall`). The
+            each bound (default a tenth of the range, at most 0.2; :func:`wall`). The
             paper's (7) knows no limits; this keeps a human from pushing the arm into its
             stops through the reference, without a step in the torque.
         bend: width of that band, scalar or ``(n,)``.
@@ -130,18 +285,19 @@ class ActiveInteraction(_Tracking):
         bounds: tuple[np.ndarray, np.ndarray] | None = None,
         bend: np.ndarray | float | None = None,
     ) -> None:
-        super().__init__(sta, dt)
+        super().__init__(sta, dt, k, admittance.n)
         self.q_d = q_d
+        self._desired = Reference(q_d)
         self.admittance = admittance
         self.bounds = bounds
         #: width of the band inside each bound over which q_r bends towards it
         if bend is None:  # a tenth of the range, at most 0.2
             bend = 0.2 if bounds is None else np.minimum(0.1 * (bounds[1] - bounds[0]), 0.2)
         width = np.broadcast_to(np.asarray(bend, dtype=float), (admittance.n,))
-        self.bend = np.maximum(width, 1e-9)
-        self.k = k
-        self.n = admittance.n
-        self.e = np.zeros(self.n)
+        self.bend = self.table[BEND]
+        self.bend[:] = np.maximum(width, 1e-9)
+        if bounds is not None:
+            self.table[LOWER], self.table[UPPER] = bounds
 
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         """Start the reference at the robot's state: ``q_r = q``, ``q̇_r = q̇`` (bumpless).
@@ -150,7 +306,8 @@ class ActiveInteraction(_Tracking):
         2π, and ``e_a`` (wrapped) is zero.
         """
         super().enter(t, q, v)
-        ref = self.q_d.stacked(t)  # the same evaluation as in acceleration(): r = 0 exactly
+        ref = np.empty(3 * self.n)
+        harmonics(self._desired.at(t), t, ref)  # as in acceleration(): r = 0 up to rounding
         delta = q - ref[: self.n]
         if self.angles is not None:
             self.angles.wrap(delta, out=delta)
@@ -158,37 +315,23 @@ class ActiveInteraction(_Tracking):
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick
-        desired = self.q_d.stacked(t)
-        ref = desired + self.admittance.advance(tau_h)
-        if self.bounds is not None:
-            self._wall(ref, desired)
-        return self._track(ref, q, v)
-
-    def _wall(self, ref: np.ndarray, desired: np.ndarray) -> None:
-        """Bend ``[q_r, q̇_r, q̈_r]`` (in place) so ``q_r`` never passes :attr:`bounds`.
-
-        Within ``w`` of a bound ``b`` (``w`` from :attr:`bend`) the position is mapped through
-        ``s(x) = b − w + w·tanh((x − b + w)/w)``, which is the identity up to there, has
-        ``s' = 1, s'' = 0`` where it starts (so the torque stays continuous) and tends to
-        ``b``; velocity and acceleration follow by the chain rule,
-        ``q̇ ← s'·q̇``, ``q̈ ← s''·q̇² + s'·q̈``. The admittance state itself is not touched.
-        """
-        n = self.n
-        lower, upper = self.bounds  # type: ignore[misc]
-        w = self.bend
-        position, velocity, acceleration = ref[:n], ref[n : 2 * n], ref[2 * n :]
-        for side, bound in ((1.0, upper), (-1.0, lower)):
-            y = side * (position - bound) + w  # > 0: inside the band of this bound
-            near = y > 0
-            if not near.any():
-                continue
-            th = np.tanh(y[near] / w[near])
-            d1 = 1.0 - th * th
-            d2 = -2.0 * th * d1 / w[near] * side
-            v = velocity[near]
-            position[near] = bound[near] - side * w[near] * (1.0 - th)
-            acceleration[near] = d2 * v * v + d1 * acceleration[near]
-            velocity[near] = d1 * v
+        adm, a = self.admittance, self._a
+        admit(
+            t,
+            self._desired.at(t),
+            adm._W,
+            adm._xu,
+            adm._out,
+            tau_h,
+            q,
+            v,
+            self.table,
+            self.sta.table(self.dt),
+            self._ref,
+            self.bounds is not None,
+            a,
+        )
+        return a
 
 
 class PassiveTracking(_Tracking):
@@ -207,14 +350,14 @@ class PassiveTracking(_Tracking):
     mode = Mode.PIM
 
     def __init__(self, q_ref: Signal, k: np.ndarray, sta: SuperTwisting, dt: float) -> None:
-        super().__init__(sta, dt)
+        super().__init__(sta, dt, k, q_ref.dim)
         self.trajectory = q_ref
-        self.k = k
-        self.n = q_ref.dim
-        self.e = np.zeros(self.n)
+        self._trajectory = Reference(q_ref)
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
-        return self._track(self.trajectory.stacked(t), q, v)  # ref = [q̄_r, q̄̇_r, q̄̈_r]
+        a = self._a  # ref = [q̄_r, q̄̇_r, q̄̈_r]
+        tracking(t, self._trajectory.at(t), q, v, self.table, self.sta.table(self.dt), self._ref, a)
+        return a
 
 
 class SafetyStop(ModeLaw):
@@ -227,6 +370,12 @@ class SafetyStop(ModeLaw):
 
     mode = Mode.SSM
 
+    def __init__(self, sta: SuperTwisting, dt: float) -> None:
+        super().__init__(sta, dt)
+        self.table = np.zeros((7, sta.z.size))
+        self.r = self.table[R]
+        self._a = np.zeros(sta.z.size)
+
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
-        self.r = v.copy()
-        return -self.sta(v, self.dt)
+        stop(v, self.table, self.sta.table(self.dt), self._a)
+        return self._a

@@ -41,10 +41,45 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ..jit import kernel
 from ..supervisor import Supervisor
 from .angles import AngleMap
 from .continuity import Continuity
 from .modes import Mode, ModeLaw
+from .super_twisting import Z_PREV, Z
+
+
+@kernel
+def compose(
+    tau: np.ndarray,
+    tau_h: np.ndarray,
+    v: np.ndarray,
+    friction: np.ndarray,
+    tau_phi: np.ndarray,
+    limit: np.ndarray,
+    sta: np.ndarray,
+    anti_windup: bool,
+    saturated: np.ndarray,
+) -> None:
+    """The joint torque from the nominal RNEA of the law's acceleration, in place (eq. (11),
+    module docstring), per joint::
+
+        τ = rnea(q, q̇, a) − τ_h + D_c q̇ + M0 ϕ ,   then clamped to ±τ_max
+
+    ``friction`` is zero where nothing is compensated, ``tau_phi`` zero while ϕ is, ``limit``
+    infinite where there is none. On a clamped joint (``saturated``) with excess
+    ``x = τ − clip(τ)``, the tick's increment of the STA integral (rows ``Z``, ``Z_PREV`` of the
+    active law's term) is undone if ``anti_windup`` and it has the sign of ``x``.
+    """
+    for i in range(tau.size):
+        x = tau[i] - tau_h[i] + friction[i] * v[i] + tau_phi[i]
+        saturated[i] = abs(x) > limit[i]
+        if saturated[i]:
+            excess = x - min(max(x, -limit[i]), limit[i])
+            x -= excess
+            if anti_windup and (sta[Z, i] - sta[Z_PREV, i]) * excess > 0.0:
+                sta[Z, i] = sta[Z_PREV, i]
+        tau[i] = x
 
 
 class MultiModalController:
@@ -96,6 +131,7 @@ class MultiModalController:
         self.friction = None
         if friction is not None and np.any(np.asarray(friction) != 0.0):
             self.friction = np.array(np.broadcast_to(np.asarray(friction, dtype=float), (nv,)))
+        self._friction = np.zeros(nv) if self.friction is None else self.friction
         if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
             raise ValueError(
                 f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
@@ -118,10 +154,10 @@ class MultiModalController:
             if np.all(np.isinf(limit)):
                 limit = None
         self.effort_limit = limit
+        self._no_limit = np.full(nv, np.inf)
+        self._limit = self._no_limit if limit is None else limit
         self.anti_windup = bool(anti_windup)
         self.saturated = np.zeros(nv, dtype=bool)
-        self._excess = np.zeros(nv)
-        self._z_prev = np.zeros(nv)
         self.model = nominal
         self.data = nominal.createData()
         self.laws = list(laws)
@@ -180,46 +216,75 @@ class MultiModalController:
         """
         k = self.supervisor.select(t, force_norm) if law is None else law
         current = self.laws[k]
-        switched = k != self.active
         theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
-        if switched:
-            current.enter(t, theta, v)
-        limit = self.effort_limit
-        if limit is not None:
-            np.copyto(self._z_prev, current.sta.z)
+        if k != self.active:
+            return self._switch(k, current, t, q, theta, v, tau_h)
         a = current.acceleration(t, theta, v, tau_h)
-        tau = pin.rnea(self.model, self.data, q, v, a) - tau_h
-        if self.friction is not None:
-            tau += self.friction * v  # the known part of the friction, as M0, C0, G0 are
-        M0 = None
-        if switched and self.active >= 0:
-            M0 = pin.crba(self.model, self.data, q)
-            self.continuity.reset(np.linalg.solve(M0, self.tau - tau))
-        self.active = k
-        if self.continuity.active:
-            if M0 is None:  # computed above on a switch tick
-                M0 = pin.crba(self.model, self.data, q)
-            self.tau_phi = M0 @ self.continuity.phi
-            tau += self.tau_phi
+        tau = pin.rnea(self.model, self.data, q, v, a)
+        continuity = self.continuity
+        if continuity.active:
+            self.tau_phi = pin.crba(self.model, self.data, q) @ continuity.phi
+            continuity.step(self.dt)
         else:
             self.tau_phi = self._zero
-        self.continuity.step(self.dt)
-        if limit is not None:
-            self._saturate(tau, limit, current.sta.z)
+        compose(
+            tau,
+            tau_h,
+            v,
+            self._friction,
+            self.tau_phi,
+            self._limit,
+            current.sta.table(current.dt),
+            self.anti_windup,
+            self.saturated,
+        )
         self.tau = tau
         return tau
 
-    def _saturate(self, tau: np.ndarray, limit: np.ndarray, z: np.ndarray) -> None:
-        """Clamp ``tau`` in place, set :attr:`saturated`, and drop the windup increments of
-        ``z`` (conditional integration, module docstring)."""
-        sat, excess = self.saturated, self._excess
-        np.greater(np.abs(tau, out=excess), limit, out=sat)  # no allocation while unsaturated
-        if not sat.any():
-            return
-        np.clip(tau, -limit, limit, out=excess)
-        np.subtract(tau, excess, out=excess)  # x = τ_joint − clip(τ_joint)
-        tau -= excess
-        if self.anti_windup:
-            z_prev = self._z_prev
-            hold = sat & ((z - z_prev) * excess > 0.0)
-            z[hold] = z_prev[hold]
+    def _switch(
+        self,
+        k: int,
+        current: ModeLaw,
+        t: float,
+        q: np.ndarray,
+        theta: np.ndarray,
+        v: np.ndarray,
+        tau_h: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`step` on a switch tick: enter the new law and reset ϕ (module docstring)."""
+        current.enter(t, theta, v)
+        a = current.acceleration(t, theta, v, tau_h)
+        tau = pin.rnea(self.model, self.data, q, v, a)
+        compose(
+            tau,
+            tau_h,
+            v,
+            self._friction,
+            self._zero,
+            self._no_limit,
+            current.sta.table(current.dt),
+            False,
+            self.saturated,
+        )
+        M0 = pin.crba(self.model, self.data, q)
+        if self.active >= 0:
+            self.continuity.reset(np.linalg.solve(M0, self.tau - tau))
+        self.active = k
+        if self.continuity.active:
+            self.tau_phi = M0 @ self.continuity.phi
+        else:
+            self.tau_phi = self._zero
+        self.continuity.step(self.dt)
+        compose(
+            tau,
+            self._zero,
+            self._zero,
+            self._zero,
+            self.tau_phi,
+            self._limit,
+            current.sta.table(current.dt),
+            self.anti_windup,
+            self.saturated,
+        )
+        self.tau = tau
+        return tau

@@ -8,12 +8,22 @@ Closed with ``ṙ = −u + δ`` (eq. (18)–(19) with ``ρ = −z + δ``), ``r``
 for a disturbance ``δ`` with bounded derivative when the gains satisfy eq. (16) (a sufficient
 condition, see ``docs/paper-notes.md`` §4). In discrete time with period ``h`` and the output
 held over the period, ``r`` stays in a band of size ``O(h²)``.
+
+:func:`twist` is the law itself, a compiled kernel (:mod:`ftic.jit`) that the mode laws call
+inside theirs; :class:`SuperTwisting` holds its gains and state.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+from ..jit import kernel
+
+#: Rows of a term's table (:meth:`SuperTwisting.table`): the gains as the kernels use them, with
+#: ``h·l3`` and ``h·l4`` for the control period ``h``, the integral ``z``, and ``z`` before the
+#: last tick's update (for the controller's anti-windup).
+L1, L2, L3H, L4H, Z, Z_PREV = range(6)
 
 
 def per_joint(value: ArrayLike, n: int, name: str = "gain") -> np.ndarray:
@@ -30,6 +40,32 @@ def per_joint(value: ArrayLike, n: int, name: str = "gain") -> np.ndarray:
     return a.copy()
 
 
+@kernel
+def twist(r: float, table: np.ndarray, i: int) -> float:
+    """Component ``i`` of the term, eqs. (13)–(15): ``u = l1·|r|^½·sgn(r) + l2·r + z``; then
+    ``z ← z + h·(l3·sgn(r) + l4·r)`` (explicit Euler over the tick).
+
+    Args:
+        r: the sliding variable's component.
+        table: the term's table, rows :data:`L1`, :data:`L2`, :data:`L3H` (``h·l3``),
+            :data:`L4H` (``h·l4``) and :data:`Z` (``z``, advanced in place; its value before
+            is kept in :data:`Z_PREV`).
+        i: the component.
+    """
+    s = np.sign(r)
+    table[Z_PREV, i] = table[Z, i]
+    u = table[L2, i] * r + np.sqrt(abs(r)) * s * table[L1, i] + table[Z, i]
+    table[Z, i] = table[Z, i] + s * table[L3H, i] + table[L4H, i] * r
+    return u
+
+
+@kernel
+def twist_all(r: np.ndarray, table: np.ndarray, u: np.ndarray) -> None:
+    """:func:`twist` on every component: ``u`` (written) from ``r``; ``z`` advanced."""
+    for i in range(r.size):
+        u[i] = twist(r[i], table, i)
+
+
 class SuperTwisting:
     """State and gains of one modified super-twisting term.
 
@@ -38,18 +74,26 @@ class SuperTwisting:
         n: number of joints.
 
     Attributes:
-        z: the integral term, shape ``(n,)``; :meth:`reset` sets it to zero.
+        z: the integral term, shape ``(n,)`` (a view of row :data:`Z` of the table);
+            :meth:`reset` sets it to zero.
     """
 
     def __init__(self, l1: ArrayLike, l2: ArrayLike, l3: ArrayLike, l4: ArrayLike, n: int):
-        self.l1 = per_joint(l1, n, "l1")
-        self.l2 = per_joint(l2, n, "l2")
+        self._table = np.zeros((6, n))
+        self._table[L1] = per_joint(l1, n, "l1")
+        self._table[L2] = per_joint(l2, n, "l2")
         self._l3 = per_joint(l3, n, "l3")
         self._l4 = per_joint(l4, n, "l4")
-        self.z = np.zeros(n)
-        self._dt = 0.0  # the period the cached dt·l3, dt·l4 are for
-        self._l3_dt = np.zeros(n)
-        self._l4_dt = np.zeros(n)
+        self.z = self._table[Z]
+        self._dt = 0.0  # the period the table's h·l3, h·l4 are for
+
+    @property
+    def l1(self) -> np.ndarray:
+        return self._table[L1]
+
+    @property
+    def l2(self) -> np.ndarray:
+        return self._table[L2]
 
     @property
     def l3(self) -> np.ndarray:
@@ -69,30 +113,27 @@ class SuperTwisting:
         self._l4 = per_joint(value, self.z.size, "l4")
         self._dt = 0.0
 
+    def table(self, dt: float) -> np.ndarray:
+        """The ``(6, n)`` table the kernels read for control period ``dt`` [s] (rows
+        :data:`L1` … :data:`Z_PREV`); the same array every call, its ``h·l3``, ``h·l4`` rows
+        rescaled when ``dt`` or a gain changes."""
+        if dt != self._dt:  # the period is fixed in a control loop: scale the gains once
+            self._dt = dt
+            self._table[L3H] = dt * self._l3
+            self._table[L4H] = dt * self._l4
+        return self._table
+
     def reset(self) -> None:
         """Restart the integral at zero (mode entry)."""
-        self.z[:] = 0.0
+        self._table[Z:] = 0.0
 
     def __call__(self, r: np.ndarray, dt: float) -> np.ndarray:
-        """The term ``u(r)`` at this tick; then advance ``z`` over the tick (explicit Euler).
+        """The term ``u(r)`` at this tick (a new array); then advance ``z`` over the tick.
 
         Args:
             r: sliding variable, shape ``(n,)``.
             dt: control period [s] over which ``u`` is held.
         """
-        if dt != self._dt:  # the period is fixed in a control loop: scale the gains once
-            self._dt, self._l3_dt, self._l4_dt = dt, dt * self._l3, dt * self._l4
-        # In-place arithmetic: a third fewer temporaries than the one-line form, same numbers.
-        s = np.sign(r)
-        w = np.abs(r)
-        np.sqrt(w, out=w)
-        w *= s
-        w *= self.l1  # l1·|r|^½·sgn(r)
-        u = self.l2 * r
-        u += w
-        u += self.z
-        s *= self._l3_dt
-        self.z += s
-        w = self._l4_dt * r
-        self.z += w  # z += dt·(l3·sgn(r) + l4·r)
+        u = np.empty(r.shape)
+        twist_all(np.asarray(r, dtype=float), self.table(dt), u)
         return u

@@ -1,0 +1,37 @@
+"""Compiled kernels: the one decorator every per-tick function on plain arrays goes through.
+
+A control tick calls a handful of Pinocchio functions (C++) and some arithmetic on arrays of a
+few joints. In NumPy that arithmetic is about a hundred calls of about a microsecond each, far
+more than the C++ itself. So each law, and each stage of the plant's integrator, is written once
+as a plain loop over the joints (readable next to the paper's equation, which its docstring
+cites) and compiled by `numba <https://numba.pydata.org>`_ to machine code. A call then costs
+a few hundred nanoseconds, whatever the number of joints.
+
+* Compiled on first use for the argument types of that call, and cached on disk
+  (``cache=True``: in ``__pycache__`` next to the source, or numba's user cache directory when
+  that is read-only), so only the first run on a machine pays the compilation, about 3 s
+  (``python -m ftic.warm`` does it ahead). ``NUMBA_CACHE_DIR`` moves the cache.
+* ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in NumPy (a diverging run
+  is caught by the simulator), not a Python exception.
+* No ``fastmath``: IEEE arithmetic in the order written, so a kernel computes what the NumPy
+  expression it replaces computes, up to the last bit of ``sin``/``sqrt``-like library calls.
+* ``NUMBA_DISABLE_JIT=1`` runs every kernel as the plain Python it is written in (slow; for
+  stepping through a law in a debugger).
+
+Only modules under :mod:`ftic.control` and :mod:`ftic.dynamics` (and the loop that composes
+them) define kernels; this module imports nothing from ftic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def kernel(fn: F) -> F:
+    """Compile ``fn`` (a function of arrays and numbers) with numba, cached on disk."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[return-value]
