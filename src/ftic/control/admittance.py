@@ -42,18 +42,19 @@ def expm(A: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def zero_order_hold(W: np.ndarray, xu: np.ndarray, out: np.ndarray) -> None:
-    """One tick of (7): ``out = W·[δ, δ̇, τ_h]`` is ``[δ, δ̇, δ̈]`` now and ``[δ, δ̇]`` at the next
-    tick (:class:`AdmittanceModel`); the state ``xu[:2n]`` then moves on to the latter."""
-    rows, cols = W.shape
+def zero_order_hold(W: np.ndarray, buffer: np.ndarray) -> None:
+    """One tick of (7). ``buffer`` is ``[xu, out]`` (:class:`AdmittanceModel`): with
+    ``xu = [δ, δ̇, τ_h]``, ``out = W·xu`` is ``[δ, δ̇, δ̈]`` now and ``[δ, δ̇]`` at the next tick;
+    the state ``xu[:2n]`` then moves on to the latter."""
+    rows, cols = W.shape  # 5n, 3n
+    n = rows // 5
     for r in range(rows):
         acc = 0.0
         for c in range(cols):
-            acc += W[r, c] * xu[c]
-        out[r] = acc
-    n = rows // 5
+            acc += W[r, c] * buffer[c]
+        buffer[cols + r] = acc
     for i in range(2 * n):
-        xu[i] = out[3 * n + i]
+        buffer[i] = buffer[6 * n + i]
 
 
 class AdmittanceModel:
@@ -98,8 +99,9 @@ class AdmittanceModel:
         W[2 * n : 3 * n] = np.hstack([A[n:], B[n:]])
         W[3 * n :] = np.hstack([self.Phi, self.Gamma])
         self._W = W
-        self._xu = np.zeros(3 * n)
-        self._out = np.zeros(5 * n)
+        self._buffer = np.zeros(8 * n)  # [xu, out] of zero_order_hold
+        self._xu = self._buffer[: 3 * n]
+        self._out = self._buffer[3 * n :]
         self.x = self._xu[: 2 * n]
 
     @property
@@ -128,7 +130,7 @@ class AdmittanceModel:
         """
         n = self.n
         self._xu[2 * n :] = tau_h
-        zero_order_hold(self._W, self._xu, self._out)
+        zero_order_hold(self._W, self._buffer)
         return self._out[: 3 * n]
 
     def step(self, tau_h: np.ndarray) -> None:

@@ -112,29 +112,28 @@ def admit(
     t: float,
     desired: np.ndarray,
     W: np.ndarray,
-    xu: np.ndarray,
-    out: np.ndarray,
+    buffer: np.ndarray,
     tau_h: np.ndarray,
     q: np.ndarray,
     v: np.ndarray,
     law: np.ndarray,
     sta: np.ndarray,
-    ref: np.ndarray,
-    walls: bool,
-    a: np.ndarray,
+    work: np.ndarray,
 ) -> None:
     """AIM, eqs. (7), (8), (13): ``[q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]`` with
-    ``(δ, δ̇)`` the admittance state advanced over the tick (``W``, ``xu``, ``out`` of
-    :class:`~ftic.control.admittance.AdmittanceModel`), bent inside the bounds if ``walls``,
-    then tracked by :func:`track`. ``desired`` is ``q_d`` as a :func:`harmonic` table."""
+    ``(δ, δ̇)`` the admittance state advanced over the tick (``W``, ``buffer`` of
+    :class:`~ftic.control.admittance.AdmittanceModel`), bent inside the law's bounds
+    (:func:`wall`; none if they are infinite), then tracked by :func:`track`. ``desired`` is
+    ``q_d`` as a :func:`harmonic` table; ``work`` is ``[ref, a]``, the reference and the
+    commanded acceleration written."""
     n = q.size
+    ref, a = work[: 3 * n], work[3 * n :]
     for i in range(n):
-        xu[2 * n + i] = tau_h[i]
-    zero_order_hold(W, xu, out)
+        buffer[2 * n + i] = tau_h[i]
+    zero_order_hold(W, buffer)
     for i in range(3 * n):
-        ref[i] = harmonic(desired, t, i) + out[i]
-    if walls:
-        wall(ref, law)
+        ref[i] = harmonic(desired, t, i) + buffer[3 * n + i]
+    wall(ref, law)
     track(ref, q, v, law, sta, a)
 
 
@@ -210,6 +209,8 @@ class ModeLaw(ABC):
     def __init__(self, sta: SuperTwisting, dt: float) -> None:
         self.sta = sta
         self.dt = float(dt)
+        #: the STA's table for this law's period (the same array for the law's life)
+        self.sta_table = sta.table(self.dt)
         self.r = np.zeros(sta.z.shape)
         self.q_ref = np.full(sta.z.shape, np.nan)
 
@@ -239,8 +240,8 @@ class _Tracking(ModeLaw):
         self.table[K] = k
         self.table[LOWER], self.table[UPPER], self.table[BEND] = -np.inf, np.inf, 1.0
         self.k, self.e, self.r = self.table[K], self.table[E], self.table[R]
-        self._ref = np.zeros(3 * n)
-        self._a = np.zeros(n)
+        self._work = np.zeros(4 * n)  # [ref, a] the kernels write
+        self._ref, self._a = self._work[: 3 * n], self._work[3 * n :]
         self.q_ref = self._ref[:n]
 
     @property
@@ -315,23 +316,10 @@ class ActiveInteraction(_Tracking):
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         # [q_r, q̇_r, q̈_r] = [q_d, q̇_d, q̈_d] + [δ, δ̇, δ̈]; (δ, δ̇) then move on to the next tick
-        adm, a = self.admittance, self._a
-        admit(
-            t,
-            self._desired.at(t),
-            adm._W,
-            adm._xu,
-            adm._out,
-            tau_h,
-            q,
-            v,
-            self.table,
-            self.sta.table(self.dt),
-            self._ref,
-            self.bounds is not None,
-            a,
-        )
-        return a
+        adm, desired = self.admittance, self._desired
+        table = desired.table if desired.compiled else desired.at(t)
+        admit(t, table, adm._W, adm._buffer, tau_h, q, v, self.table, self.sta_table, self._work)
+        return self._a
 
 
 class PassiveTracking(_Tracking):
@@ -356,7 +344,7 @@ class PassiveTracking(_Tracking):
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         a = self._a  # ref = [q̄_r, q̄̇_r, q̄̈_r]
-        tracking(t, self._trajectory.at(t), q, v, self.table, self.sta.table(self.dt), self._ref, a)
+        tracking(t, self._trajectory.at(t), q, v, self.table, self.sta_table, self._ref, a)
         return a
 
 
@@ -377,5 +365,5 @@ class SafetyStop(ModeLaw):
         self._a = np.zeros(sta.z.size)
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
-        stop(v, self.table, self.sta.table(self.dt), self._a)
+        stop(v, self.table, self.sta_table, self._a)
         return self._a

@@ -234,7 +234,7 @@ class MultiModalController:
             self._friction,
             self.tau_phi,
             self._limit,
-            current.sta.table(current.dt),
+            current.sta_table,
             self.anti_windup,
             self.saturated,
         )
@@ -262,7 +262,7 @@ class MultiModalController:
             self._friction,
             self._zero,
             self._no_limit,
-            current.sta.table(current.dt),
+            current.sta_table,
             False,
             self.saturated,
         )
@@ -282,7 +282,7 @@ class MultiModalController:
             self._zero,
             self.tau_phi,
             self._limit,
-            current.sta.table(current.dt),
+            current.sta_table,
             self.anti_windup,
             self.saturated,
         )

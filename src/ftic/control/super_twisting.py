@@ -102,7 +102,7 @@ class SuperTwisting:
     @l3.setter
     def l3(self, value: ArrayLike) -> None:
         self._l3 = per_joint(value, self.z.size, "l3")
-        self._dt = 0.0
+        self._table[L3H] = self._dt * self._l3
 
     @property
     def l4(self) -> np.ndarray:
@@ -111,12 +111,12 @@ class SuperTwisting:
     @l4.setter
     def l4(self, value: ArrayLike) -> None:
         self._l4 = per_joint(value, self.z.size, "l4")
-        self._dt = 0.0
+        self._table[L4H] = self._dt * self._l4
 
     def table(self, dt: float) -> np.ndarray:
         """The ``(6, n)`` table the kernels read for control period ``dt`` [s] (rows
         :data:`L1` … :data:`Z_PREV`); the same array every call, its ``h·l3``, ``h·l4`` rows
-        rescaled when ``dt`` or a gain changes."""
+        rescaled when ``dt`` changes, and when a gain is set (for the last ``dt``)."""
         if dt != self._dt:  # the period is fixed in a control loop: scale the gains once
             self._dt = dt
             self._table[L3H] = dt * self._l3
