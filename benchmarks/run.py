@@ -1,8 +1,11 @@
-"""Timing of the controller step and of whole runs. Run: ``python benchmarks/run.py``.
+"""Speed as ratios to Pinocchio's own cost. Run: ``python benchmarks/run.py``.
 
-Prints, for the paper's two-link arm and a 7-DOF Panda (example-robot-data, fingers locked):
-the cost of one ``MultiModalController.step`` in each mode and of one plant step, and the
-real-time factor of the paper scenario (20 s at 1 kHz). Then, for every catalogued arm
+Prints, for the paper's two-link arm and a 7-DOF Panda (example-robot-data, fingers locked),
+each measured in this process against the Pinocchio calls it makes (CPU time of the thread,
+interleaved rounds, min and median of the per-round ratio): one ``MultiModalController.step``
+in each mode against one nominal ``pin.rnea``, and one plant step against its ABA calls. Then
+the share of a full ``ftic run`` of the paper scenario spent writing outputs, and the peak
+memory of 60 s and 600 s paper runs. Then, for every catalogued arm
 (``ftic.catalogue.arms()``), the cost of one tick of ``generic_arm`` and its ratio to the
 Pinocchio calls the tick makes, and how both grow with the number of joints n
 (``benchmarks/arms.py``, which says how it measures; about 30 s on a 2-core machine).
@@ -12,44 +15,172 @@ Pinocchio calls the tick makes, and how both grow with the number of joints n
 from __future__ import annotations
 
 import argparse
+import gc
+import statistics
 import time
 
 import arms  # benchmarks/arms.py, next to this file
 import numpy as np
+import pinocchio as pin
 
 from ftic.experiment import build
 from ftic.resources import default_scenario
 from ftic.scenario import load_scenario, validate
 
 
-def per_call(fn, repeat: int) -> float:
-    """Best-of-5 mean time of ``fn()`` [µs]."""
-    best = np.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(repeat):
+def cpu_us(fn, calls: int) -> float:
+    """CPU time of this thread per call of ``fn`` [µs], garbage collector off."""
+    gc.disable()
+    try:
+        t0 = time.thread_time()
+        for _ in range(calls):
             fn()
-        best = min(best, (time.perf_counter() - t0) / repeat)
-    return best * 1e6
+        return 1e6 * (time.thread_time() - t0) / calls
+    finally:
+        gc.enable()
 
 
-def controller_costs(experiment, repeat: int) -> dict[str, float]:
+def ratio_pairs(experiment, repeat: int) -> dict[str, tuple]:
+    """``(ours, floor)`` pairs of functions to time against each other.
+
+    * Each mode's controller steps over the states of a real run of the scenario (its first
+      segment of that mode, entered untimed, then every tick), against one nominal
+      ``pin.rnea`` per tick on the same states.
+    * The plant step against its Pinocchio calls (4 ABA for RK4, 1 for Euler).
+    """
     ctrl, plant = experiment.controller, experiment.plant
-    n = plant.model.nv
-    q, v = plant.q.copy(), np.full(n, 0.01)
-    tau_h = np.full(n, 0.1)
-    out = {}
-    for index, law in enumerate(ctrl.laws[:-1]):
-        ctrl.reset()
-        clock = [float(experiment.scenario.timeline[index].start)]
+    q0, v0 = plant.q.copy(), plant.v.copy()
+    log = experiment.run()
+    plant.q, plant.v = q0, v0
+    data = ctrl.model.createData()
+    f_norm = np.linalg.norm(log.f_h[:, :3], axis=1)
+    pairs = {}
+    for seg in log.segments:
+        name = f"controller {seg.mode.name} / RNEA"
+        if name in pairs or seg.stop - seg.first < 3:
+            continue
+        ticks = range(seg.first + 1, min(seg.stop, seg.first + 1 + repeat))
+        states = [
+            (float(log.t[k]), log.q[k], log.v[k], log.tau_h[k], float(f_norm[k])) for k in ticks
+        ]
+        accelerations = [np.zeros(ctrl.model.nv) for _ in ticks]
 
-        def step(index=index, clock=clock):
-            clock[0] += ctrl.dt
-            ctrl.step(clock[0], q, v, tau_h, force_norm=0.0, law=index)
+        def steps(seg=seg, states=states):
+            ctrl.reset()
+            k = seg.first
+            ctrl.step(float(log.t[k]), log.q[k], log.v[k], log.tau_h[k], law=seg.law)
+            for t, q, v, tau_h, fn in states:
+                ctrl.step(t, q, v, tau_h, force_norm=fn, law=seg.law)
 
-        step()  # enter the law
-        out[law.mode.name] = per_call(step, repeat)
-    return out
+        def rneas(seg=seg, states=states, accelerations=accelerations):
+            ctrl.step(*states[0][:4], law=seg.law)  # the same untimed call as steps() makes
+            for (_, q, v, _, _), a in zip(states, accelerations, strict=True):
+                pin.rnea(ctrl.model, data, q, v, a)
+
+        pairs[name] = (steps, rneas)
+    model, pdata = plant.model, plant.model.createData()
+    n = model.nv
+    tau = np.zeros(n)
+    q, v = q0.copy(), np.full(n, 0.01)
+
+    def plant_steps() -> None:
+        for _ in range(repeat):
+            plant.q, plant.v = q, v
+            plant.step(tau, ctrl.dt)
+
+    def abas() -> None:
+        calls = 4 * plant.substeps if plant.integrator == "rk4" else plant.substeps
+        for _ in range(repeat):
+            for _ in range(calls):
+                pin.aba(model, pdata, q, v, tau)
+
+    if plant.integrator in ("rk4", "euler"):
+        pairs[f"plant ({plant.integrator}) / ABA calls"] = (plant_steps, abas)
+    return pairs
+
+
+def measure_ratios(cases: dict, repeat: int, rounds: int) -> None:
+    """Interleaved rounds (ours then floor, or floor then ours, by turns); a warm-up round
+    discarded; min and median of the per-round ratio."""
+    pairs = {name: ratio_pairs(build(scenario), repeat) for name, scenario in cases.items()}
+    ratios: dict[tuple[str, str], list[float]] = {}
+    for r in range(rounds + 1):
+        for name, group in pairs.items():
+            for label, (ours, floor) in group.items():
+                if r % 2:
+                    f = cpu_us(floor, 1)
+                    o = cpu_us(ours, 1)
+                else:
+                    o = cpu_us(ours, 1)
+                    f = cpu_us(floor, 1)
+                if r:
+                    ratios.setdefault((name, label), []).append(o / f)
+    print(f"{'robot':<18} {'what':<30} {'ratio min':>9} {'median':>7}")
+    for (name, label), values in ratios.items():
+        print(f"{name:<18} {label:<30} {min(values):>9.2f} {statistics.median(values):>7.2f}")
+
+
+#: Run in a fresh interpreter: ``ftic run ARGS`` with the time spent in ``write_outputs`` (the
+#: log, metrics, figures, replay page and nominal.urdf) and in the whole ``main`` printed.
+_SHARE = """
+import sys, time
+t0 = time.perf_counter()
+from ftic import outputs
+from ftic.cli import main
+spent = [0.0]
+write = outputs.write_outputs
+def timed(*args, **kwargs):
+    t = time.perf_counter()
+    try:
+        return write(*args, **kwargs)
+    finally:
+        spent[0] += time.perf_counter() - t
+outputs.write_outputs = timed
+main(sys.argv[1:])
+print(spent[0], time.perf_counter() - t0)
+"""
+
+
+def output_share() -> None:
+    """Share of a full ``ftic run`` of the paper scenario (wall clock, from the interpreter's
+    start, fresh processes) spent writing its outputs, with and without the replay page."""
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for extra in (["--no-replay"], []):
+            args = ["run", "paper_two_link", "--out", f"{tmp}/run", *extra]
+            proc = subprocess.run(
+                [sys.executable, "-c", _SHARE, *args], capture_output=True, text=True, check=True
+            )
+            spent, total = map(float, proc.stdout.split()[-2:])
+            print(
+                f"paper run {' '.join(extra) or 'with replay':<12}: {total:.2f} s in all, "
+                f"outputs {spent:.2f} s = {100 * spent / total:.0f} %"
+            )
+
+
+def peak_rss(durations: tuple[float, ...] = (60.0, 600.0)) -> None:
+    """Peak resident memory of ``ftic run paper_two_link --no-replay`` with the stop segment
+    stretched to the given durations (fresh processes)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    code = (
+        "import resource, sys; from ftic.cli import main; main(sys.argv[1:]); "
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        for duration in durations:
+            args = ["run", "paper_two_link", "--out", f"{tmp}/r", "--no-replay", "--no-figures"]
+            args += ["--set", f"timeline.2.end={duration}"]
+            proc = subprocess.run(
+                [sys.executable, "-c", code, *args], capture_output=True, text=True, check=True
+            )
+            kb = int(proc.stdout.strip().splitlines()[-1])
+            print(f"peak RSS, {duration:.0f} s paper run (no figures, no replay): {kb >> 10} MB")
 
 
 def panda_scenario():
@@ -85,44 +216,35 @@ def panda_scenario():
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2000, help="calls per timing")
+    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds")
     parser.add_argument(
         "--arms", action="store_true", help="only the per-arm tick cost (benchmarks/arms.py)"
     )
+    parser.add_argument("--no-rss", action="store_true", help="skip the 60 s / 600 s runs")
     arms.add_arguments(parser)
     args = parser.parse_args()
     if not args.arms:
-        paper_and_panda(args)
+        print(f"machine: {arms.machine()}")
+        paper, panda = load_scenario(default_scenario()), panda_scenario()
+        measure_ratios(
+            {"two_link (paper)": paper, "panda (7-DOF)": panda}, args.repeat, args.rounds
+        )
+        print()
+        ticks = []
+        for name, scenario in (
+            ("two_link (paper)", load_scenario(default_scenario())),
+            ("panda (7-DOF)", panda_scenario()),
+        ):
+            x = build(scenario)
+            ticks.append(arms.Case(name, x, x.plant.q.copy(), x.plant.v.copy()))
+        arms.measure(ticks, args.arm_rounds, max(args.arm_ticks, 2))
+        arms.report(ticks, args.arm_rounds, max(args.arm_ticks, 2))
+        print()
+        output_share()
+        if not args.no_rss:
+            peak_rss()
         print()
     arms.run(args)
-
-
-def paper_and_panda(args: argparse.Namespace) -> None:
-    warm_up = build(load_scenario(default_scenario()))
-    controller_costs(warm_up, args.repeat)  # the first timings of a process run slow: discard
-    cases = {
-        "two_link (paper)": load_scenario(default_scenario()),
-        "panda (7-DOF)": panda_scenario(),
-    }
-    print(
-        f"{'robot':<18} {'AIM µs':>8} {'PIM µs':>8} {'SSM µs':>8} {'plant µs':>9} "
-        f"{'run s':>7} {'sim s':>6} {'× real time':>11} {'µs/tick':>8}"
-    )
-    for name, scenario in cases.items():
-        costs = controller_costs(build(scenario), args.repeat)
-        experiment = build(scenario)
-        plant = experiment.plant
-        tau = np.zeros(plant.model.nv)
-        plant_us = per_call(lambda p=plant, u=tau: p.step(u, 1e-3), args.repeat // 4)
-        experiment = build(scenario)
-        t0 = time.perf_counter()
-        result = experiment.run()
-        wall = time.perf_counter() - t0
-        sim = scenario.duration
-        print(
-            f"{name:<18} {costs['AIM']:>8.1f} {costs['PIM']:>8.1f} {costs['SSM']:>8.1f} "
-            f"{plant_us:>9.1f} {wall:>7.3f} {sim:>6.1f} {sim / wall:>11.1f} "
-            f"{1e6 * wall / len(result.t):>8.1f}"
-        )
 
 
 if __name__ == "__main__":

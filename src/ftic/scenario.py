@@ -757,7 +757,7 @@ def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signa
         if len(dims - {1}) > 1:
             raise ConfigError(f"terms have different dimensions {sorted(dims)}", here)
         n = max(dims)
-        return Sum([_broadcast(p, n) for p in parts])
+        return simplify(Sum([_broadcast(p, n) for p in parts]))
     if kind == "piecewise":
         return _piecewise(body, here, robot)
     if kind == "scale":
@@ -773,7 +773,7 @@ def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signa
         n = robot.home.size
         if inner.dim not in (1, n):
             raise ConfigError(f"around_home takes 1 or {n} components, got {inner.dim}", here)
-        return Sum([Constant(robot.home), _scaled(inner, robot.span, here)])
+        return simplify(Sum([Constant(robot.home), _scaled(inner, robot.span, here)]))
     raise ConfigError(
         f"unknown signal kind {brief(kind)}; valid kinds: {', '.join(SIGNAL_KINDS)}", path
     )
@@ -788,7 +788,7 @@ def _scaled(signal: Signal, gain: Any, path: str) -> Signal:
     n = max(signal.dim, g.size)
     if signal.dim not in (1, n) or g.size not in (1, n):
         raise ConfigError(f"gain has {g.size} values, the signal {signal.dim}", path)
-    return Scaled(_broadcast(signal, n), np.broadcast_to(g, (n,)))
+    return simplify(Scaled(_broadcast(signal, n), np.broadcast_to(g, (n,))))
 
 
 def _piecewise(body: Any, here: str, robot: RobotScale | None) -> Signal:

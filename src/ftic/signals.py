@@ -294,29 +294,51 @@ class Piecewise(Signal):
         return out[0], out[1], out[2]
 
 
-def simplify(signal: Signal) -> Signal:
-    """An equivalent signal that is cheaper to evaluate.
+def _as_sine(s: Signal) -> Sine | None:
+    """A sine or constant as a :class:`Sine` (a constant is one of zero amplitude), else None."""
+    if isinstance(s, Sine):
+        return s
+    if isinstance(s, Constant):
+        z = np.zeros(s.dim)
+        return Sine(z, z, z, s.c, dim=s.dim)
+    return None
 
-    A :class:`Stack` whose parts are all sines or constants becomes one vector :class:`Sine`
-    (a constant is a sine of zero amplitude), so the paper's ``[0.6 + 0.3 cos(πt/10), …]`` costs
-    one vector expression per tick.
+
+def simplify(signal: Signal) -> Signal:
+    """An equivalent signal that is cheaper to evaluate (equal up to rounding).
+
+    Sines and constants fold into one vector :class:`Sine`, which the compiled laws evaluate in
+    their own kernel (:meth:`Signal.harmonic`):
+
+    * a :class:`Stack` of sines and constants (the paper's ``[0.6 + 0.3 cos(πt/10), …]``);
+    * a :class:`Scaled` sine or constant (amplitude and offset scaled);
+    * a :class:`Sum` of constants and at most one sine (``around_home``: home + span·sine).
     """
     if isinstance(signal, Stack):
         parts = [simplify(p) for p in signal.parts]
-        if all(isinstance(p, Sine | Constant) for p in parts):
-            cols: list[list[Array]] = [[], [], [], []]
-            for p in parts:
-                if isinstance(p, Constant):
-                    z = np.zeros(p.dim)
-                    vals = [z, z, z, p.c]
-                else:
-                    assert isinstance(p, Sine)
-                    vals = [p.amplitude, p.omega, p.phase, p.offset]
-                for col, v in zip(cols, vals, strict=True):
-                    col.append(v)
-            a, w, ph, off = (np.concatenate(c) for c in cols)
-            return Sine(a, w, ph, off, dim=signal.dim)
+        sines = [_as_sine(p) for p in parts]
+        if all(p is not None for p in sines):
+            cols = [np.concatenate([getattr(p, k) for p in sines]) for k in _SINE_KEYS]
+            return Sine(*cols, dim=signal.dim)
         return Stack(parts)
+    if isinstance(signal, Scaled):
+        inner = _as_sine(simplify(signal.signal))
+        if inner is None:
+            return Scaled(simplify(signal.signal), signal.gain)
+        g = signal.gain
+        return Sine(g * inner.amplitude, inner.omega, inner.phase, g * inner.offset, dim=signal.dim)
     if isinstance(signal, Sum):
-        return Sum([simplify(s) for s in signal.terms])
+        terms = [simplify(s) for s in signal.terms]
+        waves = [s for s in terms if not isinstance(s, Constant)]
+        if len(waves) <= 1 and all(isinstance(s, Sine) for s in waves):
+            offset = sum((s.c for s in terms if isinstance(s, Constant)), np.zeros(signal.dim))
+            if not waves:
+                return Constant(offset)
+            w = waves[0]
+            assert isinstance(w, Sine)
+            return Sine(w.amplitude, w.omega, w.phase, offset + w.offset, dim=signal.dim)
+        return Sum(terms)
     return signal
+
+
+_SINE_KEYS = ("amplitude", "omega", "phase", "offset")
