@@ -18,20 +18,24 @@ import pytest
 
 from ftic.catalogue import arms
 from ftic.cli import main
-from ftic.experiment import build
+from ftic.experiment import STOP_RATE_REF, build, damping_rate
 from ftic.logfile import read_log
+from ftic.resources import scenario_path
 from ftic.scenario import load_scenario
+from urdf_chains import chain_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
 KNOWN_GAPS = {
-    "allegro_left_hand": "a hand: light, very high-friction fingers; PIM ends at 2.3e-3 rad",
-    "allegro_right_hand": "a hand: light, very high-friction fingers; PIM ends at 2.3e-3 rad",
-    "hextilt": "flying arm with 0.3 N·m effort limits; the timed stop ends at 2.9e-3 rad/s",
+    "allegro_left_hand": "a hand: light fingers with damping rates up to 1.5e6/s; the relay "
+    "l3·sgn(r) limit-cycles (7 ticks) through the coupling of M0⁻¹: PIM ends at 2.3e-3 rad, the "
+    "timed stop at 3.6e-3 rad/s",
+    "allegro_right_hand": "as allegro_left_hand: PIM ends at 2.3e-3 rad, the timed stop at "
+    "3.6e-3 rad/s",
     "pr2": "the torso lift is in the pushed chain; the push reaches poses a 30 N·m shoulder "
-    "cannot hold (the forced stop ends at 0.39 rad/s)",
-    "tiago": "near-co-axial wrist joints at home (damping rate 4e3/s): PIM ends at 1.4e-3",
-    "tiago_pro": "near-co-axial wrist joints at home: the timed stop ends at 1.4e-3 rad/s",
+    "cannot hold (the forced stop ends at 0.31 rad/s, position limits exceeded by 1.9)",
+    "tiago": "near-co-axial wrist joints arm_5/arm_7 at home (damping rate 2.2e3/s): the relay's "
+    "per-tick step limit-cycles, PIM ends at 1.4e-3",
 }
 ARMS = [
     pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=True))
@@ -69,3 +73,19 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
     log = read_log(out / "log.npz")
     limit = build(load_scenario(out / "scenario.yaml")).robot.effort_limit  # as the run had it
     assert np.all(np.abs(log["tau"]) <= limit * (1 + 1e-12)), name
+
+
+def test_the_stop_integral_scales_with_the_damping_rate(tmp_path: Path) -> None:
+    """``tuning: robot``: the SSM's ``l4`` is ``4·max(1, λ_j / 1 s⁻¹)`` with ``λ_j`` the joint's
+    damping rate ``D_j·(M0⁻¹)_jj``; its ``l1, l2, l3`` stay the paper's."""
+    path = tmp_path / "damped.urdf"
+    path.write_text(chain_urdf(["revolute"] * 3, mass=[2.0, 1.0, 0.1], damping=[0.0, 0.5, 2.0]))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    rate = damping_rate(exp.robot, exp.plant.q)
+    assert rate[0] == 0.0 and rate[2] > 100.0  # an undamped and a damping-dominated joint
+    ssm = exp.gains["ssm"]
+    np.testing.assert_allclose(ssm["l4"], 4.0 * np.maximum(1.0, rate / STOP_RATE_REF))
+    for gain, paper in (("l1", 3.0), ("l2", 5.0), ("l3", 8.0)):
+        np.testing.assert_array_equal(ssm[gain], paper)
+    stop = exp.controller.laws[-1].sta  # the force-triggered stop has the same gains
+    np.testing.assert_allclose(stop.l4, ssm["l4"])

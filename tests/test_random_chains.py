@@ -105,7 +105,12 @@ def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
         (7, 2),
         (12, 3),
         pytest.param(
-            24, 4, marks=pytest.mark.xfail(strict=True, reason="PIM ends at 1.4 rad: light tips")
+            24,
+            4,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="light tips, damping rates up to 3.5e3/s: PIM ends at 4.1e-2 rad",
+            ),
         ),
     ],
 )
@@ -120,7 +125,7 @@ def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
 
 
-@pytest.mark.xfail(strict=True, reason="diverges in PIM at 3.06 s with the robot-fitted gains")
+@pytest.mark.xfail(strict=True, reason="diverges in AIM at 0.58 s with the robot-fitted gains")
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:
     segments = run_on(random_chain(48, 5), tmp_path, "chain48")["segments"]
     assert len(segments) == 5

@@ -111,17 +111,30 @@ def robot_weight(robot: Robot) -> float:
 #: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's
 #: integral gains suffice, and the sliding-surface gain ``k`` of AIM and PIM.
 DAMPING_RATE_REF = 10.0
+#: ``controller.tuning: robot``: the stop's (SSM) integral gain is ``l4 = 4·max(1, λ_j /
+#: STOP_RATE_REF)``. A joint whose damping rate ``λ_j`` is far above the loop's bandwidth is
+#: moved by its friction, not its inertia: the commanded acceleration ``u`` sets its velocity
+#: almost statically, ``q̇ ≈ w − u/λ_j``, so the integral ``ż = l4·q̇`` settles at the rate
+#: ``l4/λ_j``. With the paper's ``l4 = 4`` that is ``4/λ_j`` (0.002 s⁻¹ on a wrist with
+#: ``λ = 2000 s⁻¹``): the stop drifts for seconds. ``l4 = 4·λ_j`` makes it 4 s⁻¹, the rate ``k``
+#: of AIM's and PIM's sliding surface.
+STOP_RATE_REF = 1.0
 ROBOT_K = 4.0
 #: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
 #: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
 FRICTION_TICK_LIMIT = 0.5
 
 
-def damping_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Per joint, ``max(1, λ_j / DAMPING_RATE_REF)`` with ``λ_j = D_j·(M0(q)⁻¹)_jj``: how much
-    faster than the paper's arm the joint's friction drags it, as the nominal model sees it."""
-    rate = robot.friction * inverse_inertia_diagonal(robot.nominal, q)
-    return np.maximum(1.0, rate / DAMPING_RATE_REF)
+def damping_rate(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``λ_j = D_j·(M0(q)⁻¹)_jj`` [1/s]: how fast the joint's URDF damping drags it,
+    as the nominal model sees it."""
+    return robot.friction * inverse_inertia_diagonal(robot.nominal, q)
+
+
+def damping_scale(robot: Robot, q: np.ndarray, ref: float = DAMPING_RATE_REF) -> np.ndarray:
+    """Per joint, ``max(1, λ_j / ref)`` (:func:`damping_rate`): how much faster than ``ref``
+    (default :data:`DAMPING_RATE_REF`, the paper's arm) the joint's friction drags it."""
+    return np.maximum(1.0, damping_rate(robot, q) / ref)
 
 
 def _gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
@@ -133,14 +146,22 @@ def _gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np
 
 
 def _sta(
-    spec: STASpec, names: list[str], path: str, scale: np.ndarray | None, gains: dict
+    spec: STASpec,
+    names: list[str],
+    path: str,
+    scale: np.ndarray | None,
+    gains: dict,
+    scale_l4: np.ndarray | None = None,
 ) -> SuperTwisting:
-    """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gains ``l3, l4``
-    not given in the scenario are the paper's times the joint's damping scale."""
+    """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gain ``l3`` not
+    given in the scenario is the paper's times the joint's damping scale, and ``l4`` the paper's
+    times ``scale_l4`` (default ``scale``). ``None``: the paper's gain."""
     defaults: dict[str, Any] = {"l1": None, "l2": None, "l3": None, "l4": None}
     if scale is not None:
         defaults["l3"] = 8.0 * scale
-        defaults["l4"] = 4.0 * scale
+    l4_scale = scale if scale_l4 is None else scale_l4
+    if l4_scale is not None:
+        defaults["l4"] = 4.0 * l4_scale
     values = {g: _gain(spec, g, d, names, path) for g, d in defaults.items()}
     gains.setdefault(path.rsplit(".", 1)[1], {}).update(values)
     return SuperTwisting(values["l1"], values["l2"], values["l3"], values["l4"], n=len(names))
@@ -273,7 +294,9 @@ def build(s: Scenario) -> Experiment:
     scale = robot_scale(robot)
     gains: dict[str, dict[str, np.ndarray]] = {}
     robot_tuned = s.controller.tuning == "robot"
-    scale_j = damping_scale(robot, robot.to_configuration(scale.home)) if robot_tuned else None
+    home_q = robot.to_configuration(scale.home)
+    scale_j = damping_scale(robot, home_q) if robot_tuned else None
+    stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if robot_tuned else None
     k_default = ROBOT_K if robot_tuned else None
     walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
     if s.limits.position != "ignore":
@@ -296,6 +319,10 @@ def build(s: Scenario) -> Experiment:
         gains.setdefault(mode, {})["k"] = k
         return ref, k, _sta(spec, names, f"controller.{mode}", scale_j, gains)
 
+    def _stop_sta() -> SuperTwisting:
+        """An SSM term: the paper's gains, ``l4`` scaled by the damping (:data:`STOP_RATE_REF`)."""
+        return _sta(c.ssm, names, "controller.ssm", None, gains, stop_l4)
+
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
         if seg.mode == "aim":
@@ -315,7 +342,7 @@ def build(s: Scenario) -> Experiment:
             q_ref, k, sta = tracking(seg, path, c.pim, "pim")
             laws.append(PassiveTracking(q_ref, k, sta, dt))
         else:
-            laws.append(SafetyStop(_sta(c.ssm, names, "controller.ssm", None, gains), dt))
+            laws.append(SafetyStop(_stop_sta(), dt))
         force = None
         if seg.force is not None:
             force = _signal(seg.force, (3, 6), f"{path}.force", "the force", scale)
@@ -329,8 +356,7 @@ def build(s: Scenario) -> Experiment:
         )
     fdim = dims.pop() if dims else 3
     force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
-    stop_sta = _sta(c.ssm, names, "controller.ssm", None, gains)
-    laws.append(SafetyStop(stop_sta, dt))  # force-triggered stop
+    laws.append(SafetyStop(_stop_sta(), dt))  # force-triggered stop
     R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
@@ -341,8 +367,7 @@ def build(s: Scenario) -> Experiment:
     angles = AngleMap(robot.continuous, robot.q_index)
     friction = None
     if c.friction_compensation == "urdf":
-        home_q = robot.to_configuration(scale.home)
-        rate = robot.friction * inverse_inertia_diagonal(robot.nominal, home_q)
+        rate = damping_rate(robot, home_q)
         friction = np.where(rate * dt <= FRICTION_TICK_LIMIT, robot.friction, 0.0)
     controller = MultiModalController(
         robot.nominal,
