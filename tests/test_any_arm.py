@@ -18,24 +18,29 @@ import pytest
 
 from ftic.catalogue import arms
 from ftic.cli import main
-from ftic.experiment import STOP_RATE_REF, build, damping_rate
+from ftic.dynamics import inverse_inertia_diagonal
+from ftic.experiment import (
+    STOP_RATE_REF,
+    build,
+    damping_rate,
+    inverse_inertia,
+    relay_coupling,
+)
 from ftic.logfile import read_log
 from ftic.resources import scenario_path
+from ftic.robot import load_robot
 from ftic.scenario import load_scenario
 from urdf_chains import chain_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
 KNOWN_GAPS = {
-    "allegro_left_hand": "a hand: light fingers with damping rates up to 1.5e6/s; the relay "
-    "l3·sgn(r) limit-cycles (7 ticks) through the coupling of M0⁻¹: PIM ends at 2.3e-3 rad, the "
-    "timed stop at 3.6e-3 rad/s",
-    "allegro_right_hand": "as allegro_left_hand: PIM ends at 2.3e-3 rad, the timed stop at "
-    "3.6e-3 rad/s",
+    "allegro_left_hand": "a hand: light fingers with damping rates up to 1.5e6/s, coupled through "
+    "M0⁻¹; PIM now ends at 7.9e-4 rad but the timed stop drifts, ending at 3.6e-3 rad/s",
+    "allegro_right_hand": "as allegro_left_hand: PIM ends at 7.5e-4 rad, the timed stop at "
+    "3.5e-3 rad/s",
     "pr2": "the torso lift is in the pushed chain; the push reaches poses a 30 N·m shoulder "
     "cannot hold (the forced stop ends at 0.31 rad/s, position limits exceeded by 1.9)",
-    "tiago": "near-co-axial wrist joints arm_5/arm_7 at home (damping rate 2.2e3/s): the relay's "
-    "per-tick step limit-cycles, PIM ends at 1.4e-3",
 }
 ARMS = [
     pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=True))
@@ -89,3 +94,38 @@ def test_the_stop_integral_scales_with_the_damping_rate(tmp_path: Path) -> None:
         np.testing.assert_array_equal(ssm[gain], paper)
     stop = exp.controller.laws[-1].sta  # the force-triggered stop has the same gains
     np.testing.assert_allclose(stop.l4, ssm["l4"])
+
+
+def test_the_tracking_relays_are_scaled_down_by_their_coupling(tmp_path: Path) -> None:
+    """``tuning: robot``: AIM's and PIM's ``l3`` is ``8·max(1, λ_j / (10 s⁻¹·κ²))``, with ``κ``
+    the coupling of the relays' per-tick step (:func:`relay_coupling`); ``l4`` keeps the damping
+    scale ``4·max(1, λ_j / 10 s⁻¹)``."""
+    path = tmp_path / "damped.urdf"
+    path.write_text(
+        chain_urdf(
+            ["revolute"] * 3, mass=[2.0, 0.1, 0.1], inertia=[0.02, 1e-4, 1e-4], damping=[0, 2, 2]
+        )
+    )
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    q = exp.plant.q
+    np.testing.assert_allclose(
+        np.diag(inverse_inertia(exp.robot, q)),
+        inverse_inertia_diagonal(exp.robot.nominal, q),
+        rtol=1e-9,
+    )
+    rate = damping_rate(exp.robot, q)
+    kappa = relay_coupling(exp.robot, q, 1e-3, 8.0 * np.maximum(1.0, rate / 10.0))
+    assert kappa > 1.05  # the links are coupled: the relays add up
+    for mode in ("aim", "pim"):
+        gains = exp.gains[mode]
+        np.testing.assert_allclose(gains["l3"], 8.0 * np.maximum(1.0, rate / (10.0 * kappa**2)))
+        np.testing.assert_allclose(gains["l4"], 4.0 * np.maximum(1.0, rate / 10.0))
+    assert gains["l3"][2] > 8.0  # the damped tip keeps a scaled relay
+
+
+def test_uncoupled_relays_are_not_scaled_down(tmp_path: Path) -> None:
+    """One joint: nothing to couple with, ``κ = 1``."""
+    path = tmp_path / "one.urdf"
+    path.write_text(chain_urdf(["revolute"], mass=0.1, damping=2.0))
+    robot = load_robot(path)
+    assert relay_coupling(robot, robot.neutral(), 1e-3, np.array([800.0])) == 1.0

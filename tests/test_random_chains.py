@@ -109,7 +109,7 @@ def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
             4,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="light tips, damping rates up to 3.5e3/s: PIM ends at 4.1e-2 rad",
+                reason="light tips, damping rates up to 3.5e3/s: PIM ends at 0.57 rad",
             ),
         ),
     ],
@@ -125,7 +125,7 @@ def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
 
 
-@pytest.mark.xfail(strict=True, reason="diverges in AIM at 0.58 s with the robot-fitted gains")
+@pytest.mark.xfail(strict=True, reason="diverges in PIM at 3.15 s with the robot-fitted gains")
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:
     segments = run_on(random_chain(48, 5), tmp_path, "chain48")["segments"]
     assert len(segments) == 5

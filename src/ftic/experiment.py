@@ -11,6 +11,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -135,6 +136,43 @@ def damping_scale(robot: Robot, q: np.ndarray, ref: float = DAMPING_RATE_REF) ->
     """Per joint, ``max(1, λ_j / ref)`` (:func:`damping_rate`): how much faster than ``ref``
     (default :data:`DAMPING_RATE_REF`, the paper's arm) the joint's friction drags it."""
     return np.maximum(1.0, damping_rate(robot, q) / ref)
+
+
+def inverse_inertia(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """``M0(q)⁻¹`` of the nominal model, column by column from the plant's forward dynamics
+    (``q̈`` per unit torque at rest, friction aside)."""
+    plant = Plant(
+        SimpleNamespace(  # type: ignore[arg-type]  # what Plant reads of a robot
+            model=robot.nominal,
+            friction=np.zeros(robot.nv),
+            nv=robot.nv,
+            nq=robot.nq,
+            neutral=robot.neutral,
+        )
+    )
+    zero = np.zeros(robot.nv)
+    bias = plant.acceleration(q, zero, zero)
+    Minv = np.column_stack([plant.acceleration(q, zero, e) - bias for e in np.eye(robot.nv)])
+    return 0.5 * (Minv + Minv.T)
+
+
+def relay_coupling(robot: Robot, q: np.ndarray, dt: float, l3: np.ndarray) -> float:
+    """``κ = ρ(P·diag(l3)) / max_j P_jj·l3_j ≥ 1``: how much the coupling of ``M0⁻¹`` amplifies
+    the per-tick step that the relays ``l3·sgn(r)`` give the sliding variables.
+
+    ``P = h(M0 + hD)⁻¹M0 = h(I + h M0⁻¹D)⁻¹`` is the velocity change over one tick ``h`` per
+    unit of commanded acceleration, of the nominal model with the URDF damping ``D`` (``h`` on an
+    inertial joint, ``≈ 1/λ_j`` on a damping-dominated one). One tick of the relays moves ``r`` by
+    ``h·P·l3·sgn(r)``; a joint alone sees ``h·P_jj·l3_j``, but through the coupling the relays of
+    the joints around it add up along the eigenvector of ``P·diag(l3)``."""
+    Minv = inverse_inertia(robot, q)
+    n = robot.nv
+    P = dt * np.linalg.inv(np.eye(n) + dt * Minv * robot.friction)
+    step = P * l3
+    diagonal = float(np.max(np.diag(step)))
+    if not diagonal > 0.0:
+        return 1.0
+    return max(1.0, float(np.max(np.abs(np.linalg.eigvals(step)))) / diagonal)
 
 
 def _gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
@@ -296,6 +334,10 @@ def build(s: Scenario) -> Experiment:
     robot_tuned = s.controller.tuning == "robot"
     home_q = robot.to_configuration(scale.home)
     scale_j = damping_scale(robot, home_q) if robot_tuned else None
+    relay_j = None  # AIM's and PIM's l3 scale: the damping scale over the relays' coupling
+    if scale_j is not None:
+        kappa = relay_coupling(robot, home_q, s.sim.dt, 8.0 * scale_j)
+        relay_j = np.maximum(1.0, damping_rate(robot, home_q) / (DAMPING_RATE_REF * kappa**2))
     stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if robot_tuned else None
     k_default = ROBOT_K if robot_tuned else None
     walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
@@ -317,7 +359,7 @@ def build(s: Scenario) -> Experiment:
         _check_finite(ref, seg.start, end, dt, f"{path}.reference", "the reference", limits)
         k = _gain(spec, "k", k_default, names, f"controller.{mode}")
         gains.setdefault(mode, {})["k"] = k
-        return ref, k, _sta(spec, names, f"controller.{mode}", scale_j, gains)
+        return ref, k, _sta(spec, names, f"controller.{mode}", relay_j, gains, scale_j)
 
     def _stop_sta() -> SuperTwisting:
         """An SSM term: the paper's gains, ``l4`` scaled by the damping (:data:`STOP_RATE_REF`)."""
