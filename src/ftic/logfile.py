@@ -83,6 +83,48 @@ def write_log(
                 np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
+def write_log_from_chunks(
+    path: Path, folder: Path, names: Sequence[str], joint_names: Sequence[str], dt: float
+) -> None:
+    """Write ``log.npz`` from the chunk files of :class:`ChunkWriter` in ``folder``: the file
+    :func:`write_log` writes from the joined arrays ``names``, built array by array while
+    holding one chunk's array at a time (memory does not grow with the run's length).
+
+    Raises:
+        LogError: no chunk, or a chunk that cannot be read or lacks an array.
+    """
+    files = sorted(folder.glob("*.npz"))
+    if not files:
+        raise LogError(f"no log chunk in {show_path(folder)}")
+
+    def array(f: Path, name: str) -> np.ndarray:
+        try:
+            with np.load(f, allow_pickle=False) as data:
+                return np.ascontiguousarray(data[name])
+        except KeyError:
+            raise LogError(f"{show_path(f)} has no {name!r}") from None
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise LogError(f"cannot read {show_path(f)}: {type(exc).__name__}") from None
+
+    rows = sum(len(array(f, "t")) for f in files)
+    with (
+        atomic_file(path) as out,
+        zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=COMPRESS_LEVEL) as z,
+    ):
+        for name in names:
+            first = array(files[0], name)
+            header = np.lib.format.header_data_from_array_1_0(first)
+            header["shape"] = (rows, *first.shape[1:])
+            with z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array_header_1_0(member, header)
+                member.write(first.tobytes())
+                for f in files[1:]:
+                    member.write(array(f, name).tobytes())
+        for name, value in (("joint_names", np.array(list(joint_names))), ("dt", dt)):
+            with z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+
 class ChunkWriter:
     """Appends a running log to ``folder`` as numbered chunk files, each written atomically.
 

@@ -8,6 +8,7 @@ across the switch that starts the segment versus inside it.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -80,16 +81,6 @@ class Limits:
     q_index: np.ndarray
 
 
-def _excursion(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[float]:
-    """Per column, the largest distance of ``x`` outside ``[lower, upper]`` (0 inside)."""
-    if len(x) == 0:
-        return [0.0] * len(lower)
-    with np.errstate(invalid="ignore"):
-        over = np.maximum(np.nanmax(x, axis=0) - upper, 0.0)
-        under = np.maximum(lower - np.nanmin(x, axis=0), 0.0)
-    return [float(v) for v in np.nan_to_num(np.maximum(over, under))]
-
-
 def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
     """Time from ``t[0]`` after which ``err`` (one value per tick) stays below ``tol``."""
     above = np.flatnonzero(~(err < tol))
@@ -101,48 +92,176 @@ def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None
     return float(t[last + 1] - t[0])
 
 
+class _Running:
+    """The running reductions of one segment (:class:`SegmentAccumulator`)."""
+
+    def __init__(self, law: int, first: int, start: float, switch_step: float | None) -> None:
+        self.law, self.first, self.start = law, first, start
+        self.switch_step = switch_step
+        self.rows = 0
+        self.converged_at: float | None = start  # t after the last tick above tolerance
+        self.pending = False  # the last tick seen was above tolerance
+        self.final = np.nan
+        self.squares = 0.0
+        self.count = 0
+        self.max_step = np.float64(0.0)
+        self.saturated = 0
+        self.q_lo: np.ndarray | None = None
+        self.q_hi: np.ndarray | None = None
+        self.v_hi: np.ndarray | None = None
+
+
+class SegmentAccumulator:
+    """:class:`SegmentMetrics` of a run fed block by block, in order, never holding it whole.
+
+    Pass :meth:`add` as ``simulate(on_chunk=…)`` (or call it with a whole run's rows, as
+    :func:`segment_metrics` does): memory stays that of one segment's per-joint extremes.
+
+    Args:
+        modes: the mode of each law index of the controller.
+        forced: the law index of the force-triggered stop.
+        dt: control period [s].
+        tol: the tolerance on ``‖r‖∞`` for the convergence time.
+        limits: joint limits to measure excursions against, or ``None``.
+    """
+
+    def __init__(
+        self,
+        modes: list[Mode],
+        forced: int,
+        dt: float,
+        tol: float = R_TOL,
+        limits: Limits | None = None,
+    ) -> None:
+        self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
+        self.done: list[SegmentMetrics] = []
+        self._open: _Running | None = None
+        self._ticks = 0
+        self._last_tau: np.ndarray | None = None
+        self._last_t = 0.0
+
+    def add(self, rows: dict[str, np.ndarray]) -> None:
+        """Feed the next block of rows (``t``, ``law``, ``r``, ``tau``, ``v``, ``q``,
+        ``saturated`` and the mode errors ``e_im``, ``e_p``)."""
+        law = rows["law"]
+        n = len(law)
+        if n == 0:
+            return
+        tau = rows["tau"]
+        steps = np.abs(np.diff(tau, axis=0)).max(axis=1) if n > 1 else np.zeros(0)
+        joined = None
+        if self._last_tau is not None:
+            joined = float(np.abs(tau[0] - self._last_tau).max())
+        cuts = np.flatnonzero(np.diff(law)) + 1
+        for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]]), strict=True):
+            k = int(law[a])
+            seg = self._open
+            if seg is None or seg.law != k:
+                if seg is not None:
+                    self._close(seg)
+                step = (joined if a == 0 else float(steps[a - 1])) if self._ticks + a else None
+                seg = self._open = _Running(k, self._ticks + int(a), float(rows["t"][a]), step)
+            elif a == 0 and joined is not None:  # the segment goes on from the last block
+                seg.max_step = np.maximum(seg.max_step, joined)
+            self._feed(seg, {name: x[a:b] for name, x in rows.items()}, steps[a : b - 1])
+        self._ticks += n
+        self._last_tau = tau[-1].copy()
+        self._last_t = float(rows["t"][-1])
+
+    def _feed(self, seg: _Running, rows: dict[str, np.ndarray], inside: np.ndarray) -> None:
+        t = rows["t"]
+        r_inf = np.abs(rows["r"]).max(axis=1)
+        above = np.flatnonzero(~(r_inf < self.tol))
+        if seg.pending:  # the previous block ended above tolerance: this block's first tick
+            seg.converged_at = float(t[0])
+        if len(above):
+            last = above[-1]
+            seg.pending = last == len(t) - 1
+            seg.converged_at = None if seg.pending else float(t[last + 1])
+        elif seg.pending:
+            seg.pending = False
+        err = rows[ERROR_NAME[self.modes[seg.law]]]
+        seg.final = float(np.abs(err[-1]).max())
+        seg.squares += float(np.sum(err**2))
+        seg.count += err.size
+        if len(inside):
+            seg.max_step = np.maximum(seg.max_step, inside.max())
+        seg.saturated += int(rows["saturated"].any(axis=1).sum()) if rows["saturated"].size else 0
+        seg.rows += len(t)
+        if self.limits is not None:
+            q = rows["q"][:, self.limits.q_index]
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: no extreme
+                lo, hi = np.nanmin(q, axis=0), np.nanmax(q, axis=0)
+                vh = np.nanmax(np.abs(rows["v"]), axis=0)
+            seg.q_lo = lo if seg.q_lo is None else np.fmin(seg.q_lo, lo)
+            seg.q_hi = hi if seg.q_hi is None else np.fmax(seg.q_hi, hi)
+            seg.v_hi = vh if seg.v_hi is None else np.fmax(seg.v_hi, vh)
+
+    def _close(self, seg: _Running) -> None:
+        stop = seg.first + seg.rows
+        end = stop * self.dt
+        limits = self.limits
+        self.done.append(
+            SegmentMetrics(
+                mode=self.modes[seg.law].name,
+                start=seg.start,
+                end=end,
+                forced=seg.law == self.forced,
+                tolerance=self.tol,
+                convergence_time=None if seg.converged_at is None else seg.converged_at - seg.start,
+                error=ERROR_NAME[self.modes[seg.law]],
+                final_error=seg.final,
+                rms_error=float(np.sqrt(seg.squares / seg.count)) if seg.count else np.nan,
+                switch_torque_step=seg.switch_step,
+                max_torque_step=float(seg.max_step),
+                saturated_fraction=seg.saturated / seg.rows if seg.rows else 0.0,
+                position_excursion=None
+                if limits is None
+                else _beyond(seg.q_lo, seg.q_hi, limits.lower, limits.upper),
+                velocity_excursion=None
+                if limits is None
+                else _beyond(None, seg.v_hi, np.zeros_like(limits.velocity), limits.velocity),
+            )
+        )
+
+    def result(self) -> list[SegmentMetrics]:
+        """The metrics of every segment fed so far (the last one closed at the last row)."""
+        if self._open is not None:
+            self._close(self._open)
+            self._open = None
+            self.done[-1].end = self._last_t + self.dt  # the run's last tick + dt
+        return self.done
+
+
+def _beyond(
+    lo: np.ndarray | None, hi: np.ndarray | None, lower: np.ndarray, upper: np.ndarray
+) -> list[float]:
+    """Per joint, how far the extremes ``lo``, ``hi`` lie outside ``[lower, upper]``."""
+    if hi is None:
+        return [0.0] * len(lower)
+    over = np.maximum(hi - upper, 0.0)
+    under = np.zeros_like(over) if lo is None else np.maximum(lower - lo, 0.0)
+    return [float(v) for v in np.nan_to_num(np.maximum(over, under))]
+
+
 def segment_metrics(
     result: Result, tol: float = R_TOL, limits: Limits | None = None
 ) -> list[SegmentMetrics]:
-    """Metrics of every segment of ``result`` (limit excursions if ``limits`` are given)."""
-    steps = np.abs(np.diff(result.tau, axis=0)).max(axis=1) if len(result.t) > 1 else np.zeros(0)
-    out = []
-    for seg in result.segments:
-        sl = slice(seg.first, seg.stop)
-        t = result.t[sl]
-        r_inf = np.abs(result.r[sl]).max(axis=1)
-        name = ERROR_NAME[seg.mode]
-        err = getattr(result, name)[sl]
-        inside = steps[seg.first : seg.stop - 1]
-        out.append(
-            SegmentMetrics(
-                mode=seg.mode.name,
-                start=seg.start,
-                end=seg.end,
-                forced=seg.forced,
-                tolerance=tol,
-                convergence_time=convergence_time(t, r_inf, tol),
-                error=name,
-                final_error=float(np.abs(err[-1]).max()),
-                rms_error=float(np.sqrt(np.mean(err**2))),
-                switch_torque_step=float(steps[seg.first - 1]) if seg.first > 0 else None,
-                max_torque_step=float(inside.max()) if len(inside) else 0.0,
-                saturated_fraction=_fraction(result.saturated[sl]),
-                position_excursion=None
-                if limits is None
-                else _excursion(result.q[sl][:, limits.q_index], limits.lower, limits.upper),
-                velocity_excursion=None
-                if limits is None
-                else _excursion(
-                    np.abs(result.v[sl]), np.zeros_like(limits.velocity), limits.velocity
-                ),
-            )
-        )
-    return out
+    """Metrics of every segment of ``result`` (limit excursions if ``limits`` are given):
+    :class:`SegmentAccumulator` fed the whole run at once.
 
-
-def _fraction(saturated: np.ndarray) -> float:
-    return float(saturated.any(axis=1).mean()) if saturated.size else 0.0
+    Raises:
+        ValueError: ``result`` holds an envelope (``bin > 1``), not every tick.
+    """
+    if result.bin != 1:
+        raise ValueError("metrics need every tick: feed a SegmentAccumulator from on_chunk")
+    laws = {seg.law: seg.mode for seg in result.segments}
+    modes = [laws.get(k, Mode.AIM) for k in range(max(laws, default=-1) + 1)]
+    forced = next((seg.law for seg in result.segments if seg.forced), -1)
+    acc = SegmentAccumulator(modes, forced, result.dt, tol, limits)
+    acc.add(result.arrays())
+    return acc.result()
 
 
 def window_max(result: Result, name: str, start: float, end: float) -> float:

@@ -212,31 +212,65 @@ def _remove(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+def run_limits(experiment: Any) -> Any:
+    """The joint limits a run's metrics measure excursions against."""
+    from .metrics import Limits
+
+    robot = experiment.robot
+    lower, upper = robot.position_limits
+    return Limits(lower, upper, robot.velocity_limit, robot.q_index)
+
+
 def write_outputs(
-    result: Any, experiment: Any, folder: Path, *, figures: bool = True, replay: bool = True
+    result: Any,
+    experiment: Any,
+    folder: Path,
+    *,
+    figures: bool = True,
+    replay: bool = True,
+    metrics: list[Any] | None = None,
+    chunks: Path | None = None,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
+
+    Args:
+        result: the run (every tick, or an envelope with frames: ``simulate(keep_bytes=…)``).
+        experiment: what ran.
+        folder: where to write.
+        figures, replay: whether to draw ``figures/`` and ``replay.html``.
+        metrics: the segment metrics, if already computed from the streamed rows
+            (:class:`ftic.metrics.SegmentAccumulator`); else computed from ``result``.
+        chunks: the folder of the run's log chunks (:class:`ftic.logfile.ChunkWriter`):
+            ``log.npz`` is then assembled from them instead of from ``result``.
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
-        return _write_outputs(result, experiment, folder, figures, replay)
+        return _write_outputs(result, experiment, folder, figures, replay, metrics, chunks)
 
 
 def _write_outputs(
-    result: Any, experiment: Any, folder: Path, figures: bool, replay: bool
+    result: Any,
+    experiment: Any,
+    folder: Path,
+    figures: bool,
+    replay: bool,
+    metrics: list[Any] | None,
+    chunks: Path | None,
 ) -> list[Any]:
-    from .metrics import Limits, save_metrics, segment_metrics
+    from .logfile import write_log_from_chunks
+    from .metrics import save_metrics, segment_metrics
 
     s = experiment.scenario
     target = folder / "log.npz"
     try:
-        result.save(target)
-        robot = experiment.robot
-        lower, upper = robot.position_limits
-        limits = Limits(lower, upper, robot.velocity_limit, robot.q_index)
-        metrics = segment_metrics(result, limits=limits)
+        if chunks is not None:
+            write_log_from_chunks(target, chunks, result.ARRAYS, result.joint_names, result.dt)
+        else:
+            result.save(target)
+        if metrics is None:
+            metrics = segment_metrics(result, limits=run_limits(experiment))
         target = folder / "metrics.json"
         save_metrics(
             metrics,
@@ -244,7 +278,7 @@ def _write_outputs(
             scenario=s.name,
             complete=result.complete,
             dt=s.sim.dt,
-            duration=float(result.t[-1] + result.dt) if len(result.t) else 0.0,
+            duration=float((result.ticks - 1) * result.dt + result.dt) if result.ticks else 0.0,
         )
         target = folder / "scenario.yaml"
         text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)
@@ -262,7 +296,8 @@ def _write_outputs(
             from .viz import write_replay
 
             target = folder / "replay.html"
-            write_replay(target, experiment.robot, result.arrays())
+            frames = result.frames if result.frames is not None else result.arrays()
+            write_replay(target, experiment.robot, frames)
     except OSError as exc:
         if isinstance(exc, FticError):
             raise

@@ -318,8 +318,8 @@ def simplify(signal: Signal) -> Signal:
         parts = [simplify(p) for p in signal.parts]
         sines = [_as_sine(p) for p in parts]
         if all(p is not None for p in sines):
-            cols = [np.concatenate([getattr(p, k) for p in sines]) for k in _SINE_KEYS]
-            return Sine(*cols, dim=signal.dim)
+            a, w, ph, off = (np.concatenate([getattr(p, k) for p in sines]) for k in _SINE_KEYS)
+            return Sine(a, w, ph, off, dim=signal.dim)
         return Stack(parts)
     if isinstance(signal, Scaled):
         inner = _as_sine(simplify(signal.signal))
@@ -334,9 +334,11 @@ def simplify(signal: Signal) -> Signal:
             offset = sum((s.c for s in terms if isinstance(s, Constant)), np.zeros(signal.dim))
             if not waves:
                 return Constant(offset)
-            w = waves[0]
-            assert isinstance(w, Sine)
-            return Sine(w.amplitude, w.omega, w.phase, offset + w.offset, dim=signal.dim)
+            wave = waves[0]
+            assert isinstance(wave, Sine)
+            return Sine(
+                wave.amplitude, wave.omega, wave.phase, offset + wave.offset, dim=signal.dim
+            )
         return Sum(terms)
     return signal
 

@@ -83,6 +83,12 @@ class Result:
         segments: the stretches of the run, in order.
         dt: control period [s].
         complete: ``False`` if the run stopped early (divergence).
+        ticks: how many ticks the run made (the rows of its full log).
+        bin: ticks per row pair of an envelope: 1 when the arrays hold every tick; ``b > 1``
+            when they hold, per bin of at most ``b`` ticks of one law, its minimum and its
+            maximum row (:func:`simulate` with ``keep_bytes``), for figures only.
+        frames: with an envelope, ``t``, ``q``, ``f_h``, ``mode`` and ``q_ref`` every
+            ``1/REPLAY_FPS`` s, for a replay; ``None`` otherwise.
     """
 
     t: np.ndarray
@@ -104,6 +110,13 @@ class Result:
     saturated: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=bool))
     segments: list[Segment] = field(default_factory=list)
     complete: bool = True
+    ticks: int = -1
+    bin: int = 1
+    frames: dict[str, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        if self.ticks < 0:
+            self.ticks = len(self.t)
 
     ARRAYS: ClassVar[tuple[str, ...]] = (
         "t",
@@ -153,6 +166,15 @@ def find_segments(law: np.ndarray, t: np.ndarray, modes: list[Mode], forced: int
     return out
 
 
+#: Per-tick float arrays of the log other than ``t`` and ``f_h``: ``q`` has ``nq`` columns, the
+#: others ``nv``.
+_STATE = ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
+#: Bins of ticks of the envelope a long run keeps for its figures (:class:`_Store`).
+ENVELOPE_BINS = 10_000
+#: Frames per simulated second a long run keeps for its replay page (as the page draws).
+REPLAY_FPS = 30.0
+
+
 def simulate(
     controller: MultiModalController,
     plant: Plant,
@@ -164,8 +186,14 @@ def simulate(
     frame_every: int = 1,
     on_chunk: Callable[[dict[str, np.ndarray]], object] | None = None,
     chunk_every: int = 1000,
+    keep_bytes: float | None = None,
 ) -> Result:
     """Run the closed loop from the plant's current state for ``duration`` [s].
+
+    The loop writes its rows into a buffer of ``chunk_every`` rows; each time it fills (and at
+    the end) the rows are completed (``mode``, ``e_im``, ``e_p``), handed to ``on_chunk`` and
+    kept in the returned :class:`Result` as ``keep_bytes`` says, so memory need not grow with
+    the run's length.
 
     Args:
         controller: the controller; its ``dt`` is the control period.
@@ -177,11 +205,17 @@ def simulate(
         on_frame: called every ``frame_every`` ticks, after the tick, with
             ``(t, q, f_h, mode, q_ref)`` (a live viewer); the loop does not wait otherwise.
         frame_every: ticks between two ``on_frame`` calls.
-        on_chunk: called every ``chunk_every`` ticks with the rows logged since the last call
-            (``t``, ``law``, ``q``, ``v``, ``a``, ``tau``, ``tau_h``, ``f_h``, ``r``, ``phi``,
-            ``q_ref``), so a run killed outright still leaves its log up to the last chunk
-            (:class:`ftic.logfile.ChunkWriter`).
-        chunk_every: ticks per chunk.
+        on_chunk: called with each block of rows, every array of :attr:`Result.ARRAYS`: every
+            ``chunk_every`` ticks during the run and once with the rest at its end (also when it
+            diverges or is interrupted). The arrays are a buffer reused for the next block:
+            write or reduce them, copy what you keep (:class:`ftic.logfile.ChunkWriter`,
+            :class:`ftic.metrics.SegmentAccumulator`).
+        chunk_every: ticks per block.
+        keep_bytes: ``None``: the result keeps every row. A number: it keeps every row while
+            they take at most about this many bytes; past that, only an envelope of
+            :data:`ENVELOPE_BINS` bins (each bin's minimum and maximum row, for figures; bins
+            never straddle a switch) and :attr:`Result.frames` for a replay — the full rows
+            then go only to ``on_chunk``.
 
     Raises:
         SimulationDiverged: the state became non-finite or ``‖q̇‖² ≥ V_LIMIT``; its ``result``
@@ -192,115 +226,199 @@ def simulate(
     dt = controller.dt
     N = tick_count(duration, dt)
     nv, nq = plant.model.nv, plant.model.nq
-    t = np.arange(N) * dt
-    with np.errstate(all="ignore"):  # a huge force is the run's business (it diverges)
-        f_all = force(t)[0]
-        f_norm = np.linalg.norm(f_all[:, :3], axis=1)
-    log: dict[str, Any] = {
-        name: np.full((N, nq if name == "q" else nv), np.nan)
-        for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
+    size = max(1, min(int(chunk_every), N))
+    kf = force.dim
+    buf: dict[str, np.ndarray] = {
+        "t": np.zeros(size),
+        "law": np.zeros(size, dtype=np.int64),
+        "f_h": np.zeros((size, kf)),
+        "saturated": np.zeros((size, nv), dtype=bool),
+        **{name: np.full((size, nq if name == "q" else nv), np.nan) for name in _STATE},
     }
-    law = np.zeros(N, dtype=np.int64)
-    saturated = np.zeros((N, nv), dtype=bool)
+    lq, lv, la, ltau, ltau_h, lr, lphi, lref = (buf[k] for k in _STATE)
+    law, saturated = buf["law"], buf["saturated"]
+    modes = [lw.mode for lw in controller.laws]
+    row_bytes = sum(a[:1].nbytes for a in buf.values()) + 3 * 8 * nv  # + mode, e_im, e_p
+    store = _Store(N, dt, modes, nq, nv, kf, keep_bytes is None or N * row_bytes <= keep_bytes)
     clamps = controller.effort_limit is not None  # else nothing is ever clamped
-    lq, lv, la, ltau, ltau_h, lr, lphi, lref = (
-        log[k] for k in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
-    )
     every = max(N // 20, 1)
     n_done = N
     interrupt: KeyboardInterrupt | None = None
+    base = 0  # tick of the buffer's first row
+    pending = 0  # rows of the buffer complete and not yet handed on
+
+    def forces(first: int) -> tuple[np.ndarray, np.ndarray]:
+        t = (first + np.arange(min(size, N - first))) * dt
+        with np.errstate(all="ignore"):  # a huge force is the run's business (it diverges)
+            f = np.asarray(force(t)[0], dtype=float)
+            return f, np.linalg.norm(f[:, :3], axis=1)
+
+    def emit(n: int) -> None:
+        buf["t"][:n] = (base + np.arange(n)) * dt
+        buf["f_h"][:n] = f_chunk[:n]
+        rows = {name: a[:n] for name, a in buf.items()}
+        complete_rows(rows, controller, modes)
+        if on_chunk is not None:
+            on_chunk(rows)
+        store.add(base, rows)
+
+    f_chunk, fn_chunk = forces(0)
     k = 0
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
             for k in range(N):
-                tk = float(t[k])
+                j = k - base
+                if j == size:
+                    emit(size)
+                    base, j, pending = k, 0, 0
+                    f_chunk, fn_chunk = forces(k)
+                tk = k * dt
                 q, v = plant.q, plant.v
                 vv = float(v @ v)
                 if not vv < V_LIMIT:
                     n_done = k
                     break
-                tau_h = interaction.torque(q, f_all[k])
-                tau = controller.step(tk, q, v, tau_h, force_norm=float(f_norm[k]))
+                f = f_chunk[j]
+                tau_h = interaction.torque(q, f)
+                tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]))
                 plant.step(tau + tau_h, dt)
-                lq[k], lv[k], la[k] = q, v, plant.a
-                ltau[k], ltau_h[k] = tau, tau_h
+                lq[j], lv[j], la[j] = q, v, plant.a
+                ltau[j], ltau_h[j] = tau, tau_h
                 current = controller.law
-                lr[k], lphi[k], lref[k] = current.r, controller.tau_phi, current.q_ref
-                law[k] = controller.active
+                lr[j], lphi[j], lref[j] = current.r, controller.tau_phi, current.q_ref
+                law[j] = controller.active
                 if clamps:
-                    saturated[k] = controller.saturated
+                    saturated[j] = controller.saturated
+                pending = j + 1
                 if progress is not None and k % every == 0:
                     progress(k / N)
                 if on_frame is not None and k % frame_every == 0:
-                    on_frame(tk, lq[k], f_all[k], int(current.mode), lref[k])
-                if on_chunk is not None and (k + 1) % chunk_every == 0:
-                    rows = slice(k + 1 - chunk_every, k + 1)
-                    on_chunk(
-                        {
-                            "t": t[rows],
-                            "law": law[rows],
-                            "f_h": f_all[rows],
-                            "saturated": saturated[rows],
-                            **{name: log[name][rows] for name in log},
-                        }
-                    )
+                    on_frame(tk, lq[j], f, int(current.mode), lref[j])
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
-        interrupt, n_done = exc, k  # row k may be half written: it is dropped
-    modes = [lw.mode for lw in controller.laws]
-    result = Result(
-        t=t,
-        mode=np.array([int(m) for m in modes])[law],
-        law=law,
-        **log,
-        f_h=f_all,
-        e_im=np.full((N, nv), np.nan),
-        e_p=np.full((N, nv), np.nan),
-        joint_names=list(plant.model.names)[1:],
-        dt=dt,
-        saturated=saturated,
-    )
-    if n_done < N:
-        result = result.truncated(n_done)
-        result.complete = False
-    forced = controller.supervisor.stop
-    result.segments = find_segments(result.law, result.t, modes, forced)
-    fill_errors(result, controller)
+        interrupt, n_done = exc, base + pending  # a half-written row is dropped
+    if pending:
+        emit(pending)
+    result = store.result(list(plant.model.names)[1:], controller.supervisor.stop)
+    result.complete = n_done == N
     if progress is not None:
         progress(1.0)
     if not result.complete:
         bad = n_done  # the state at this tick is the first bad one; the last law ran before it
-        mode = modes[int(law[bad - 1])] if bad > 0 else modes[0]
+        last = result.segments[-1].law if result.segments else 0
+        mode = modes[last]
         if interrupt is not None:
-            raise RunInterrupted(float(t[bad]), mode.name, result, interrupt) from None
-        raise SimulationDiverged(float(t[bad]), mode.name, result)
+            raise RunInterrupted(bad * dt, mode.name, result, interrupt) from None
+        raise SimulationDiverged(bad * dt, mode.name, result)
     return result
 
 
-def fill_errors(result: Result, controller: MultiModalController) -> None:
-    """Compute ``e_im`` (AIM) and ``e_p`` (PIM) per segment from the log, vectorised.
+class _Store:
+    """What a run keeps of its rows for the :class:`Result`: all of them, or (``full=False``)
+    an envelope for figures and frames for a replay, plus its segments."""
+
+    def __init__(
+        self, N: int, dt: float, modes: list[Mode], nq: int, nv: int, kf: int, full: bool
+    ) -> None:
+        self.dt, self.modes, self.full = dt, modes, full
+        self.codes = np.array([int(m) for m in modes])
+        self.ticks = 0
+        self.segments: list[list[int]] = []  # [law, first, stop]
+        self.parts: list[dict[str, np.ndarray]] = []
+        self.frames: list[dict[str, np.ndarray]] = []
+        self.bin = max(1, -(-N // ENVELOPE_BINS))
+        self.stride = max(1, int(1.0 / (REPLAY_FPS * dt) + 1e-9))
+
+    def add(self, base: int, rows: dict[str, np.ndarray]) -> None:
+        law = rows["law"]
+        n = len(law)
+        cuts = np.flatnonzero(np.diff(law)) + 1
+        for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]]), strict=True):
+            k = int(law[a])
+            if self.segments and self.segments[-1][0] == k and self.segments[-1][2] == base + a:
+                self.segments[-1][2] = base + b
+            else:
+                self.segments.append([k, base + int(a), base + int(b)])
+        self.ticks = base + n
+        if self.full:
+            self.parts.append({name: a.copy() for name, a in rows.items()})
+            return
+        picks = np.flatnonzero((base + np.arange(n)) % self.stride == 0)
+        self.frames.append({k: rows[k][picks] for k in ("t", "q", "f_h", "mode", "q_ref")})
+        # bins of self.bin ticks, cut at switches and at this block's ends
+        edges = np.union1d(np.arange(-(base % self.bin), n, self.bin).clip(0), cuts)
+        starts = np.unique(np.concatenate([[0], edges[edges < n]]))
+        stops = np.concatenate([starts[1:], [n]])
+        env: dict[str, np.ndarray] = {}
+        for name, a in rows.items():
+            if name in ("t", "law", "mode"):
+                first, last = a[starts], a[stops - 1]
+                env[name] = np.stack([first, last], axis=1).reshape(-1)
+            else:
+                lo = np.minimum.reduceat(a, starts, axis=0)
+                hi = np.maximum.reduceat(a, starts, axis=0)
+                env[name] = np.stack([lo, hi], axis=1).reshape(-1, *a.shape[1:])
+        self.parts.append(env)
+
+    def result(self, joint_names: list[str], forced: int) -> Result:
+        def joined(parts: list[dict[str, np.ndarray]], name: str) -> np.ndarray:
+            return np.concatenate([p[name] for p in parts]) if parts else np.zeros(0)
+
+        kw: dict[str, Any] = {name: joined(self.parts, name) for name in Result.ARRAYS}
+        dt, ticks = self.dt, self.ticks
+        segments = [  # the end of the last one is its last tick + dt, as find_segments has it
+            Segment(
+                k,
+                self.modes[k],
+                a * dt,
+                b * dt if b < ticks else (b - 1) * dt + dt,
+                a,
+                b,
+                k == forced,
+            )
+            for k, a, b in self.segments
+        ]
+        result = Result(**kw, joint_names=joint_names, dt=dt, segments=segments)
+        result.ticks = self.ticks
+        if not self.full:
+            result.bin = self.bin
+            result.frames = (
+                {k: joined(self.frames, k) for k in self.frames[0]} if self.frames else {}
+            )
+        return result
+
+
+def complete_rows(
+    rows: dict[str, np.ndarray], controller: MultiModalController, modes: list[Mode]
+) -> None:
+    """Add ``mode``, ``e_im`` (AIM) and ``e_p`` (PIM) to a block of logged rows, in place.
 
     Position differences are taken in angle coordinates and, on continuous joints, wrapped to
     (−π, π], as the laws take them.
     """
     angles = controller.angles
+    law, t, q = rows["law"], rows["t"], rows["q"]
+    codes = np.array([int(m) for m in modes])
+    rows["mode"] = codes[law]
+    n, nv = rows["v"].shape
+    e_im, e_p = np.full((n, nv), np.nan), np.full((n, nv), np.nan)
 
     def minus(ref: np.ndarray, q: np.ndarray) -> np.ndarray:
         if angles is None:
             return ref - q
         return angles.wrap(ref - angles.to_angles(q))
 
-    for seg in result.segments:
-        sl = slice(seg.first, seg.stop)
-        lw = controller.laws[seg.law]
-        t, q, v, a = result.t[sl], result.q[sl], result.v[sl], result.a[sl]
+    for k in np.unique(law):
+        sel = law == k
+        lw = controller.laws[int(k)]
         if isinstance(lw, ActiveInteraction):
-            qd, vd, ad = lw.q_d(t)
+            qd, vd, ad = lw.q_d(t[sel])
             adm = lw.admittance
-            result.e_im[sl] = (
-                (ad - a) @ adm.M_d.T
-                + (vd - v) @ adm.B_d.T
-                + minus(qd, q) @ adm.K_d.T
-                - adm.sigma * result.tau_h[sl]
+            e_im[sel] = (
+                (ad - rows["a"][sel]) @ adm.M_d.T
+                + (vd - rows["v"][sel]) @ adm.B_d.T
+                + minus(qd, q[sel]) @ adm.K_d.T
+                - adm.sigma * rows["tau_h"][sel]
             )
         elif isinstance(lw, PassiveTracking):
-            result.e_p[sl] = minus(lw.trajectory(t)[0], q)
+            e_p[sel] = minus(lw.trajectory(t[sel])[0], q[sel])
+    rows["e_im"], rows["e_p"] = e_im, e_p

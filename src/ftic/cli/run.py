@@ -18,6 +18,11 @@ from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverg
 from ..files import show_path
 from . import exit_code, held_warnings, print_error, release, signal_name
 
+#: A run keeps every row in memory (for its figures and replay page) while they take at most
+#: this many bytes; past that, only an envelope and replay frames (``simulate(keep_bytes=…)``):
+#: the full log streams to disk and the metrics are computed from the stream.
+KEEP_BYTES = 32e6
+
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario and write its log, metrics and figures")
@@ -132,8 +137,8 @@ def _same_file(a: Path, b: Path) -> bool:
 def main(args: argparse.Namespace) -> int:
     from ..experiment import build
     from ..logfile import ChunkWriter
-    from ..metrics import summary_table
-    from ..outputs import OUTPUTS, RunFolder, write_outputs
+    from ..metrics import SegmentAccumulator, summary_table
+    from ..outputs import OUTPUTS, RunFolder, run_limits, write_outputs
     from ..scenario import load_scenario
 
     path = config_path(args.config)
@@ -163,8 +168,21 @@ def main(args: argparse.Namespace) -> int:
                     "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
                 }
             chunks = ChunkWriter(folder.staging / "log.chunks")  # what a SIGKILL leaves
-            kwargs["on_chunk"] = chunks.write
+            ctrl = experiment.controller
+            accumulator = SegmentAccumulator(
+                [law.mode for law in ctrl.laws],
+                ctrl.supervisor.stop,
+                scenario.sim.dt,
+                limits=run_limits(experiment),
+            )
+
+            def streamed(rows: dict) -> None:  # each second: to disk, and into the metrics
+                chunks.write(rows)
+                accumulator.add(rows)
+
+            kwargs["on_chunk"] = streamed
             kwargs["chunk_every"] = max(round(1.0 / scenario.sim.dt), 100)  # 1 s of simulation
+            kwargs["keep_bytes"] = KEEP_BYTES
             start = time.perf_counter()
             failure: SimulationDiverged | RunInterrupted | None = None
             try:
@@ -183,6 +201,8 @@ def main(args: argparse.Namespace) -> int:
                     folder.staging,
                     figures=not (args.no_figures or quick),
                     replay=not (args.no_replay or quick),
+                    metrics=accumulator.result(),
+                    chunks=chunks.folder,
                 )
                 chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
@@ -217,7 +237,7 @@ def main(args: argparse.Namespace) -> int:
             "(robot.fixed_base: true)"
         )
     print(summary_table(metrics))
-    steps = len(result.t)
+    steps = result.ticks
     simulated = steps * result.dt
     print(
         f"{scenario.name}: {simulated:g} s simulated in {wall:.2f} s "
