@@ -109,11 +109,24 @@ def without(html: str, prefix: str) -> str:
     return html[: m.start(1)] + json.dumps(kept) + html[m.end(1) :]
 
 
+def _keys(track: dict[str, Any]) -> dict[str, Any]:
+    """A track with ``keys``: numeric tracks come as Float32Array ``times`` and ``values``
+    (msgpack extension 0x17), as three.js's ``AnimationClip.parse`` reads them."""
+    if "keys" in track:
+        return track
+    times = np.frombuffer(track["times"].data, np.float32)
+    assert track["times"].type == track["values"].type == 0x17
+    values = np.frombuffer(track["values"].data, np.float32).reshape(len(times), -1)
+    assert values.shape[1] == {"vector3": 3, "quaternion": 4}[track["type"]]
+    keys = [{"time": float(t), "value": v.tolist()} for t, v in zip(times, values, strict=True)]
+    return {**track, "keys": keys}
+
+
 def tracks(html: str) -> dict[str, dict[str, Any]]:
     """``{node path: {property: track}}`` of the page's animation."""
     (anim,) = [c for c in commands(html) if c["type"] == "set_animation"]
     return {
-        a["path"]: {tr["name"].lstrip("."): tr for tr in a["clip"]["tracks"]}
+        a["path"]: {tr["name"].lstrip("."): _keys(tr) for tr in a["clip"]["tracks"]}
         for a in anim["animations"]
     }
 
@@ -305,6 +318,11 @@ def test_replay_renders_the_robot_offline(replay: Path, tmp_path: Path) -> None:
     changed = int((np.abs(a - b).max(axis=2) > 0.1).sum())
     assert 5000 < changed < 0.25 * a.shape[0] * a.shape[1], changed  # the arm, not everything
     assert a.std() > 0.05  # not a blank page
+    # the animation plays (its tracks are typed arrays that three.js parses): at 1 s the arm is
+    # elsewhere
+    early, _ = chromium(f"{replay.as_uri()}#t=1", tmp_path, "early")
+    moved = int((np.abs(image.imread(early)[..., :3] - a).max(axis=2) > 0.1).sum())
+    assert moved > 2000, moved
 
 
 # --- untrusted URDFs: names as text, the mesh folder rule -----------------------------------

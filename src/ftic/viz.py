@@ -366,6 +366,26 @@ def static_visualizer() -> Any:
     return _meshcat().Visualizer(window=_Recorder())
 
 
+#: msgpack extension code of a ``Float32Array`` in meshcat's decoder.
+_FLOAT32_EXT = 0x17
+
+
+def _typed_tracks(command: dict[str, Any], ext: Any) -> None:
+    """Give each numeric track of a lowered ``set_animation`` as ``times`` and ``values``
+    Float32Arrays instead of a list of ``{time, value}`` keys: three.js's
+    ``AnimationClip.parse`` reads either, and packing two byte strings is about a hundred times
+    faster than packing every number (boolean tracks keep their few keys)."""
+    for animation in command["animations"]:
+        for track in animation["clip"]["tracks"]:
+            if track["type"] == "boolean":
+                continue
+            keys = track.pop("keys")
+            times = np.array([k["time"] for k in keys], np.float32)
+            values = np.array([k["value"] for k in keys], np.float32).reshape(-1)
+            track["times"] = ext(_FLOAT32_EXT, times.tobytes())
+            track["values"] = ext(_FLOAT32_EXT, values.tobytes())
+
+
 class _Recorder:
     """Stand-in for meshcat's ``ViewerWindow``: keeps the scene tree as meshcat's server does."""
 
@@ -380,6 +400,8 @@ class _Recorder:
 
         tree = _meshcat().servers.tree
         data = command.lower()
+        if data["type"] == "set_animation":
+            _typed_tracks(data, umsgpack.Ext)
         packed = umsgpack.packb(data, force_float_precision="single")
         path = [p for p in data["path"].split("/") if p]
         if data["type"] == "set_animation":
