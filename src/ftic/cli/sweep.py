@@ -1,0 +1,141 @@
+"""``ftic sweep FILE [--out DIR] [--scheduler ADDRESS] [--workers N] [--keep …] [--robot R …]``.
+
+Runs every point of a sweep file (see :mod:`ftic.sweep`) on a Dask cluster: a local one, one
+single-threaded worker process per core (or ``--workers``), or the running cluster at
+``--scheduler tcp://host:8786``. Every point is validated first: a bad one is one ``error: …``
+line (exit 2) naming the file, the point and the key, and nothing runs.
+
+Writes into ``DIR`` (default ``results/<sweep name>/``): ``results.csv`` (rewritten as points
+finish), ``results.parquet`` (with pyarrow), ``sweep.yaml``, ``sweep.png`` and, per ``--keep``,
+``points/<folder>/``. A point that diverges or fails is a row with its status; the sweep goes
+on. Rerunning a killed sweep skips the points already done. Progress goes to stderr.
+
+Exit codes: 0 every point has a row (whatever its status); 2 bad input or an unusable folder or
+scheduler; 130 / 143 interrupted (the points done are kept: rerun to resume).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "sweep",
+        help="run a scenario over many points (grid, zip, random draws, arms) on a Dask cluster",
+        description="Run every point of a sweep file, on all local cores or a Dask cluster; "
+        "write one table (results.csv) and a figure (sweep.png).",
+    )
+    p.add_argument("file", help="sweep YAML file, or the name of a shipped sweep (sweeps/)")
+    p.add_argument("--out", type=Path, help="output folder (default: results/<sweep name>/)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a running Dask scheduler (tcp://host:8786); default: a local cluster",
+    )
+    p.add_argument(
+        "--workers",
+        type=_count,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core)",
+    )
+    p.add_argument(
+        "--keep",
+        choices=("none", "failed", "all"),
+        default="failed",
+        help="which points keep their run folder under points/ (default: failed)",
+    )
+    p.add_argument(
+        "--robot",
+        action="append",
+        metavar="NAME_OR_URDF",
+        help="an arm to sweep over (repeatable; replaces the file's robot axis): a name from "
+        "'ftic robots' or a URDF file",
+    )
+    p.add_argument("--no-figure", action="store_true", help="skip sweep.png")
+    return p
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
+    return value
+
+
+class _Printer:
+    """Progress on stderr: one line rewritten in place on a terminal, else a line every 5 s."""
+
+    def __init__(self) -> None:
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+        self.text = ""
+
+    def __call__(self, state: Any) -> None:
+        text = state.line()
+        now = time.monotonic()
+        finished = state.skipped + state.done == state.total
+        if self.tty:
+            print(f"\r{text:<78}", end="\n" if finished else "", file=sys.stderr, flush=True)
+        elif finished or (text != self.text and now - self.last >= 5.0):
+            print(text, file=sys.stderr, flush=True)
+            self.last = now
+        self.text = text
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..sweep import load_sweep, points, run_sweep
+    from . import held_warnings, release
+
+    if args.scheduler is not None and args.workers is not None:
+        raise ConfigError(
+            "--workers sets the size of the local cluster; a cluster at --scheduler has its own"
+        )
+    sweep = load_sweep(args.file, args.robot)
+    started = time.perf_counter()
+    with held_warnings() as caught:
+        pts = points(sweep)
+    release(caught)
+    print(
+        f"{sweep.name}: {len(pts)} points validated in {time.perf_counter() - started:.1f} s",
+        file=sys.stderr,
+        flush=True,
+    )
+    out: Path = args.out if args.out is not None else Path("results") / sweep.name
+    try:
+        summary = run_sweep(
+            sweep,
+            pts,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            keep=args.keep,
+            progress=_Printer(),
+            figure=not args.no_figure,
+        )
+    except KeyboardInterrupt as exc:
+        from . import exit_code, print_error, signal_name
+
+        signum = getattr(exc, "signum", None)
+        print_error(
+            f"interrupted by {signal_name(signum)}; the points done are in {out}/results.csv: "
+            "rerun the same command to resume"
+        )
+        return exit_code(signum)
+    resumed = f" ({summary.skipped} done before)" if summary.skipped else ""
+    where = f"on {summary.workers} workers" if summary.workers else "(nothing left to run)"
+    print(
+        f"{sweep.name}: {summary.total} points{resumed}: {summary.ok} ok, {summary.diverged} "
+        f"diverged, {summary.error} error; {summary.elapsed:.1f} s {where}; "
+        f"results in {out}/results.csv"
+    )
+    return 0
