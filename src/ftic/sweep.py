@@ -234,6 +234,15 @@ def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
     base = spec.base
     if _is_path(base):
         base = str(_relative_to(base, here))
+        if not Path(base).is_file():
+            raise ConfigError(f"{where}: base: scenario file {show_path(base)} not found")
+    else:
+        from .resources import scenario_path
+
+        try:
+            scenario_path(base)
+        except FileNotFoundError as exc:
+            raise ConfigError(f"{where}: base: {exc}") from None
     if robots is not None:
         axis: tuple[str, ...] | None = tuple(_robot_path(r, Path.cwd()) for r in robots)
     elif spec.robot is not None:
@@ -1030,6 +1039,7 @@ def _run(
                     "message": result["message"],
                     "wall_time": result["wall_time"],
                     "metrics": json.loads(result["metrics"]) if result.get("metrics") else None,
+                    "worker": result.get("worker"),
                 }
                 if result.get("files"):
                     folder.keep_folder(p, result["status"], result["files"])
