@@ -28,10 +28,14 @@ from ftic.errors import ConfigError
 from ftic.scenario import apply_override
 from ftic.sweep import (
     JOURNAL,
+    SweepFolder,
+    Task,
     expand,
     flatten,
     load_sweep,
     points,
+    run_point,
+    run_sweep,
     value_text,
     write_parquet,
 )
@@ -441,3 +445,28 @@ def test_a_killed_sweep_resumes_without_running_a_point_twice(
 def test_value_text_refuses_what_it_cannot_write() -> None:
     with pytest.raises(ConfigError, match="mapping keys must be strings"):
         value_text({1: 2})
+
+
+# --------------------------------------------------------------------------- a worker that dies
+
+
+def test_a_point_whose_worker_dies_is_retried_once_then_recorded(tmp_path: Path) -> None:
+    file = write(tmp_path / "die.yaml", {**BASE, "grid": {"controller.phi.k1": [2.0, 3.0, 4.0]}})
+    sweep = load_sweep(file)
+    pts = points(sweep)
+    doomed = pts[1].digest
+
+    def task(t: Task) -> dict[str, Any]:  # pickled by value: a worker runs it as it is here
+        if t.digest == doomed:
+            os._exit(1)  # the worker process dies mid-task, as if killed
+        return run_point(t)
+
+    out = tmp_path / "out"
+    summary = run_sweep(sweep, pts, out, workers=2, keep="none", figure=False, task=task)
+    assert (summary.ok, summary.error) == (2, 1)
+    rows = read_table(out / "results.csv")
+    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
+    assert rows[1]["message"].startswith("its worker died twice (retried once)")
+    (lost,) = [e for e in journal(out) if e["digest"] == doomed]
+    assert lost["lost"] is True  # so that a rerun tries it again
+    assert doomed not in SweepFolder(out).journal()

@@ -549,12 +549,13 @@ def run_point(task: Task) -> dict[str, Any]:
     Never raises for what a point can do wrong: the outcome is in the returned dict, ``status``
     (``ok``, ``diverged``, ``error``), ``message``, ``wall_time`` [s], ``metrics`` (the text of
     ``metrics.json``, or ``None``), ``files`` (the folder's files, relative path → bytes, when
-    ``keep`` asks for them, else ``None``) and ``worker`` (host and pid).
+    ``keep`` asks for them, else ``None``), ``cpu_time`` [s] (the worker process's) and
+    ``worker`` (host and pid).
     """
     from .experiment import build
     from .outputs import write_outputs
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "error", "message": "", "metrics": None, "files": None}
     out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     try:
@@ -587,6 +588,7 @@ def run_point(task: Task) -> dict[str, Any]:
     except Exception as exc:  # a point that cannot run is a row, not the end of the sweep
         out["message"] = str(exc) if isinstance(exc, FticError) else f"{type(exc).__name__}: {exc}"
     out["wall_time"] = time.perf_counter() - start
+    out["cpu_time"] = time.process_time() - cpu
     return out
 
 
@@ -851,6 +853,8 @@ class Summary:
         startup: seconds to start (or reach) the cluster and warm its workers.
         elapsed: seconds from the first point submitted to the last result.
         task_times: each point's ``wall_time`` on its worker, for the points run now.
+        cpu_times: the same points' CPU time on their worker (below ``task_times`` when the
+            machine's cores are shared with other work).
         out: the output folder.
     """
 
@@ -863,6 +867,7 @@ class Summary:
     startup: float
     elapsed: float
     task_times: list[float]
+    cpu_times: list[float]
     out: Path
 
 
@@ -922,6 +927,7 @@ def run_sweep(
     keep: Keep = "failed",
     progress: Callable[[Progress], None] | None = None,
     figure: bool = True,
+    task: Callable[[Task], dict[str, Any]] = run_point,
 ) -> Summary:
     """Run the points not yet done into ``out``; write the tables, ``sweep.yaml`` and the figure.
 
@@ -934,6 +940,7 @@ def run_sweep(
         keep: which point folders to keep under ``points/``.
         progress: called with the :class:`Progress` as points finish (and every second).
         figure: draw ``sweep.png``.
+        task: what runs a point on a worker (:func:`run_point`; a test's stand-in).
 
     Raises:
         OutputExists, FileError: the folder cannot be used.
@@ -950,6 +957,7 @@ def run_sweep(
         start = time.perf_counter()
         startup = 0.0
         task_times: list[float] = []
+        cpu_times: list[float] = []
         try:
             if todo:
                 with cluster(scheduler, workers) as client:
@@ -958,7 +966,8 @@ def run_sweep(
                         w["nthreads"] for w in client.scheduler_info()["workers"].values()
                     )
                     startup = time.perf_counter() - start
-                    _run(client, sweep, todo, folder, table, keep, state, progress, task_times)
+                    times = (task_times, cpu_times)
+                    _run(client, sweep, todo, folder, table, keep, state, progress, times, task)
             else:
                 startup = time.perf_counter() - start
         finally:
@@ -976,6 +985,7 @@ def run_sweep(
             startup=startup,
             elapsed=state.elapsed,
             task_times=task_times,
+            cpu_times=cpu_times,
             out=out,
         )
 
@@ -989,7 +999,8 @@ def _run(
     keep: Keep,
     state: Progress,
     progress: Callable[[Progress], None] | None,
-    task_times: list[float],
+    times: tuple[list[float], list[float]],
+    task_fn: Callable[[Task], dict[str, Any]],
 ) -> None:
     from distributed import KilledWorker, wait
 
@@ -998,7 +1009,7 @@ def _run(
     for p in todo:
         task = Task(sweep.base, p.overrides, p.digest, keep)
         future = client.submit(
-            run_point, task, key=f"ftic-point-{p.folder}-{session}", pure=False, retries=1
+            task_fn, task, key=f"ftic-point-{p.folder}-{session}", pure=False, retries=1
         )
         by_future[future] = p
     pending = set(by_future)
@@ -1046,7 +1057,8 @@ def _run(
                 folder.record({**entry, "lost": True} if lost else entry)
                 table.entries[p.digest] = entry
                 if result["wall_time"] is not None:
-                    task_times.append(float(result["wall_time"]))
+                    times[0].append(float(result["wall_time"]))
+                    times[1].append(float(result.get("cpu_time", math.nan)))
                 state.done += 1
                 state.failed += result["status"] != "ok"
             state.elapsed = time.perf_counter() - first
