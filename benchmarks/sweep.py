@@ -6,6 +6,8 @@ then of 2 workers (``--order 2,1`` for the other order), and prints:
 
 * each run's time from the first point submitted to the last result (cluster start-up and
   worker warm-up apart, printed on their own), and the speed-up of 2 workers over 1;
+* each point's wall and CPU time on its worker: wall above CPU means the cores were shared
+  with other work (then no worker count scales);
 * the per-point scheduling overhead: the time a worker slot spends on a point beyond the point
   itself, ``(elapsed × workers − Σ point wall times) / points``, for the same runs, and for 64
   points of 10 ms of simulation, where the overhead is nearly all there is.
@@ -53,11 +55,11 @@ def overhead(s: Summary) -> float:
 
 
 def report(label: str, s: Summary) -> None:
-    mean = statistics.mean(s.task_times)
+    wall, cpu = statistics.mean(s.task_times), statistics.mean(s.cpu_times)
     print(
-        f"{label:<28} {s.workers} worker(s): {len(s.task_times)} points in {s.elapsed:6.2f} s "
-        f"(start-up {s.startup:4.1f} s), {mean * 1e3:6.1f} ms per point on its worker, "
-        f"overhead {overhead(s) * 1e3:5.1f} ms per point"
+        f"{label:<24} {s.workers} worker(s): {len(s.task_times)} points in {s.elapsed:6.2f} s "
+        f"(start-up {s.startup:4.1f} s); per point on its worker {wall * 1e3:6.1f} ms wall, "
+        f"{cpu * 1e3:6.1f} ms CPU; overhead {overhead(s) * 1e3:5.1f} ms per point"
     )
 
 

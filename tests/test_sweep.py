@@ -10,6 +10,7 @@ import csv
 import json
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -470,3 +471,12 @@ def test_a_point_whose_worker_dies_is_retried_once_then_recorded(tmp_path: Path)
     (lost,) = [e for e in journal(out) if e["digest"] == doomed]
     assert lost["lost"] is True  # so that a rerun tries it again
     assert doomed not in SweepFolder(out).journal()
+
+
+def test_the_readme_sweep_example_is_a_valid_sweep(tmp_path: Path) -> None:
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    (example,) = [b for b in re.findall(r"```yaml\n(.*?)```", text, flags=re.S) if "zip:" in b]
+    data = yaml.safe_load(example)
+    assert len(expand(load_sweep(write(tmp_path / "readme.yaml", data)))) == 3 * 2 * 2 * 32
+    data["random"]["samples"] = 1  # every point of one draw loads and builds
+    assert len(points(load_sweep(write(tmp_path / "one.yaml", data)))) == 12
