@@ -2,7 +2,8 @@
 
 Runs the 64 points of ``sweeps/paper_robustness.yaml`` (the paper's 20 s scenario, a random
 nominal-model error each) through :func:`ftic.sweep.run_sweep` on a local cluster of 1 worker,
-then of 2 workers (``--order 2,1`` for the other order), and prints:
+then of 2 workers (``--order 2,1`` for the other order; ``--rounds R`` repeats both,
+interleaved, and keeps the fastest of each), and prints:
 
 * each run's time from the first point submitted to the last result (cluster start-up and
   worker warm-up apart, printed on their own), and the speed-up of 2 workers over 1;
@@ -67,6 +68,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=64, help="use the first N points")
     parser.add_argument("--order", default="1,2", help="worker counts, in the order run")
+    parser.add_argument(
+        "--rounds", type=int, default=1, help="interleaved rounds; the fastest of each is kept"
+    )
     args = parser.parse_args()
     print(f"machine: {machine()}; load average {os.getloadavg()[0]:.2f}")
     sweep = load_sweep("paper_robustness")
@@ -76,10 +80,13 @@ def main() -> None:
     orders = [int(w) for w in args.order.split(",")]
     with tempfile.TemporaryDirectory(prefix="ftic-bench-sweep-") as tmp:
         root = Path(tmp)
-        results = {}
-        for w in orders:
-            results[w] = run(sweep, pts, w, root)
-            report("paper_robustness (20 s)", results[w])
+        results: dict[int, Summary] = {}
+        for _ in range(args.rounds):
+            for w in orders:
+                s = run(sweep, pts, w, root)
+                report("paper_robustness (20 s)", s)
+                if w not in results or s.elapsed < results[w].elapsed:
+                    results[w] = s
         if 1 in results and 2 in results:
             print(
                 f"speed-up, 2 workers over 1: {results[1].elapsed / results[2].elapsed:.2f}x "

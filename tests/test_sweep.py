@@ -282,6 +282,8 @@ def test_a_sweep_writes_one_row_per_point_and_goes_on_past_divergence(
     assert (out / "sweep.png").read_bytes().startswith(b"\x89PNG")
     resolved = yaml.safe_load((out / "sweep.yaml").read_text())
     assert resolved["grid"] == SWEEP["grid"] and resolved["random"]["samples"] == 2
+    again = points(load_sweep(out / "sweep.yaml"))  # the resolved sweep gives the same points
+    assert [p.folder for p in again] == [r["folder"] for r in rows]
     try:
         import pyarrow.parquet as pq
     except ImportError:
