@@ -38,6 +38,7 @@ import hashlib
 import io
 import itertools
 import json
+import logging
 import math
 import os
 import socket
@@ -903,6 +904,7 @@ def cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
             processes=True,
             host="127.0.0.1",
             dashboard_address=None,
+            silence_logs=logging.ERROR,  # not Dask's warnings of tasks cancelled at the end
         )
     with local, Client(local) as client:
         yield client

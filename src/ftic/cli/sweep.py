@@ -132,7 +132,8 @@ def main(args: argparse.Namespace) -> int:
         )
         return exit_code(signum)
     resumed = f" ({summary.skipped} done before)" if summary.skipped else ""
-    where = f"on {summary.workers} workers" if summary.workers else "(nothing left to run)"
+    plural = "s" if summary.workers != 1 else ""
+    where = f"on {summary.workers} worker{plural}" if summary.workers else "(nothing left to run)"
     print(
         f"{sweep.name}: {summary.total} points{resumed}: {summary.ok} ok, {summary.diverged} "
         f"diverged, {summary.error} error; {summary.elapsed:.1f} s {where}; "
