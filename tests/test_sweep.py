@@ -482,3 +482,27 @@ def test_the_readme_sweep_example_is_a_valid_sweep(tmp_path: Path) -> None:
     assert len(expand(load_sweep(write(tmp_path / "readme.yaml", data)))) == 3 * 2 * 2 * 32
     data["random"]["samples"] = 1  # every point of one draw loads and builds
     assert len(points(load_sweep(write(tmp_path / "one.yaml", data)))) == 12
+
+
+def test_a_robot_axis_is_ftic_run_robot(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    robots = Path(__file__).resolve().parents[1] / "robots"
+    (tmp_path / "arms").mkdir()
+    for name in ("two_link.urdf", "two_link_nominal.urdf"):
+        (tmp_path / "arms" / name).write_bytes((robots / name).read_bytes())
+    data = {**BASE, "robot": ["arms/two_link.urdf", "arms/two_link_nominal.urdf"]}
+    file = write(tmp_path / "arms.yaml", data)
+    monkeypatch.chdir(robots)  # paths in the file are relative to the file, not to here
+    sweep = load_sweep(file)
+    pts = points(sweep)
+    assert sweep.axes() == ["robot"] and len({p.digest for p in pts}) == 2
+    urdf = str(tmp_path / "arms" / "two_link_nominal.urdf")
+    assert pts[1].values == {"robot": urdf}
+    assert pts[1].overrides[:3] == (
+        f'robot.urdf="{urdf}"',
+        "robot.interaction_frame=null",
+        "robot.locked_joints=null",
+    )
+    # --robot replaces the file's axis; its paths are relative to the current folder
+    assert [p.values["robot"] for p in expand(load_sweep(file, ["two_link.urdf"]))] == [
+        str(robots / "two_link.urdf")
+    ]
