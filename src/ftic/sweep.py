@@ -975,7 +975,9 @@ def run_sweep(
         finally:
             table.write(out, axes, parquet=True)
         if figure:
-            save_figure(out / "sweep.png", table.rows(), axes, sweep.name)
+            draws = sweep.spec.random.draw if sweep.spec.random else {}
+            continuous = tuple(k for k, d in draws.items() if "choice" not in d)
+            save_figure(out / "sweep.png", table.rows(), axes, sweep.name, continuous)
         statuses = [e["status"] for e in table.entries.values()]
         return Summary(
             total=len(pts),
@@ -1078,9 +1080,9 @@ def _run(
 
 # --------------------------------------------------------------------------- the figure
 
-#: Axes with at most this many distinct values are drawn as one box per value; others (random
-#: draws) as a scatter, with one box per bin of :data:`BINS` equal bins.
-CATEGORIES = 12
+#: Most boxes drawn against an axis of values (grid, zip, robots, choices), and the bins of a
+#: continuous one (random uniform and integer draws).
+MAX_BOXES = 48
 BINS = 8
 
 
@@ -1099,9 +1101,17 @@ def _numeric(values: list[Any]) -> bool:
     return all(_number(v) for v in values)
 
 
-def save_figure(path: Path, rows: list[dict[str, Any]], axes: list[str], title: str) -> None:
+def save_figure(
+    path: Path,
+    rows: list[dict[str, Any]],
+    axes: list[str],
+    title: str,
+    continuous: tuple[str, ...] = (),
+) -> None:
     """Draw ``sweep.png``: each key metric (rows) against each swept axis (columns), for the
-    points that ran to the end; box plots across the points that share a value (or a bin)."""
+    points that ran to the end: one box per value of the axis, across the points that share it
+    (the random draws of a grid cell…); for a ``continuous`` axis (a uniform or integer draw),
+    the points and one box per bin of :data:`BINS`."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -1122,7 +1132,7 @@ def save_figure(path: Path, rows: list[dict[str, Any]], axes: list[str], title: 
             if not pairs:
                 ax.text(0.5, 0.5, "no finished points", ha="center", va="center")
             else:
-                _panel(ax, pairs)
+                _panel(ax, pairs, axis in continuous)
             if i == len(metrics) - 1:
                 ax.set_xlabel(axis, fontsize=8)
             if j == 0:
@@ -1135,30 +1145,32 @@ def save_figure(path: Path, rows: list[dict[str, Any]], axes: list[str], title: 
     write_atomic(path, buf.getvalue())
 
 
-def _panel(ax: Any, pairs: list[tuple[Any, float]]) -> None:
+def _label(x: Any) -> str:
+    return f"{x:.4g}" if isinstance(x, float) else _cell(x)[:16]
+
+
+def _panel(ax: Any, pairs: list[tuple[Any, float]], continuous: bool) -> None:
     xs = [x for x, _ in pairs]
     ys = [y for _, y in pairs]
     if min(ys) > 0 and max(ys) / min(ys) > 100:
         ax.set_yscale("log")
     distinct = list(dict.fromkeys(_cell(x) for x in xs))
-    if len(distinct) <= CATEGORIES or not _numeric(xs):
-        if _numeric(xs):
-            order = sorted(dict.fromkeys(xs))
-            labels = [_cell(x) for x in order]
-        else:
-            labels = distinct[: CATEGORIES * 4]
-        groups = [[y for x, y in pairs if _cell(x) == label] for label in labels]
-        ax.boxplot(groups)
-        ax.set_xticks(range(1, len(labels) + 1), [label[:16] for label in labels])
+    numeric = _numeric(xs)
+    if not (continuous and numeric and min(xs) < max(xs)):
+        values = sorted(dict.fromkeys(xs)) if numeric else list(dict.fromkeys(xs))
+        values = values[:MAX_BOXES]
+        boxes = [[y for x, y in pairs if _cell(x) == _cell(v)] for v in values]
+        ax.boxplot(boxes)
+        ax.set_xticks(range(1, len(values) + 1), [_label(v) for v in values])
         return
+    bins = min(BINS, len(distinct))
     lo, hi = min(xs), max(xs)
-    width = (hi - lo) / BINS
-    edges = [lo + width * k for k in range(BINS + 1)]
-    groups = [[] for _ in range(BINS)]
+    width = (hi - lo) / bins
+    groups: list[list[float]] = [[] for _ in range(bins)]
     for x, y in pairs:
-        groups[min(int((x - lo) / width), BINS - 1)].append(y)
-    centres = [(edges[k] + edges[k + 1]) / 2 for k in range(BINS)]
-    used = [k for k in range(BINS) if groups[k]]
+        groups[min(int((x - lo) / width), bins - 1)].append(y)
+    centres = [lo + width * (k + 0.5) for k in range(bins)]
+    used = [k for k in range(bins) if groups[k]]
     ax.boxplot(
         [groups[k] for k in used],
         positions=[centres[k] for k in used],
