@@ -506,3 +506,36 @@ def test_a_robot_axis_is_ftic_run_robot(tmp_path: Path, monkeypatch: pytest.Monk
     assert [p.values["robot"] for p in expand(load_sweep(file, ["two_link.urdf"]))] == [
         str(robots / "two_link.urdf")
     ]
+
+
+def test_sigterm_stops_a_sweep_with_its_table_written(tmp_path: Path) -> None:
+    data = {"base": "paper_two_link", "set": {"sim.duration": 1.5}}
+    data["grid"] = {"controller.phi.k1": [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]}
+    file = write(tmp_path / "term.yaml", data)
+    out = tmp_path / "out"
+    args = ["sweep", str(file), "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ftic.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / JOURNAL).is_file() and (out / JOURNAL).read_bytes().count(b"\n") >= 1:
+                break
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGTERM)  # the ftic process only, as a user's kill would
+        _, err = proc.communicate(timeout=60)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 143
+    assert err.splitlines()[-1] == (
+        f"error: interrupted by SIGTERM; the points done are in {out}/results.csv: "
+        "rerun the same command to resume"
+    )
+    done = len(journal(out))
+    assert 1 <= done < 8
+    assert len(read_table(out / "results.csv")) == done  # the table holds every point done

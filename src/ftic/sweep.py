@@ -972,7 +972,9 @@ def run_sweep(
                     _run(client, sweep, todo, folder, table, keep, state, progress, times, task)
             else:
                 startup = time.perf_counter() - start
-        finally:
+        finally:  # the journal is the record: a point an interrupt caught half-noted is in it
+            journal = folder.journal()
+            table.entries.update({p.digest: journal[p.digest] for p in pts if p.digest in journal})
             table.write(out, axes, parquet=True)
         if figure:
             draws = sweep.spec.random.draw if sweep.spec.random else {}
