@@ -38,10 +38,9 @@ import numpy as np
 import pinocchio as pin
 
 from ftic.catalogue import arms
-from ftic.cli.run import robot_overrides
 from ftic.experiment import Experiment, build
 from ftic.resources import shipped_configs
-from ftic.scenario import load_scenario
+from ftic.scenario import load_scenario, robot_overrides
 from ftic.simulation import simulate
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -210,6 +211,68 @@ def _remove(path: Path) -> None:
         shutil.rmtree(path)
     else:
         path.unlink(missing_ok=True)
+
+
+#: A run keeps every row in memory (for its figures and replay page) while they take at most
+#: this many bytes; past that, only an envelope and replay frames (``simulate(keep_bytes=…)``):
+#: the full log streams to disk and the metrics are computed from the stream.
+KEEP_BYTES = 32e6
+
+
+@dataclass
+class StreamedRun:
+    """A run streamed to a folder by :func:`stream_run`.
+
+    Attributes:
+        result: what the run kept in memory (every row, or an envelope for long runs).
+        status: ``"complete"``, ``"diverged"`` or ``"interrupted"``.
+        failure: the :class:`~ftic.errors.SimulationDiverged` or
+            :class:`~ftic.errors.RunInterrupted` it ended with, or ``None``.
+        wall: seconds the simulation took.
+        metrics: the segment metrics, computed from the streamed rows.
+        chunks: the log's chunk files (one per simulated second), for :func:`write_outputs`.
+    """
+
+    result: Any
+    status: str
+    failure: Any
+    wall: float
+    metrics: list[Any]
+    chunks: Any
+
+
+def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
+    """Simulate ``experiment`` as ``ftic run`` does: each simulated second of the log is
+    written to ``folder/log.chunks/`` (what a SIGKILL leaves) and fed to the metrics; memory
+    stays flat in the run's length (:data:`KEEP_BYTES`). Keyword arguments (``progress``,
+    ``on_frame``…) go to :func:`ftic.simulation.simulate`. A divergence or an interrupt is a
+    status, not an exception."""
+    import time
+
+    from .errors import RunInterrupted, SimulationDiverged
+    from .logfile import ChunkWriter
+    from .metrics import SegmentAccumulator
+
+    chunks = ChunkWriter(folder / "log.chunks")
+    ctrl, dt = experiment.controller, experiment.scenario.sim.dt
+    modes = [law.mode for law in ctrl.laws]
+    accumulator = SegmentAccumulator(modes, ctrl.supervisor.stop, dt, limits=run_limits(experiment))
+
+    def streamed(rows: dict[str, np.ndarray]) -> None:
+        chunks.write(rows)
+        accumulator.add(rows)
+
+    kwargs.update(on_chunk=streamed, chunk_every=max(round(1.0 / dt), 100), keep_bytes=KEEP_BYTES)
+    start = time.perf_counter()
+    failure: SimulationDiverged | RunInterrupted | None = None
+    try:
+        result, status = experiment.run(**kwargs), "complete"
+    except SimulationDiverged as exc:
+        result, status, failure = exc.result, "diverged", exc
+    except RunInterrupted as exc:
+        result, status, failure = exc.result, "interrupted", exc
+    wall = time.perf_counter() - start
+    return StreamedRun(result, status, failure, wall, accumulator.result(), chunks)
 
 
 def run_limits(experiment: Any) -> Any:

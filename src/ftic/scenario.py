@@ -18,6 +18,7 @@ estimated cost (:func:`estimated_work`) must stay under ``sim.max_work``.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import unicodedata
@@ -339,6 +340,22 @@ def read_yaml(path: Path) -> Any:
 
 
 # --------------------------------------------------------------------------- overrides
+
+
+def robot_overrides(robot: str | None) -> list[str]:
+    """``ftic run --robot X`` as overrides: the arm, and its defaults for what was the old arm's."""
+    if robot is None:
+        return []
+    try:
+        if Path(robot).is_file():  # a path on the command line is relative to here
+            robot = str(Path(robot).resolve())
+    except (OSError, ValueError):
+        pass
+    return [
+        f"robot.urdf={json.dumps(robot)}",
+        "robot.interaction_frame=null",
+        "robot.locked_joints=null",
+    ]
 
 
 def apply_override(data: dict[str, Any], assignment: str) -> None:

@@ -8,20 +8,13 @@ that fails, diverges over a complete one, or is interrupted never touches the pr
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
 from . import exit_code, held_warnings, print_error, release, signal_name
-
-#: A run keeps every row in memory (for its figures and replay page) while they take at most
-#: this many bytes; past that, only an envelope and replay frames (``simulate(keep_bytes=…)``):
-#: the full log streams to disk and the metrics are computed from the stream.
-KEEP_BYTES = 32e6
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -90,22 +83,6 @@ def config_path(config: str | None) -> Path:
         raise ConfigError(str(exc)) from None
 
 
-def robot_overrides(robot: str | None) -> list[str]:
-    """``--robot X`` as overrides: the arm, and its defaults for what was the old arm's."""
-    if robot is None:
-        return []
-    try:
-        if Path(robot).is_file():  # a path on the command line is relative to here
-            robot = str(Path(robot).resolve())
-    except (OSError, ValueError):
-        pass
-    return [
-        f"robot.urdf={json.dumps(robot)}",
-        "robot.interaction_frame=null",
-        "robot.locked_joints=null",
-    ]
-
-
 def _progress(name: str) -> Any:
     if not sys.stderr.isatty():
         return None
@@ -136,10 +113,9 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def main(args: argparse.Namespace) -> int:
     from ..experiment import build
-    from ..logfile import ChunkWriter
-    from ..metrics import SegmentAccumulator, summary_table
-    from ..outputs import OUTPUTS, RunFolder, run_limits, write_outputs
-    from ..scenario import load_scenario
+    from ..metrics import summary_table
+    from ..outputs import OUTPUTS, RunFolder, stream_run, write_outputs
+    from ..scenario import load_scenario, robot_overrides
 
     path = config_path(args.config)
     with held_warnings() as caught:
@@ -167,32 +143,10 @@ def main(args: argparse.Namespace) -> int:
                     "on_frame": viewer.update,
                     "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
                 }
-            chunks = ChunkWriter(folder.staging / "log.chunks")  # what a SIGKILL leaves
-            ctrl = experiment.controller
-            accumulator = SegmentAccumulator(
-                [law.mode for law in ctrl.laws],
-                ctrl.supervisor.stop,
-                scenario.sim.dt,
-                limits=run_limits(experiment),
+            run = stream_run(
+                experiment, folder.staging, progress=_progress(scenario.name), **kwargs
             )
-
-            def streamed(rows: dict) -> None:  # each second: to disk, and into the metrics
-                chunks.write(rows)
-                accumulator.add(rows)
-
-            kwargs["on_chunk"] = streamed
-            kwargs["chunk_every"] = max(round(1.0 / scenario.sim.dt), 100)  # 1 s of simulation
-            kwargs["keep_bytes"] = KEEP_BYTES
-            start = time.perf_counter()
-            failure: SimulationDiverged | RunInterrupted | None = None
-            try:
-                result = experiment.run(progress=_progress(scenario.name), **kwargs)
-                status = "complete"
-            except SimulationDiverged as exc:
-                result, status, failure = exc.result, "diverged", exc
-            except RunInterrupted as exc:
-                result, status, failure = exc.result, "interrupted", exc
-            wall = time.perf_counter() - start
+            result, status, failure, wall = run.result, run.status, run.failure, run.wall
             quick = status == "interrupted"  # the user wants out: no figures, no replay
             try:
                 metrics = write_outputs(
@@ -201,10 +155,10 @@ def main(args: argparse.Namespace) -> int:
                     folder.staging,
                     figures=not (args.no_figures or quick),
                     replay=not (args.no_replay or quick),
-                    metrics=accumulator.result(),
-                    chunks=chunks.folder,
+                    metrics=run.metrics,
+                    chunks=run.chunks.folder,
                 )
-                chunks.remove()  # log.npz holds it all now
+                run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
                 signum = getattr(exc, "signum", None)
