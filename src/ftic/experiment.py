@@ -28,7 +28,13 @@ from .control import (
     SafetyStop,
     SuperTwisting,
 )
-from .dynamics import InteractionJacobian, Plant, choose_integrator, inverse_inertia_diagonal
+from .dynamics import (
+    InteractionJacobian,
+    Plant,
+    Statics,
+    choose_integrator,
+    inverse_inertia_diagonal,
+)
 from .errors import (
     ConfigError,
     FrameNotFound,
@@ -100,13 +106,38 @@ def robot_scale(robot: Robot) -> RobotScale:
     with np.errstate(invalid="ignore"):
         span = np.minimum(np.where(np.isfinite(upper - lower), (upper - lower) / 4, np.inf), cap)
     home = np.clip(home_configuration(robot), lower + span, upper - span)
-    return RobotScale(home, span, robot_weight(robot))
+    return RobotScale(home, span, robot_weight(robot, robot.to_configuration(home)))
 
 
-def robot_weight(robot: Robot) -> float:
-    """The weight ``m·g`` [N] of the links that carry the interaction frame (true model): the
-    arm the human holds, not a torso, a base or the other arm."""
-    return chain_mass(robot) * 9.81
+#: The largest push, in units of :func:`robot_weight`, that the weight unit guarantees every
+#: joint can hold at home on top of gravity: above ``generic_arm``'s peak push (0.14) and its
+#: stop threshold ``R`` (0.12).
+PUSH_HELD = 0.15
+
+
+def robot_weight(robot: Robot, q: np.ndarray | None = None) -> float:
+    """The unit of robot-relative forces [N]: the weight ``m·g`` of the links that carry the
+    interaction frame (true model; the arm the human holds, not a torso, a base or the other
+    arm), capped where the effort limits cannot hold a push of that size.
+
+    With ``q`` (the home, as a configuration), the unit is at most
+    ``min_j (τmax_j − |G_j(q)|) / (PUSH_HELD·‖J_j(q)‖)``: a push of :data:`PUSH_HELD` units at the
+    interaction frame, ``τ_h = Jᵀf``, then fits every joint's effort margin over gravity. The
+    controller cancels ``τ_h`` (its torque holds the push), so a push beyond that margin
+    saturates the joint whatever the gains: on PR2 ``m·g`` counts the torso and both arms
+    (761 N), while its left shoulder lift (30 N·m, 15 N·m of it holding gravity, 0.47 m of
+    reach) holds 0.15 units of at most 216 N, the unit it gets. No other catalogued arm
+    reaches the cap."""
+    weight = chain_mass(robot) * 9.81
+    if q is None:
+        return weight
+    statics = Statics(robot)
+    reach = np.linalg.norm(statics.linear_jacobian(q), axis=0)
+    margin = robot.effort_limit - np.abs(statics.gravity(q))
+    held = reach > 1e-9
+    if np.any(held):
+        weight = min(weight, float(np.min(np.maximum(margin[held], 0.0) / reach[held])) / PUSH_HELD)
+    return weight
 
 
 #: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's
@@ -399,7 +430,7 @@ def build(s: Scenario) -> Experiment:
     fdim = dims.pop() if dims else 3
     force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
     laws.append(SafetyStop(_stop_sta(), dt))  # force-triggered stop
-    R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
+    R = c.R if isinstance(c.R, float) else c.R.weight * scale.weight
     supervisor = Supervisor(
         [seg.start for seg in s.timeline],
         R,
