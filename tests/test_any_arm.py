@@ -131,3 +131,27 @@ def test_uncoupled_relays_are_not_scaled_down(tmp_path: Path) -> None:
     path.write_text(chain_urdf(["revolute"], mass=0.1, damping=2.0))
     robot = load_robot(path)
     assert relay_coupling(robot, robot.neutral(), 1e-3, np.array([800.0])) == 1.0
+
+
+def test_the_weight_unit_is_capped_by_the_effort_margin(tmp_path: Path) -> None:
+    """``force: {weight: s}``: the unit is ``m·g`` unless a push of ``PUSH_HELD`` units would
+    exceed some joint's effort margin over gravity at home; then it is the largest that fits."""
+    from ftic.dynamics import Statics
+    from ftic.experiment import PUSH_HELD, robot_scale
+    from ftic.robot import chain_mass
+
+    for effort, capped in ((100.0, False), (1.0, True)):
+        path = tmp_path / f"weak{effort:g}.urdf"
+        path.write_text(chain_urdf(["revolute"] * 3, mass=1.0, effort=effort))
+        robot = load_robot(path)
+        scale = robot_scale(robot)
+        q = robot.to_configuration(scale.home)
+        statics = Statics(robot)
+        reach = np.linalg.norm(statics.linear_jacobian(q), axis=0)
+        margin = robot.effort_limit - np.abs(statics.gravity(q))
+        bound = float(np.min(margin / reach)) / PUSH_HELD
+        weight = chain_mass(robot) * 9.81
+        assert (bound < weight) == capped
+        assert scale.weight == pytest.approx(min(weight, bound), rel=1e-12)
+        tau_h = reach * PUSH_HELD * scale.weight  # the push's worst torque per joint
+        assert np.all(tau_h <= margin * (1 + 1e-9))
