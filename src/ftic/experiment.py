@@ -28,6 +28,8 @@ from .control import (
     SafetyStop,
     SuperTwisting,
 )
+from .control.baseline_controller import LAWS as BASELINE_LAWS
+from .control.baseline_controller import BaselineController
 from .dynamics import InteractionJacobian, Plant, choose_integrator, inverse_inertia_diagonal
 from .errors import (
     ConfigError,
@@ -190,10 +192,12 @@ def _sta(
     scale: np.ndarray | None,
     gains: dict,
     scale_l4: np.ndarray | None = None,
+    standard: bool = False,
 ) -> SuperTwisting:
     """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gain ``l3`` not
     given in the scenario is the paper's times the joint's damping scale, and ``l4`` the paper's
-    times ``scale_l4`` (default ``scale``). ``None``: the paper's gain."""
+    times ``scale_l4`` (default ``scale``). ``None``: the paper's gain. ``standard``: the
+    standard super-twisting algorithm, ``l2 = l4 = 0`` (``controller.type: sta``)."""
     defaults: dict[str, Any] = {"l1": None, "l2": None, "l3": None, "l4": None}
     if scale is not None:
         defaults["l3"] = 8.0 * scale
@@ -201,6 +205,8 @@ def _sta(
     if l4_scale is not None:
         defaults["l4"] = 4.0 * l4_scale
     values = {g: _gain(spec, g, d, names, path) for g, d in defaults.items()}
+    if standard:  # controller.type: sta, the standard super-twisting algorithm
+        values["l2"], values["l4"] = np.zeros(len(names)), np.zeros(len(names))
     gains.setdefault(path.rsplit(".", 1)[1], {}).update(values)
     return SuperTwisting(values["l1"], values["l2"], values["l3"], values["l4"], n=len(names))
 
@@ -348,6 +354,7 @@ def build(s: Scenario) -> Experiment:
     n = robot.nv
     dt = s.sim.dt
     c = s.controller
+    standard = c.type == "sta"
     laws: list[ModeLaw] = []
     forces: list[Signal | None] = []
 
@@ -359,11 +366,11 @@ def build(s: Scenario) -> Experiment:
         _check_finite(ref, seg.start, end, dt, f"{path}.reference", "the reference", limits)
         k = _gain(spec, "k", k_default, names, f"controller.{mode}")
         gains.setdefault(mode, {})["k"] = k
-        return ref, k, _sta(spec, names, f"controller.{mode}", relay_j, gains, scale_j)
+        return ref, k, _sta(spec, names, f"controller.{mode}", relay_j, gains, scale_j, standard)
 
     def _stop_sta() -> SuperTwisting:
         """An SSM term: the paper's gains, ``l4`` scaled by the damping (:data:`STOP_RATE_REF`)."""
-        return _sta(c.ssm, names, "controller.ssm", None, gains, stop_l4)
+        return _sta(c.ssm, names, "controller.ssm", None, gains, stop_l4, standard)
 
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
@@ -411,16 +418,38 @@ def build(s: Scenario) -> Experiment:
     if c.friction_compensation == "urdf":
         rate = damping_rate(robot, home_q)
         friction = np.where(rate * dt <= FRICTION_TICK_LIMIT, robot.friction, 0.0)
-    controller = MultiModalController(
-        robot.nominal,
-        laws,
-        Continuity(c.phi.k1, c.phi.k2, n),
-        supervisor,
-        dt,
-        angles=None if angles.is_identity else angles,
-        effort_limit=robot.effort_limit if s.limits.effort == "clamp" else None,
-        friction=friction,
-    )
+    controller: MultiModalController
+    common: dict[str, Any] = {
+        "angles": None if angles.is_identity else angles,
+        "effort_limit": robot.effort_limit if s.limits.effort == "clamp" else None,
+        "friction": friction,
+    }
+    if c.type in BASELINE_LAWS:
+        b = c.baseline
+        controller = BaselineController(
+            c.type,
+            robot.nominal,
+            laws,
+            supervisor,
+            dt,
+            kp=b.kp,
+            kd=b.kd,
+            ks=b.ks,
+            width=b.width,
+            lam=b.lam,
+            gamma=b.gamma,
+            **common,
+        )
+    else:  # ftic, or sta: the paper's law (with l2 = l4 = 0 for sta), with ϕ unless phi: off
+        controller = MultiModalController(
+            robot.nominal,
+            laws,
+            Continuity(c.phi.k1, c.phi.k2, n, enabled=c.phi.enabled),
+            supervisor,
+            dt,
+            absorb=c.phi.absorb,
+            **common,
+        )
     q0 = (
         scale.home
         if s.initial.q is None or s.initial.q == "home"

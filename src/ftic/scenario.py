@@ -131,10 +131,33 @@ class SSMSpec(STASpec):
 
 
 class PhiSpec(_Strict):
-    """Gains of the continuity term, eq. (17). The paper gives none; see the README."""
+    """Gains of the continuity term, eq. (17). The paper gives none; see the README.
+    ``phi: off`` (or ``enabled: false``) is the ablation of Fig. 6: the paper's law without ϕ.
+    ``absorb``: what ϕ takes over at a switch, the whole ``command`` (the joint torque is
+    continuous) or only its ``feedback`` part (the ``−τ_h`` feed-through follows the force; the
+    net torque on the arm is continuous)."""
 
+    enabled: bool = True
     k1: float = Field(5.0, gt=0, allow_inf_nan=False)
     k2: float = Field(5.0, gt=0, allow_inf_nan=False)
+    absorb: Literal["command", "feedback"] = "command"
+
+
+class BaselineSpec(_Strict):
+    """Gains of the baseline laws (``controller.type`` other than ``ftic``, ``sta``), in
+    acceleration units (multiplied by the nominal ``M0(q)``); see ``docs/controllers.md``.
+    ``lam`` left out: each tracking mode's own ``k``."""
+
+    kp: float = Field(100.0, gt=0, allow_inf_nan=False)
+    kd: float = Field(20.0, gt=0, allow_inf_nan=False)
+    ks: float = Field(30.0, gt=0, allow_inf_nan=False)
+    width: float = Field(0.2, gt=0, allow_inf_nan=False)
+    lam: float | None = Field(None, gt=0, allow_inf_nan=False)
+    gamma: float = Field(1.0, ge=0, allow_inf_nan=False)
+
+
+#: ``controller.type``: the paper's law, or a baseline to compare it with.
+CONTROLLER_TYPES = ("ftic", "adaptive", "ctc", "pd_gravity", "smc", "sta")
 
 
 class ControllerSpec(_Strict):
@@ -143,6 +166,7 @@ class ControllerSpec(_Strict):
     integral gains ``l3, l4`` of every mode are the paper's times each joint's damping scale
     ``max(1, D_j (M0⁻¹)_jj / 10 s⁻¹)`` at home (see the README)."""
 
+    type: Literal["ftic", "adaptive", "ctc", "pd_gravity", "smc", "sta"] = "ftic"
     R: Annotated[float, Field(gt=0)] | WeightSpec = 15.0  # .inf disables the forced stop
     convention: Literal["paper", "compliant"] = "paper"
     tuning: Literal["paper", "robot"] = "paper"
@@ -151,9 +175,16 @@ class ControllerSpec(_Strict):
     # (dt·D_j·(M0⁻¹)_jj ≤ 0.5); elsewhere it stays unknown.
     friction_compensation: Literal["none", "urdf"] = "none"
     phi: PhiSpec = PhiSpec()
+    baseline: BaselineSpec = BaselineSpec()
     aim: AIMSpec = AIMSpec()
     pim: PIMSpec = PIMSpec()
     ssm: SSMSpec = SSMSpec()
+
+    @field_validator("phi", mode="before")
+    @classmethod
+    def _phi_off(cls, v: Any) -> Any:
+        """``phi: off`` (YAML reads it as ``false``) is ``phi: {enabled: false}``."""
+        return {"enabled": False} if v is False or v == "off" else v
 
 
 class SegmentSpec(_Strict):

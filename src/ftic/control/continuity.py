@@ -46,13 +46,16 @@ class Continuity:
         k1: linear decay rate [1/s], > 0.
         k2: constant decay rate [units of ϕ per s], > 0.
         n: number of components.
+        enabled: ``False``: ϕ stays zero (the ablation ``controller.phi: off``, and the
+            baselines): :meth:`reset` is ignored.
 
     Attributes:
         phi: the current value, shape ``(n,)``, in the units of the commanded acceleration
             [rad/s²] (the paper's ``τ`` is an acceleration, see ``docs/paper-notes.md`` §1).
     """
 
-    def __init__(self, k1: float, k2: float, n: int) -> None:
+    def __init__(self, k1: float, k2: float, n: int, *, enabled: bool = True) -> None:
+        self.enabled = bool(enabled)
         self.k1 = float(k1)
         self.k2 = float(k2)
         self.phi = np.zeros(n)
@@ -63,7 +66,7 @@ class Continuity:
 
     def reset(self, phi0: np.ndarray) -> None:
         """Set ``ϕ(t_k) = phi0`` at a switch."""
-        self.phi[:] = phi0
+        self.phi[:] = phi0 if self.enabled else 0.0
         self.active = bool(np.any(self.phi != 0.0))
 
     def step(self, dt: float) -> None:

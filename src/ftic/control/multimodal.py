@@ -17,6 +17,11 @@ jumps at the same instant (``docs/paper-notes.md`` §3) or a switch comes before
 settled. This equals the paper's reset when ϕ had settled and S varies continuously; it needs
 no left limit of the force, so it works in a real control loop.
 
+With ``absorb="feedback"`` (``controller.phi.absorb``) ϕ takes over only the feedback part,
+``M0·ϕ(t_k) = (τ_{k−1} + τ_h,k−1) − (τ_S,k + τ_h,k)``: the ``−τ_h`` feed-through follows the
+force at once, so the joint torque steps by the force's jump while the net torque on the arm,
+``τ + τ_h``, stays continuous; the old mode's feed-through no longer lingers while ϕ settles.
+
 **Continuous joints** (``nq ≠ nv``, an extension). With an
 :class:`~ftic.control.angles.AngleMap` the controller converts ``q`` to joint angles once per
 tick for the laws (their position errors are wrapped, :mod:`ftic.control.modes`) and gives the
@@ -97,6 +102,8 @@ class MultiModalController:
             no limit on a joint, ``None`` for none at all.
         anti_windup: conditional integration of ``z`` while clamped (module docstring);
             ``False`` only to show what windup does.
+        absorb: ``"command"`` (ϕ takes over the whole previous command) or ``"feedback"`` (only
+            its feedback part; module docstring).
         friction: viscous friction the controller compensates, ``D_c q̇`` added to the torque
             (``(nv,)`` [N·m·s/rad], zero where it is not known), or ``None``: the paper's
             controller, for which friction is part of the disturbance. Not in the paper.
@@ -126,8 +133,13 @@ class MultiModalController:
         effort_limit: ArrayLike | None = None,
         anti_windup: bool = True,
         friction: ArrayLike | None = None,
+        absorb: str = "command",
     ) -> None:
         nv = nominal.nv
+        if absorb not in ("command", "feedback"):
+            raise ValueError(f"absorb must be 'command' or 'feedback', got {absorb!r}")
+        self.absorb_feedback = absorb == "feedback"
+        self._tau_h_prev = np.zeros(nv)
         self.friction = None
         if friction is not None and np.any(np.asarray(friction) != 0.0):
             self.friction = np.array(np.broadcast_to(np.asarray(friction, dtype=float), (nv,)))
@@ -239,6 +251,8 @@ class MultiModalController:
             self.saturated,
         )
         self.tau = tau
+        if self.absorb_feedback:
+            self._tau_h_prev[:] = tau_h
         return tau
 
     def _switch(
@@ -268,7 +282,10 @@ class MultiModalController:
         )
         M0 = pin.crba(self.model, self.data, q)
         if self.active >= 0:
-            self.continuity.reset(np.linalg.solve(M0, self.tau - tau))
+            jump = self.tau - tau
+            if self.absorb_feedback:  # the feed-through −τ_h follows the force at once
+                jump += self._tau_h_prev - tau_h
+            self.continuity.reset(np.linalg.solve(M0, jump))
         self.active = k
         if self.continuity.active:
             self.tau_phi = M0 @ self.continuity.phi
@@ -287,4 +304,6 @@ class MultiModalController:
             self.saturated,
         )
         self.tau = tau
+        if self.absorb_feedback:
+            self._tau_h_prev[:] = tau_h
         return tau
