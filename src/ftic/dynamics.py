@@ -337,6 +337,16 @@ class Statics:
         )
         return np.array(J[:3])
 
+    def frame_positions(self, qs: np.ndarray) -> np.ndarray:
+        """The interaction frame's origin in the world [m] at each configuration of ``qs``
+        ``(N, nq)``: ``(N, 3)`` (for the Cartesian path length of :mod:`ftic.stops`)."""
+        model, data, frame = self.robot.model, self.data, self.robot.frame_id
+        out = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            pin.framesForwardKinematics(model, data, q)
+            out[k] = data.oMf[frame].translation
+        return out
+
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """``G(q)`` [N·m or N], ``(nv,)``."""
         return np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q))

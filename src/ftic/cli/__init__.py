@@ -2,7 +2,8 @@
 
 ``ftic run [CONFIG]`` runs a scenario (default: the paper's Section 4) into a folder;
 ``ftic view DIR`` replays a finished run in a live viewer; ``ftic robots`` lists the arms,
-``ftic list`` the shipped scenarios, ``ftic show NAME`` prints one; ``ftic --version``.
+``ftic list`` the shipped scenarios, ``ftic show NAME`` prints one; ``ftic compare CONFIG``
+runs a scenario with several controllers; ``ftic --version``.
 
 Exit codes:
     0 done; 1 the simulation diverged (the partial log is written); 2 bad input (one
@@ -70,7 +71,7 @@ class _Version(argparse.Action):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import listing, robots, run, view
+    from . import compare, listing, robots, run, view
 
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
@@ -78,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.add_argument("--version", action=_Version, help="print ftic's version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    commands = [(module.add_parser, module.main) for module in (run, view, robots)]
+    commands = [(module.add_parser, module.main) for module in (run, view, robots, compare)]
     commands += [
         (listing.add_list_parser, listing.list_main),
         (listing.add_show_parser, listing.show_main),
