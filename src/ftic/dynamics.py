@@ -391,3 +391,33 @@ class InteractionJacobian:
     def torque(self, q: np.ndarray, f_h: np.ndarray) -> np.ndarray:
         """``τ_h = Jᵀ f_h`` [N·m], shape ``(nv,)``."""
         return self.jacobian(q).T @ f_h
+
+
+class NominalInverse:
+    """The nominal model's inverse dynamics over a log, for the gain theory (:mod:`ftic.gains`).
+    Owns its ``pin.Data``.
+
+    The controller commands ``τ = M0 a + C0 q̇ + G0 − τ_h`` (``docs/paper-notes.md`` §1), so the
+    arm's acceleration is ``q̈ = a + d`` with the lumped disturbance
+    ``d = M0⁻¹(rnea0(q, q̇, q̈) − τ − τ_h)`` (acceleration units), everything the nominal model
+    gets wrong.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        self.model = robot.nominal
+        self.data = self.model.createData()
+
+    def disturbance(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
+    ) -> np.ndarray:
+        """``d`` at each logged tick (rows of ``(N, ·)`` arrays), ``(N, nv)``."""
+        model, data = self.model, self.data
+        out = np.empty_like(np.asarray(v, dtype=float))
+        for k in range(len(out)):
+            M = pin.crba(model, data, q[k])
+            out[k] = np.linalg.solve(M, pin.rnea(model, data, q[k], v[k], a[k]) - tau[k] - tau_h[k])
+        return out
+
+    def acceleration_units(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``M0(q)⁻¹ x``: a logged ``M0 ϕ`` back to ϕ [rad/s²]."""
+        return np.linalg.solve(pin.crba(self.model, self.data, q), x)

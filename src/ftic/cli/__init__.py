@@ -71,7 +71,7 @@ class _Version(argparse.Action):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import compare, listing, robots, run, view
+    from . import check_gains, compare, listing, robots, run, tune, view
 
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
@@ -79,7 +79,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.add_argument("--version", action=_Version, help="print ftic's version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    commands = [(module.add_parser, module.main) for module in (run, view, robots, compare)]
+    commands = [
+        (module.add_parser, module.main)
+        for module in (run, view, robots, compare, check_gains, tune)
+    ]
     commands += [
         (listing.add_list_parser, listing.list_main),
         (listing.add_show_parser, listing.show_main),
