@@ -176,7 +176,7 @@ def mode_report(
     }
 
 
-def tuned(dc: float, margin: float = 1.2, l2: float = 1.0) -> dict[str, float]:
+def tuned(dc: float, margin: float = 1.1, l2: float = 0.5) -> dict[str, float]:
     """Gains that satisfy (16) with ``margin > 1`` for ``d_c``: each left side is ``margin``
     times its bound, with ``l3 = 2·margin·d_c`` (so ``4 l3 − 4 d_c`` is not small) and a small
     ``l2`` (the ``l4`` bound grows as ``l2²``)."""
@@ -187,27 +187,48 @@ def tuned(dc: float, margin: float = 1.2, l2: float = 1.0) -> dict[str, float]:
     return {"l1": l1, "l2": l2, "l3": l3, "l4": l4}
 
 
-def estimate_dc(result: Any, experiment: Any) -> list[dict[str, Any]]:
+#: The time span [s] over which :func:`estimate_dc` takes ``ḋ`` as a difference quotient.
+DC_WINDOW = 0.02
+
+
+def _slope(d: np.ndarray, lag: int, dt: float) -> np.ndarray:
+    """``max_i |d_i(t + lag·dt) − d_i(t)| / (lag·dt)`` per start tick (``[0]`` if too short)."""
+    if len(d) <= lag:
+        return np.zeros(1)
+    return np.abs(d[lag:] - d[:-lag]).max(axis=1) / (lag * dt)
+
+
+def estimate_dc(
+    result: Any, experiment: Any, window: float = DC_WINDOW
+) -> list[dict[str, Any]]:
     """Per segment of a run, the largest ``|ḋ_i|`` of the lumped disturbance
-    (:class:`ftic.dynamics.NominalInverse`), ``ḋ`` by finite differences of consecutive ticks
-    inside the segment (a switch's own jump is not a derivative), with ``r`` and ``d`` at the
-    segment's first tick (for ``V0``: ``ρ(t_k) = d(t_k)``, as ``z`` starts at zero)."""
+    (:class:`ftic.dynamics.NominalInverse`), with ``r`` and ``d`` at the segment's first tick
+    (for ``V0``: ``ρ(t_k) = d(t_k)``, as ``z`` starts at zero). A switch's own jump is no
+    derivative: only ticks inside the segment count.
+
+    ``d`` contains the model's error on the command, ``(M⁻¹M0 − I)·a``, and in discrete time the
+    command chatters from tick to tick (the relay ``l3·sgn r`` and ``l1|r|^½ sgn r`` on the
+    ``O(h²)`` band of ``r``): a quotient over one tick then measures that chattering, which grows
+    with the gains faster than they do, and no gains satisfy (16) for it. ``d_c`` is therefore
+    the quotient over ``window`` (20 ms: the disturbance the continuous-time proof is about);
+    ``d_c_tick``, over one tick, is reported beside it."""
     from .dynamics import NominalInverse
 
     inv = NominalInverse(experiment.robot)
     d = inv.disturbance(result.q, result.v, result.a, result.tau, result.tau_h)
+    lag = max(round(window / result.dt), 1)
     out = []
     for seg in result.segments:
         ds = d[seg.first : seg.stop]
-        dd = np.abs(np.diff(ds, axis=0)) / result.dt if len(ds) > 1 else np.zeros((1, d.shape[1]))
         j = int(np.argmax(np.abs(result.r[seg.first])))
         out.append(
             {
                 "mode": seg.mode.name,
                 "start": seg.start,
                 "end": seg.end,
-                "d_c": float(dd.max()),
-                "d_c_p99": float(np.quantile(dd.max(axis=1), 0.99)),
+                "d_c": float(_slope(ds, lag, result.dt).max()),
+                "d_c_tick": float(_slope(ds, 1, result.dt).max()),
+                "window": lag * result.dt,
                 "r0": float(result.r[seg.first, j]),
                 "rho0": float(ds[0, j]),
             }
@@ -233,8 +254,9 @@ def result_from_log(log: dict[str, np.ndarray], experiment: Any) -> Any:
     from .simulation import Result, find_segments
 
     names = [n for n in Result.ARRAYS if n in log]
+    arrays: dict[str, Any] = {n: np.asarray(log[n]) for n in names}
     result = Result(
-        **{n: np.asarray(log[n]) for n in names},
+        **arrays,
         joint_names=list(experiment.robot.joint_names),
         dt=float(log["dt"]) if "dt" in log else float(experiment.scenario.sim.dt),
     )
@@ -269,7 +291,8 @@ def check(
             forced=seg.forced,
             d_c_source="given (--dc)" if dc is not None else f"estimated from {estimated_from}",
             d_c_estimated=est["d_c"],
-            d_c_p99=est["d_c_p99"],
+            d_c_tick=est["d_c_tick"],
+            d_c_window=est["window"],
         )
         if seg.first > 0:
             phi0 = inv.acceleration_units(result.q[seg.first], result.phi[seg.first])

@@ -18,7 +18,7 @@ import yaml
 from . import held_warnings, release
 
 #: Rounds of estimate → tune → run.
-ROUNDS = 6
+ROUNDS = 12
 
 
 def _margin(text: str) -> float:
@@ -34,7 +34,7 @@ def _margin(text: str) -> float:
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p = sub.add_parser("tune", help="write a scenario whose gains satisfy eq. (16)")
     p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
-    p.add_argument("--margin", type=_margin, default=1.5, help="factor over each bound (1.5)")
+    p.add_argument("--margin", type=_margin, default=1.1, help="factor over each bound (default 1.1)")
     p.add_argument("-o", "--output", type=Path, help="write the scenario here (default: stdout)")
     return p
 
@@ -67,7 +67,7 @@ def main(args: argparse.Namespace) -> int:
             key = MODE_KEY[m["mode"]]
             dcs[key] = max(dcs.get(key, 0.0), m["d_c_estimated"])
         for key, dc in dcs.items():
-            data["controller"][key].update(tuned(dc, args.margin))
+            data["controller"][key].update(tuned(dc, args.margin, l2=0.5))
     else:
         raise FticError(f"no gains found in {ROUNDS} rounds: d_c keeps growing with the gains")
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
