@@ -34,7 +34,9 @@ def _margin(text: str) -> float:
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p = sub.add_parser("tune", help="write a scenario whose gains satisfy eq. (16)")
     p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
-    p.add_argument("--margin", type=_margin, default=1.1, help="factor over each bound (default 1.1)")
+    p.add_argument(
+        "--margin", type=_margin, default=1.1, help="factor over each bound (default 1.1)"
+    )
     p.add_argument("-o", "--output", type=Path, help="write the scenario here (default: stdout)")
     return p
 
