@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from . import held_warnings, release
+from .run import override_option
 
 
 def _dc(text: str) -> float:
@@ -33,7 +34,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--dc", type=_dc, help="bound d_c on |ḋ| [rad/s³] (default: estimated)")
     p.add_argument("--from-run", type=Path, help="estimate d_c from this run folder's log.npz")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    override_option(p)
     return p
 
 

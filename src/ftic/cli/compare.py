@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from . import held_warnings, release
+from .run import override_option
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -26,14 +27,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "(default: all)",
     )
     p.add_argument("--out", type=Path, help="output folder (default: results/<name>_compare/)")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value for every run (repeatable)",
-    )
+    override_option(p)
     p.add_argument("--overwrite", action="store_true", help="write into a foreign folder")
     return p
 

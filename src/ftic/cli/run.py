@@ -27,14 +27,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         help="scenario YAML file or the name of a shipped scenario (default: paper_two_link)",
     )
     run.add_argument("--out", type=Path, help="output folder (default: results/<name>/)")
-    run.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
-    )
+    override_option(run)
     run.add_argument(
         "--robot",
         metavar="NAME_OR_URDF",
@@ -51,6 +44,18 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     viewer_options(run)
     run.add_argument("--view", action="store_true", help="animate the run in a live Meshcat viewer")
     return run
+
+
+def override_option(p: argparse.ArgumentParser) -> None:
+    """``--set KEY=VALUE`` (repeatable), shared by the commands that load a scenario."""
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+    )
 
 
 def viewer_options(p: argparse.ArgumentParser) -> None:
