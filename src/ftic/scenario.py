@@ -137,9 +137,9 @@ class PhiSpec(_Strict):
     continuous) or only its ``feedback`` part (the ``−τ_h`` feed-through follows the force; the
     net torque on the arm is continuous)."""
 
-    enabled: bool = True
     k1: float = Field(5.0, gt=0, allow_inf_nan=False)
     k2: float = Field(5.0, gt=0, allow_inf_nan=False)
+    enabled: bool = True
     absorb: Literal["command", "feedback"] = "command"
 
 

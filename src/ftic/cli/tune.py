@@ -13,8 +13,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from . import held_warnings, release
 
 #: Rounds of estimate → tune → run.
@@ -42,6 +40,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
+    import yaml
+
     from ..errors import FticError, SimulationDiverged
     from ..experiment import build
     from ..gains import MODE_KEY, check, tuned
