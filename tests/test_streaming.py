@@ -73,11 +73,30 @@ def test_metrics_from_the_stream_equal_those_of_the_whole_run(
     assert [m.mode for m in metrics] == ["AIM", "PIM", "SSM"]
     for got, want in zip(metrics, expected, strict=True):
         for field in vars(want):
-            g, w = getattr(got, field), getattr(want, field)
-            if isinstance(w, float):
-                assert g == pytest.approx(w, rel=1e-12, abs=0.0), field
-            else:
-                assert g == w, field
+            _close(getattr(got, field), getattr(want, field), field)
+    stop = metrics[2].stop
+    assert stop is not None and metrics[0].stop is None
+    assert stop["stopping_time"] == metrics[2].convergence_time  # in SSM, r = q̇
+
+
+def _close(got: object, want: object, where: str) -> None:
+    """Equal, floats to 1e-12 (sums over blocks round differently), NaN equal to NaN."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and got.keys() == want.keys(), where
+        for key in want:
+            _close(got[key], want[key], f"{where}.{key}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), where
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            _close(g, w, f"{where}[{i}]")
+    elif isinstance(want, float) and not isinstance(want, bool):
+        assert (_nan(got) and _nan(want)) or got == pytest.approx(want, rel=1e-12), where
+    else:
+        assert got == want, where
+
+
+def _nan(x: object) -> bool:
+    return isinstance(x, float) and x != x
 
 
 def test_log_npz_assembled_from_chunks_equals_the_one_written_whole(
@@ -133,3 +152,36 @@ def test_what_a_long_run_keeps_does_not_grow_with_its_length(
     # 50 bins of two rows, plus at most two more per block of 1000 ticks and per switch
     assert sizes[1] <= 2 * 50 + 2 * (16 + 3)
     assert sizes[1] < 1.2 * sizes[0] + 40
+
+
+def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The paper's stop first drives the arm (ϕ carries the PIM force's feed-through): the
+    figures must say so, against the log itself; ϕ gains of 0.5 warn at both switches."""
+    import json
+
+    from ftic.cli import main
+
+    args = ["run", "paper_two_link", "--no-figures", "--no-replay"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    doc = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert doc["warnings"] == []
+    ssm = doc["segments"][2]
+    log = read_log(tmp_path / "a" / "log.npz")
+    sl = slice(15_000, 20_000)
+    v = log["v"][sl]
+    assert ssm["stop"]["peak_speed"] == pytest.approx(np.abs(v).max(), rel=1e-12)
+    assert ssm["stop"]["peak_speed"] > 2.0  # the surge: 2.13 rad/s from 0.16 at the command
+    assert ssm["stop"]["joint_distance"] == pytest.approx(list(np.abs(v).sum(0) * 1e-3))
+    assert ssm["stop"]["stopping_time"] == ssm["convergence_time"]
+    assert 0.5 < ssm["stop"]["path_length"] < 2.0
+    tail = np.abs(log["e_p"][14_000:15_000]).max()  # PIM's last second
+    assert doc["segments"][1]["max_error_last_second"] == pytest.approx(tail, rel=1e-12)
+    assert doc["segments"][1]["phi_settling_time"] == pytest.approx(0.72, abs=0.01)
+    capsys.readouterr()
+    slow = ["--set", "controller.phi.k1=0.5", "--set", "controller.phi.k2=0.5"]
+    assert main([*args, "--out", str(tmp_path / "b"), *slow]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: ϕ of the switch at t = ") == 2, err
+    assert len(json.loads((tmp_path / "b" / "metrics.json").read_text())["warnings"]) == 2

@@ -9,13 +9,24 @@ from __future__ import annotations
 
 import json
 import warnings
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .control import Mode
 from .simulation import Result, write_atomic
+from .stops import (
+    StopFigures,
+    joint_stopping_distance,
+    path_length,
+    peak_speed,
+    phi_settling,
+    phi_warnings,
+)
+from .stops import window_max as last_second
 
 #: Default tolerance on ``‖r‖∞`` for the convergence time.
 R_TOL = 1e-3
@@ -47,6 +58,16 @@ class SegmentMetrics:
             limits (0 if it stayed within them); ``None`` without limits.
         velocity_excursion: per joint, how far [rad/s or m/s] ``|q̇|`` went past its velocity
             limit; ``None`` without limits.
+        max_error_last_second: the largest ``‖error‖∞`` over the segment's last second (what
+            ``final_error``, one sample, can hide); NaN samples ignored.
+        max_error: the largest ``‖error‖∞`` over the whole segment.
+        stop: for an SSM segment (timed or forced), the figures robot-safety standards ask of a
+            stop (:mod:`ftic.stops`): ``stopping_time`` [s] (as ``convergence_time``: in SSM
+            ``r = q̇``), ``joint_distance`` [rad or m] per joint (``∫|q̇ᵢ|dt``) and its maximum
+            ``max_joint_distance``, ``path_length`` [m] of the interaction frame, ``peak_speed``
+            and ``speed_at_command`` (``‖q̇‖∞`` [rad/s]); ``None`` for AIM and PIM.
+        phi_settling_time: the time [s] ϕ (eq. (17)) needs to settle after the switch that
+            starts the segment (``None`` for the first); longer than the segment is a warning.
     """
 
     mode: str
@@ -63,6 +84,10 @@ class SegmentMetrics:
     saturated_fraction: float = 0.0
     position_excursion: list[float] | None = None
     velocity_excursion: list[float] | None = None
+    max_error_last_second: float = float("nan")
+    max_error: float = float("nan")
+    stop: dict[str, Any] | None = None
+    phi_settling_time: float | None = None
 
 
 @dataclass(frozen=True)
@@ -109,6 +134,15 @@ class _Running:
         self.q_lo: np.ndarray | None = None
         self.q_hi: np.ndarray | None = None
         self.v_hi: np.ndarray | None = None
+        self.tail_t = np.zeros(0)  # the last second: times and ‖error‖∞
+        self.tail_e = np.zeros(0)
+        self.max_error = float("nan")
+        self.distance: np.ndarray | None = None  # SSM: ∫|q̇ᵢ|dt so far
+        self.path: float | None = None
+        self.last_position: np.ndarray | None = None
+        self.peak = 0.0
+        self.speed_at_command = float("nan")
+        self.phi0: np.ndarray | None = None  # ϕ at the switch that starts it
 
 
 class SegmentAccumulator:
@@ -123,6 +157,15 @@ class SegmentAccumulator:
         dt: control period [s].
         tol: the tolerance on ``‖r‖∞`` for the convergence time.
         limits: joint limits to measure excursions against, or ``None``.
+        positions: the interaction frame's world positions ``(N, 3)`` at configurations
+            ``(N, nq)`` (:meth:`ftic.dynamics.Statics.frame_positions`), for the stops' path
+            length; ``None``: no path length.
+        phi: ``(phi_of, k1, k2)``: ϕ [rad/s²] from a configuration and the logged ``M0ϕ``
+            (:meth:`ftic.dynamics.NominalInverse.acceleration_units`) and the gains of (17), for
+            each switch's settling time; ``None``: not reported.
+
+    Attributes:
+        warnings: one message per switch whose ϕ settles after its segment has ended.
     """
 
     def __init__(
@@ -132,8 +175,12 @@ class SegmentAccumulator:
         dt: float,
         tol: float = R_TOL,
         limits: Limits | None = None,
+        positions: Callable[[np.ndarray], np.ndarray] | None = None,
+        phi: tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], float, float] | None = None,
     ) -> None:
         self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
+        self.positions, self.phi = positions, phi
+        self.warnings: list[str] = []
         self.done: list[SegmentMetrics] = []
         self._open: _Running | None = None
         self._ticks = 0
@@ -161,6 +208,8 @@ class SegmentAccumulator:
                     self._close(seg)
                 step = (joined if a == 0 else float(steps[a - 1])) if self._ticks + a else None
                 seg = self._open = _Running(k, self._ticks + int(a), float(rows["t"][a]), step)
+                if step is not None and self.phi is not None:
+                    seg.phi0 = self.phi[0](rows["q"][a], rows["phi"][a])
             elif a == 0 and joined is not None:  # the segment goes on from the last block
                 seg.max_step = np.maximum(seg.max_step, joined)
             self._feed(seg, {name: x[a:b] for name, x in rows.items()}, steps[a : b - 1])
@@ -187,7 +236,24 @@ class SegmentAccumulator:
         if len(inside):
             seg.max_step = np.maximum(seg.max_step, inside.max())
         seg.saturated += int(rows["saturated"].any(axis=1).sum()) if rows["saturated"].size else 0
-        seg.rows += len(t)
+        size = np.abs(err).max(axis=1) if err.ndim == 2 else np.abs(err)
+        keep = round(1.0 / self.dt) + 1  # the ticks of the last second, and one more
+        seg.tail_t = np.concatenate([seg.tail_t, t])[-keep:]
+        seg.tail_e = np.concatenate([seg.tail_e, size])[-keep:]
+        seg.max_error = float(np.fmax(seg.max_error, np.nanmax(size, initial=-np.inf)))
+        if self.modes[seg.law] is Mode.SSM:
+            v = rows["v"]
+            d = joint_stopping_distance(v, self.dt)
+            seg.distance = d if seg.distance is None else seg.distance + d
+            seg.peak = max(seg.peak, peak_speed(v))
+            if seg.rows == 0:
+                seg.speed_at_command = float(np.abs(v[0]).max())
+            if self.positions is not None:
+                p = self.positions(rows["q"])
+                if seg.last_position is not None:
+                    p = np.concatenate([seg.last_position[None], p])
+                seg.path = (seg.path or 0.0) + path_length(p)
+                seg.last_position = p[-1]
         if self.limits is not None:
             q = rows["q"][:, self.limits.q_index]
             with np.errstate(invalid="ignore"), warnings.catch_warnings():
@@ -197,11 +263,30 @@ class SegmentAccumulator:
             seg.q_lo = lo if seg.q_lo is None else np.fmin(seg.q_lo, lo)
             seg.q_hi = hi if seg.q_hi is None else np.fmax(seg.q_hi, hi)
             seg.v_hi = vh if seg.v_hi is None else np.fmax(seg.v_hi, vh)
+        seg.rows += len(t)
 
-    def _close(self, seg: _Running) -> None:
+    def _close(self, seg: _Running, end: float | None = None) -> None:
         stop = seg.first + seg.rows
-        end = stop * self.dt
+        end = stop * self.dt if end is None else end
         limits = self.limits
+        conv = None if seg.converged_at is None else seg.converged_at - seg.start
+        figures = None
+        if seg.distance is not None:
+            figures = StopFigures(
+                start=seg.start,
+                forced=seg.law == self.forced,
+                stopping_time=conv,
+                joint_distance=[float(x) for x in seg.distance],
+                max_joint_distance=float(seg.distance.max()) if seg.distance.size else 0.0,
+                path_length=seg.path,
+                peak_speed=seg.peak,
+                speed_at_command=seg.speed_at_command,
+            ).to_dict()
+        settling = None
+        if seg.phi0 is not None and self.phi is not None:
+            _, k1, k2 = self.phi
+            settling = phi_settling(seg.phi0, k1, k2)
+            self.warnings += phi_warnings([(seg.start, seg.phi0, end)], k1, k2)
         self.done.append(
             SegmentMetrics(
                 mode=self.modes[seg.law].name,
@@ -222,15 +307,18 @@ class SegmentAccumulator:
                 velocity_excursion=None
                 if limits is None
                 else _beyond(None, seg.v_hi, np.zeros_like(limits.velocity), limits.velocity),
+                max_error_last_second=last_second(seg.tail_t, seg.tail_e, end)["last_window"],
+                max_error=seg.max_error,
+                stop=figures,
+                phi_settling_time=settling,
             )
         )
 
     def result(self) -> list[SegmentMetrics]:
         """The metrics of every segment fed so far (the last one closed at the last row)."""
         if self._open is not None:
-            self._close(self._open)
+            self._close(self._open, self._last_t + self.dt)  # the run's last tick + dt
             self._open = None
-            self.done[-1].end = self._last_t + self.dt  # the run's last tick + dt
         return self.done
 
 
@@ -277,23 +365,39 @@ def save_metrics(metrics: list[SegmentMetrics], path: Path, **extra: object) -> 
 
 
 def summary_table(metrics: list[SegmentMetrics]) -> str:
-    """A one-screen text table of the metrics."""
+    """A one-screen text table of the metrics, and a line per stop with its stop figures."""
     head = (
         f"{'mode':<5} {'start':>6} {'end':>6} {'t_conv':>8} {'error':>5} {'final':>10} "
-        f"{'rms':>10} {'switch Δτ':>10} {'max Δτ':>10}"
+        f"{'max 1 s':>10} {'max':>10} {'rms':>10} {'switch Δτ':>10} {'max Δτ':>10}"
     )
     lines = [head, "-" * len(head)]
+    stops = []
     for m in metrics:
         conv = "never" if m.convergence_time is None else f"{m.convergence_time:.3f}"
         switch = "-" if m.switch_torque_step is None else f"{m.switch_torque_step:.3g}"
         mode = m.mode + ("*" if m.forced else "")
         lines.append(
             f"{mode:<5} {m.start:>6.2f} {m.end:>6.2f} {conv:>8} {m.error:>5} "
-            f"{m.final_error:>10.3e} {m.rms_error:>10.3e} {switch:>10} {m.max_torque_step:>10.3g}"
+            f"{m.final_error:>10.3e} {m.max_error_last_second:>10.3e} {m.max_error:>10.3e} "
+            f"{m.rms_error:>10.3e} {switch:>10} {m.max_torque_step:>10.3g}"
         )
+        if m.stop is not None:
+            st = m.stop
+            took = (
+                "never stopped"
+                if st["stopping_time"] is None
+                else (f"stopped after {st['stopping_time']:.3f} s")
+            )
+            path = "" if st["path_length"] is None else f", tool path {st['path_length']:.3g} m"
+            stops.append(
+                f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} rad/s "
+                f"(from {st['speed_at_command']:.3g}), joint path up to "
+                f"{st['max_joint_distance']:.3g} (rad or m){path}"
+            )
     tol = metrics[0].tolerance if metrics else R_TOL
     lines.append(
-        f"t_conv: time [s] after which ‖r‖∞ stays below {tol:g}; Δτ in N·m per tick"
+        f"t_conv: time [s] after which ‖r‖∞ stays below {tol:g}; max 1 s: over the segment's "
+        "last second; Δτ in N·m per tick"
         + ("; * stop forced by ‖f_h‖ ≥ R" if any(m.forced for m in metrics) else "")
     )
-    return "\n".join(lines)
+    return "\n".join(lines + stops)

@@ -231,6 +231,7 @@ class StreamedRun:
         wall: seconds the simulation took.
         metrics: the segment metrics, computed from the streamed rows.
         chunks: the log's chunk files (one per simulated second), for :func:`write_outputs`.
+        warnings: what the metrics warn of (a ϕ that settles after its segment has ended).
     """
 
     result: Any
@@ -239,6 +240,7 @@ class StreamedRun:
     wall: float
     metrics: list[Any]
     chunks: Any
+    warnings: list[str]
 
 
 def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
@@ -251,12 +253,10 @@ def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
 
     from .errors import RunInterrupted, SimulationDiverged
     from .logfile import ChunkWriter
-    from .metrics import SegmentAccumulator
 
     chunks = ChunkWriter(folder / "log.chunks")
-    ctrl, dt = experiment.controller, experiment.scenario.sim.dt
-    modes = [law.mode for law in ctrl.laws]
-    accumulator = SegmentAccumulator(modes, ctrl.supervisor.stop, dt, limits=run_limits(experiment))
+    dt = experiment.scenario.sim.dt
+    accumulator = metrics_accumulator(experiment)
 
     def streamed(rows: dict[str, np.ndarray]) -> None:
         chunks.write(rows)
@@ -272,7 +272,30 @@ def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
     except RunInterrupted as exc:
         result, status, failure = exc.result, "interrupted", exc
     wall = time.perf_counter() - start
-    return StreamedRun(result, status, failure, wall, accumulator.result(), chunks)
+    metrics = accumulator.result()
+    return StreamedRun(result, status, failure, wall, metrics, chunks, accumulator.warnings)
+
+
+def metrics_accumulator(experiment: Any) -> Any:
+    """The :class:`~ftic.metrics.SegmentAccumulator` of a run of ``experiment``: its limits,
+    the interaction frame's path for the stop figures, and ϕ's settling at each switch."""
+    from .dynamics import NominalInverse, Statics
+    from .metrics import SegmentAccumulator
+
+    ctrl, s = experiment.controller, experiment.scenario
+    phi = (
+        NominalInverse(experiment.robot).acceleration_units,
+        s.controller.phi.k1,
+        s.controller.phi.k2,
+    )
+    return SegmentAccumulator(
+        [law.mode for law in ctrl.laws],
+        ctrl.supervisor.stop,
+        s.sim.dt,
+        limits=run_limits(experiment),
+        positions=Statics(experiment.robot).frame_positions,
+        phi=phi,
+    )
 
 
 def run_limits(experiment: Any) -> Any:
@@ -293,6 +316,7 @@ def write_outputs(
     replay: bool = True,
     metrics: list[Any] | None = None,
     chunks: Path | None = None,
+    warnings: list[str] | None = None,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
 
@@ -305,12 +329,16 @@ def write_outputs(
             (:class:`ftic.metrics.SegmentAccumulator`); else computed from ``result``.
         chunks: the folder of the run's log chunks (:class:`ftic.logfile.ChunkWriter`):
             ``log.npz`` is then assembled from them instead of from ``result``.
+        warnings: the metrics' warnings that come with ``metrics`` (``metrics.json`` lists
+            them under ``warnings``).
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
-        return _write_outputs(result, experiment, folder, figures, replay, metrics, chunks)
+        return _write_outputs(
+            result, experiment, folder, figures, replay, metrics, chunks, warnings
+        )
 
 
 def _write_outputs(
@@ -321,9 +349,10 @@ def _write_outputs(
     replay: bool,
     metrics: list[Any] | None,
     chunks: Path | None,
+    warnings: list[str] | None,
 ) -> list[Any]:
     from .logfile import write_log_from_chunks
-    from .metrics import save_metrics, segment_metrics
+    from .metrics import save_metrics
 
     s = experiment.scenario
     target = folder / "log.npz"
@@ -332,8 +361,10 @@ def _write_outputs(
             write_log_from_chunks(target, chunks, result.ARRAYS, result.joint_names, result.dt)
         else:
             result.save(target)
-        if metrics is None:
-            metrics = segment_metrics(result, limits=run_limits(experiment))
+        if metrics is None:  # from the rows in memory (every tick), as from the stream
+            accumulator = metrics_accumulator(experiment)
+            accumulator.add(result.arrays())
+            metrics, warnings = accumulator.result(), accumulator.warnings
         target = folder / "metrics.json"
         save_metrics(
             metrics,
@@ -342,6 +373,7 @@ def _write_outputs(
             complete=result.complete,
             dt=s.sim.dt,
             duration=float((result.ticks - 1) * result.dt + result.dt) if result.ticks else 0.0,
+            warnings=list(warnings or []),
         )
         target = folder / "scenario.yaml"
         text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)

@@ -586,6 +586,7 @@ def run_point(task: Task) -> dict[str, Any]:
                 replay=False,
                 metrics=run.metrics,
                 chunks=run.chunks.folder,
+                warnings=run.warnings,
             )
             run.chunks.remove()
             out["metrics"] = (folder / "metrics.json").read_text("utf-8")

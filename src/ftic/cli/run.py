@@ -14,7 +14,7 @@ from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
-from . import exit_code, held_warnings, print_error, release, signal_name
+from . import exit_code, held_warnings, print_error, print_warning, release, signal_name
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -162,6 +162,7 @@ def main(args: argparse.Namespace) -> int:
                     replay=not (args.no_replay or quick),
                     metrics=run.metrics,
                     chunks=run.chunks.folder,
+                    warnings=run.warnings,
                 )
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
@@ -195,6 +196,8 @@ def main(args: argparse.Namespace) -> int:
             f"note: {experiment.robot.name}'s floating base was welded to the world "
             "(robot.fixed_base: true)"
         )
+    for text in run.warnings:
+        print_warning(text)
     print(summary_table(metrics))
     steps = result.ticks
     simulated = steps * result.dt
