@@ -147,12 +147,8 @@ class BaselineController(MultiModalController):
     ) -> np.ndarray:
         """Joint torque [N·m] over ``[t, t + dt)``, as
         :meth:`MultiModalController.step` but with the baseline law and no ϕ."""
-        k = self.supervisor.select(t, force_norm) if law is None else law
-        current = self.laws[k]
-        theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
-        if k != self.active:
-            current.enter(t, theta, v)
-            self.active = k
+        k, current, theta, _ = self._select(t, q, v, force_norm, law)
+        self.active = k
         current.acceleration(t, theta, v, tau_h)  # the reference, e and r of the mode
         if isinstance(current, _Tracking):
             ref, e = current._ref, current.table[E]

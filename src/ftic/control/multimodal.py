@@ -226,13 +226,13 @@ class MultiModalController:
             ``τ_joint`` of eq. (11) in torque units, clamped to ``effort_limit`` if there is one,
             shape ``(nv,)`` (a new array).
         """
-        k = self.supervisor.select(t, force_norm) if law is None else law
-        current = self.laws[k]
-        theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
-        if k != self.active:
-            return self._switch(k, current, t, q, theta, v, tau_h)
+        k, current, theta, switched = self._select(t, q, v, force_norm, law)
         a = current.acceleration(t, theta, v, tau_h)
         tau = pin.rnea(self.model, self.data, q, v, a)
+        feed_h, feed_v = tau_h, v
+        if switched:
+            self._reset(k, q, v, tau, tau_h)
+            feed_h = feed_v = self._zero  # the feed-through is in tau already
         continuity = self.continuity
         if continuity.active:
             self.tau_phi = pin.crba(self.model, self.data, q) @ continuity.phi
@@ -241,8 +241,8 @@ class MultiModalController:
             self.tau_phi = self._zero
         compose(
             tau,
-            tau_h,
-            v,
+            feed_h,
+            feed_v,
             self._friction,
             self.tau_phi,
             self._limit,
@@ -255,55 +255,30 @@ class MultiModalController:
             self._tau_h_prev[:] = tau_h
         return tau
 
-    def _switch(
-        self,
-        k: int,
-        current: ModeLaw,
-        t: float,
-        q: np.ndarray,
-        theta: np.ndarray,
-        v: np.ndarray,
-        tau_h: np.ndarray,
-    ) -> np.ndarray:
-        """:meth:`step` on a switch tick: enter the new law and reset ϕ (module docstring)."""
-        current.enter(t, theta, v)
-        a = current.acceleration(t, theta, v, tau_h)
-        tau = pin.rnea(self.model, self.data, q, v, a)
-        compose(
-            tau,
-            tau_h,
-            v,
-            self._friction,
-            self._zero,
-            self._no_limit,
-            current.sta_table,
-            False,
-            self.saturated,
-        )
-        M0 = pin.crba(self.model, self.data, q)
+    def _select(
+        self, t: float, q: np.ndarray, v: np.ndarray, force_norm: float | None, law: int | None
+    ) -> tuple[int, ModeLaw, np.ndarray, bool]:
+        """The law of this tick (the supervisor's, or ``law``), entered if it is new; returns
+        its index, the law, the joint angles and whether it switched."""
+        k = self.supervisor.select(t, force_norm) if law is None else law
+        current = self.laws[k]
+        theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
+        switched = k != self.active
+        if switched:
+            current.enter(t, theta, v)
+        return k, current, theta, switched
+
+    def _reset(
+        self, k: int, q: np.ndarray, v: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
+    ) -> None:
+        """On a switch tick: add the feed-through to ``tau`` (the new law's command before ϕ,
+        unclamped) and reset ϕ so the torque continues from the last tick's (module docstring)."""
+        law = self.laws[k]
+        compose(tau, tau_h, v, self._friction, self._zero, self._no_limit, law.sta_table, False,
+                self.saturated)  # fmt: skip
         if self.active >= 0:
             jump = self.tau - tau
             if self.absorb_feedback:  # the feed-through −τ_h follows the force at once
                 jump += self._tau_h_prev - tau_h
-            self.continuity.reset(np.linalg.solve(M0, jump))
+            self.continuity.reset(np.linalg.solve(pin.crba(self.model, self.data, q), jump))
         self.active = k
-        if self.continuity.active:
-            self.tau_phi = M0 @ self.continuity.phi
-        else:
-            self.tau_phi = self._zero
-        self.continuity.step(self.dt)
-        compose(
-            tau,
-            self._zero,
-            self._zero,
-            self._zero,
-            self.tau_phi,
-            self._limit,
-            current.sta_table,
-            self.anti_windup,
-            self.saturated,
-        )
-        self.tau = tau
-        if self.absorb_feedback:
-            self._tau_h_prev[:] = tau_h
-        return tau
