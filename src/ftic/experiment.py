@@ -11,6 +11,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
@@ -25,6 +26,7 @@ from .control import (
     ModeLaw,
     MultiModalController,
     PassiveTracking,
+    PostureStop,
     SafetyStop,
     SuperTwisting,
 )
@@ -44,10 +46,19 @@ from .robot import (
     check_mass_matrix,
     load_robot,
 )
-from .scenario import RobotScale, Scenario, STASpec, parse_signal, per_joint, spd_matrix
+from .scenario import (
+    DEFAULT_DWELL_ENGAGE,
+    DEFAULT_DWELL_RELEASE,
+    RobotScale,
+    Scenario,
+    STASpec,
+    parse_signal,
+    per_joint,
+    spd_matrix,
+)
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
-from .supervisor import Supervisor
+from .supervisor import IntentionSupervisor, Supervisor, SupervisorBase
 
 
 @dataclass
@@ -240,12 +251,17 @@ def scenario_robot(s: Scenario) -> Robot:
 
 
 def _signal(
-    spec: object, dim: int | tuple[int, ...], path: str, what: str, scale: RobotScale
+    spec: object,
+    dim: int | tuple[int, ...],
+    path: str,
+    what: str,
+    scale: RobotScale,
+    base: Path | None = None,
 ) -> Signal:
-    sig = parse_signal(spec, path, scale)
+    sig = parse_signal(spec, path, scale, base)
     dims = (dim,) if isinstance(dim, int) else dim
     if isinstance(dim, int) and sig.dim == 1 and dim > 1:  # a scalar for every joint
-        sig = parse_signal({"stack": [spec] * dim}, path, scale)
+        sig = parse_signal({"stack": [spec] * dim}, path, scale, base)
     if sig.dim not in dims:
         expected = " or ".join(str(d) for d in dims)
         raise ConfigError(f"{what} has {sig.dim} components, expected {expected}", path)
@@ -299,7 +315,10 @@ def _check_finite(
     for lo in range(first, stop, _CHUNK):
         t = np.arange(lo, min(lo + _CHUNK, stop)) * dt
         with np.errstate(all="ignore"):
-            values = sig(t)
+            try:
+                values = sig(t)
+            except ValueError as exc:  # a recording evaluated outside its span (outside: error)
+                raise ConfigError(str(exc), path) from None
         for name, v in zip(names, values if what == "the reference" else values[:1], strict=False):
             bad = ~np.isfinite(v).all(axis=1)
             if bad.any():
@@ -353,7 +372,7 @@ def build(s: Scenario) -> Experiment:
 
     def tracking(seg: Any, path: str, spec: Any, mode: str) -> tuple[Signal, np.ndarray, Any]:
         """A tracking mode's reference (checked over its segment), ``k`` and STA term."""
-        ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale)
+        ref = _signal(seg.reference, n, f"{path}.reference", "the reference", scale, s.base)
         end = min(seg.end, s.duration)
         limits = (robot, s.limits.position)
         _check_finite(ref, seg.start, end, dt, f"{path}.reference", "the reference", limits)
@@ -364,6 +383,24 @@ def build(s: Scenario) -> Experiment:
     def _stop_sta() -> SuperTwisting:
         """An SSM term: the paper's gains, ``l4`` scaled by the damping (:data:`STOP_RATE_REF`)."""
         return _sta(c.ssm, names, "controller.ssm", None, gains, stop_l4)
+
+    posture = None  # Remark 2: the stop drives the arm to this posture (angles) and holds it
+    if c.ssm.posture is not None:
+        posture = (
+            scale.home
+            if c.ssm.posture == "home"
+            else per_joint(c.ssm.posture, names, "controller.ssm.posture")
+        )
+        _check_position(
+            posture, robot, "controller.ssm.posture", "the stop posture", 0.0, s.limits.position
+        )
+        gains.setdefault("ssm", {})["k"] = per_joint(c.ssm.k, names, "controller.ssm.k", True)
+
+    def stop_law() -> ModeLaw:
+        """The SSM law: a stop where the arm is, eq. (15), or at ``posture`` (Remark 2)."""
+        if posture is None:
+            return SafetyStop(_stop_sta(), dt)
+        return PostureStop(posture, gains["ssm"]["k"], _stop_sta(), dt)
 
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
@@ -384,10 +421,10 @@ def build(s: Scenario) -> Experiment:
             q_ref, k, sta = tracking(seg, path, c.pim, "pim")
             laws.append(PassiveTracking(q_ref, k, sta, dt))
         else:
-            laws.append(SafetyStop(_stop_sta(), dt))
+            laws.append(stop_law())
         force = None
         if seg.force is not None:
-            force = _signal(seg.force, (3, 6), f"{path}.force", "the force", scale)
+            force = _signal(seg.force, (3, 6), f"{path}.force", "the force", scale, s.base)
             end = min(seg.end, s.duration)
             _check_finite(force, seg.start, end, dt, f"{path}.force", "the force")
         forces.append(force)
@@ -398,14 +435,59 @@ def build(s: Scenario) -> Experiment:
         )
     fdim = dims.pop() if dims else 3
     force_pieces = [Constant(np.zeros(fdim)) if f is None else f for f in forces]
-    laws.append(SafetyStop(_stop_sta(), dt))  # force-triggered stop
+    sup = s.supervisor
+    starts = [seg.start for seg in s.timeline]
+    if sup.type == "intention":  # AIM, entered from the force: q_d is the task's, or its own
+        aim = c.aim
+        adm = AdmittanceModel(
+            spd_matrix(aim.M_d, names, "controller.aim.M_d"),
+            spd_matrix(aim.B_d, names, "controller.aim.B_d"),
+            spd_matrix(aim.K_d, names, "controller.aim.K_d"),
+            dt,
+            c.convention,
+        )
+        if sup.aim_reference is not None:
+            where = "supervisor.aim_reference"
+            q_d = _signal(sup.aim_reference, n, where, "the reference", scale, s.base)
+            limits = (robot, s.limits.position)
+            _check_finite(q_d, 0.0, s.duration, dt, where, "the reference", limits)
+        else:
+            task = [lw.trajectory for lw in laws if isinstance(lw, PassiveTracking)]
+            q_d = task[0] if len(task) == 1 else Piecewise(starts[1:], task)
+        k = _gain(aim, "k", k_default, names, "controller.aim")
+        gains.setdefault("aim", {})["k"] = k
+        aim_sta = _sta(aim, names, "controller.aim", relay_j, gains, scale_j)
+        laws.append(
+            ActiveInteraction(q_d, adm, k, aim_sta, dt, bounds=walls, bend=0.15 * scale.span)
+        )
+    laws.append(stop_law())  # force-triggered stop
     R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
-    supervisor = Supervisor(
-        [seg.start for seg in s.timeline],
-        R,
-        stop=len(laws) - 1,
-        is_stop=[seg.mode == "ssm" for seg in s.timeline],
-    )
+    supervisor: SupervisorBase
+    if sup.type == "intention":
+        assert sup.engage is not None and sup.release is not None
+        if not sup.engage < R:
+            raise ConfigError(
+                f"engage {sup.engage:g} N must be below R = {R:g} N", "supervisor.engage"
+            )
+        supervisor = IntentionSupervisor(
+            starts,
+            aim=len(laws) - 2,
+            engage=sup.engage,
+            release=sup.release,
+            dwell_engage=DEFAULT_DWELL_ENGAGE if sup.dwell_engage is None else sup.dwell_engage,
+            dwell_release=DEFAULT_DWELL_RELEASE if sup.dwell_release is None else sup.dwell_release,
+            R=R,
+            stop=len(laws) - 1,
+            release_after=sup.release_after,
+        )
+    else:
+        supervisor = Supervisor(
+            starts,
+            R,
+            stop=len(laws) - 1,
+            is_stop=[seg.mode == "ssm" for seg in s.timeline],
+            release_after=sup.release_after,
+        )
     angles = AngleMap(robot.continuous, robot.q_index)
     friction = None
     if c.friction_compensation == "urdf":

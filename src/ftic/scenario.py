@@ -37,6 +37,7 @@ from .signals import (
     Exponential,
     Piecewise,
     Polynomial,
+    Recorded,
     Scaled,
     Signal,
     Sine,
@@ -127,7 +128,30 @@ class PIMSpec(STASpec):
 
 
 class SSMSpec(STASpec):
-    pass
+    """The stop, eq. (15). With ``posture`` (Remark 2), the stop drives the arm to that posture
+    (angles per joint, or ``home``) and holds it, tracking it with ``r = ė + k·e`` (gain ``k``);
+    without it the arm stops where it is (``r = q̇``)."""
+
+    posture: PerJoint | Literal["home"] | None = None
+    k: PerJoint = 2.0
+
+
+class SupervisorSpec(_Strict):
+    """How the mode is chosen. ``timeline`` (default): the timeline's segments. ``intention``:
+    the timeline is the task (its ``pim`` segments); AIM is entered when ``‖f_h‖ > engage`` for
+    ``dwell_engage`` seconds and left, back to the task, when ``‖f_h‖ < release`` for
+    ``dwell_release`` seconds (``release < engage``: hysteresis). AIM's desired trajectory
+    ``q_d`` is ``aim_reference`` (a signal), by default the task's reference. Either way
+    ``‖f_h‖ ≥ R`` forces and latches the stop; ``release_after`` (off by default) releases a
+    latched stop that many seconds after it latched."""
+
+    type: Literal["timeline", "intention"] = "timeline"
+    engage: float | None = Field(None, gt=0, allow_inf_nan=False)
+    release: float | None = Field(None, gt=0, allow_inf_nan=False)
+    dwell_engage: float | None = Field(None, ge=0, allow_inf_nan=False)
+    dwell_release: float | None = Field(None, ge=0, allow_inf_nan=False)
+    aim_reference: Any = None
+    release_after: float | None = Field(None, gt=0, allow_inf_nan=False)
 
 
 class PhiSpec(_Strict):
@@ -204,6 +228,7 @@ class Scenario(_Strict):
     robot: RobotSpec
     controller: ControllerSpec = ControllerSpec()
     timeline: list[SegmentSpec] = Field(min_length=1)
+    supervisor: SupervisorSpec = SupervisorSpec()
     initial: InitialSpec = InitialSpec()
     limits: LimitsSpec = LimitsSpec()
     sim: SimSpec = SimSpec()
@@ -238,7 +263,22 @@ class Scenario(_Strict):
         if self.robot.nominal.urdf is not None:
             d["robot"]["nominal"]["urdf"] = _absolute(self.robot.nominal.urdf, self.base)
         d["sim"]["duration"] = self.duration
+        _absolute_files(d["timeline"], self.base)
+        _absolute_files(d["supervisor"], self.base)
         return d
+
+
+def _absolute_files(node: Any, base: Path) -> None:
+    """Make the paths of ``file`` signals in ``node`` (plain data) absolute, in place."""
+    if isinstance(node, list):
+        for item in node:
+            _absolute_files(item, base)
+    elif isinstance(node, dict):
+        body = node.get("file")
+        if isinstance(body, dict) and isinstance(body.get("path"), str):
+            body["path"] = _absolute(body["path"], base)
+        for value in node.values():
+            _absolute_files(value, base)
 
 
 def _absolute(path: str, base: Path) -> str:
@@ -481,6 +521,50 @@ def _check_timeline(s: Scenario) -> None:
     nominal = s.robot.nominal
     if nominal.urdf is not None and nominal.perturbation is not None:
         raise ConfigError("give either urdf or perturbation, not both", "robot.nominal")
+    _check_supervisor(s)
+
+
+_INTENTION_KEYS = ("engage", "release", "dwell_engage", "dwell_release", "aim_reference")
+#: Dwell times [s] of the intention supervisor when the scenario leaves them out.
+DEFAULT_DWELL_ENGAGE, DEFAULT_DWELL_RELEASE = 0.1, 0.3
+
+
+def _check_supervisor(s: Scenario) -> None:
+    sup = s.supervisor
+    if sup.type == "timeline":
+        for key in _INTENTION_KEYS:
+            if key in sup.model_fields_set:
+                raise ConfigError(
+                    f"{key} is a setting of the intention supervisor; add type: intention",
+                    f"supervisor.{key}",
+                )
+        return
+    for key in ("engage", "release"):
+        if getattr(sup, key) is None:
+            raise ConfigError(
+                "required key is missing (the intention supervisor's threshold on ‖f_h‖ [N])",
+                f"supervisor.{key}",
+            )
+    assert sup.engage is not None and sup.release is not None
+    if not sup.release < sup.engage:
+        raise ConfigError(
+            f"release {sup.release:g} N must be below engage {sup.engage:g} N (hysteresis)",
+            "supervisor.release",
+        )
+    R = s.controller.R
+    if isinstance(R, float) and not sup.engage < R:
+        raise ConfigError(
+            f"engage {sup.engage:g} N must be below R = {R:g} N, or AIM is never entered before "
+            "the stop",
+            "supervisor.engage",
+        )
+    for i, seg in enumerate(s.timeline):
+        if seg.mode != "pim":
+            raise ConfigError(
+                f"with supervisor type intention the timeline is the task: pim segments only, "
+                f"got {seg.mode} (AIM comes from the force, the stop from R)",
+                f"timeline.{i}.mode",
+            )
 
 
 def validate(data: Any, base: Path = Path(".")) -> Scenario:
@@ -507,7 +591,11 @@ def validate(data: Any, base: Path = Path(".")) -> Scenario:
             if spec is not None:
                 path = f"timeline.{i}.{what}"
                 terms[what] = max(terms[what], signal_terms(spec, path))
-                parse_signal(spec, path)
+                parse_signal(spec, path, base=base)
+    if s.supervisor.aim_reference is not None:
+        path = "supervisor.aim_reference"
+        terms["reference"] += signal_terms(s.supervisor.aim_reference, path)
+        parse_signal(s.supervisor.aim_reference, path, base=base)
     _check_work(s, terms["reference"] + terms["force"])
     return s
 
@@ -573,6 +661,7 @@ SIGNAL_KINDS = (
     "scale",
     "around_home",
     "weight",
+    "file",
 )
 
 
@@ -681,7 +770,9 @@ def _dims(params: dict[str, np.ndarray], path: str) -> int:
     return sizes.pop() if sizes else 1
 
 
-def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signal:
+def parse_signal(
+    spec: Any, path: str, robot: RobotScale | None = None, base: Path | None = None
+) -> Signal:
     """Build a :class:`~ftic.signals.Signal` from scenario data.
 
     Forms: a number or list (constant); ``{constant: x}``; ``{sin: {amplitude, omega | period,
@@ -693,6 +784,10 @@ def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signa
     ``home + span ⊙ s(t)`` (``s`` dimensionless: ±1 is a joint's span, see
     :class:`RobotScale`), ``{weight: s}`` is ``m·g·s(t)`` [N]. Without ``robot`` (validation
     before the robot is loaded) they are checked for structure only.
+
+    Recorded form: ``{file: {path, time, columns, interpolation, outside, header}}``, a CSV or
+    NPZ file relative to ``base`` (the scenario's folder; the working directory if ``None``),
+    see :mod:`ftic.recorded`. Derivatives are the interpolant's.
     """
     if not isinstance(spec, dict):
         return Constant(_numbers(spec, path))
@@ -750,7 +845,7 @@ def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signa
     if kind in ("sum", "stack"):
         if not isinstance(body, list) or not body:
             raise ConfigError("expected a non-empty list of signals", here)
-        parts = [parse_signal(s, f"{here}.{i}", robot) for i, s in enumerate(body)]
+        parts = [parse_signal(s, f"{here}.{i}", robot, base) for i, s in enumerate(body)]
         if kind == "stack":
             return simplify(Stack(parts))
         dims = {p.dim for p in parts}
@@ -759,13 +854,16 @@ def parse_signal(spec: Any, path: str, robot: RobotScale | None = None) -> Signa
         n = max(dims)
         return simplify(Sum([_broadcast(p, n) for p in parts]))
     if kind == "piecewise":
-        return _piecewise(body, here, robot)
+        return _piecewise(body, here, robot, base)
+    if kind == "file":
+        return _recorded(body, here, base)
     if kind == "scale":
         if not isinstance(body, dict) or set(body) != {"gain", "signal"}:
             raise ConfigError("expected {gain: number or list, signal: s}", here)
-        return _scaled(parse_signal(body["signal"], f"{here}.signal", robot), body["gain"], here)
+        inner = parse_signal(body["signal"], f"{here}.signal", robot, base)
+        return _scaled(inner, body["gain"], here)
     if kind in ("around_home", "weight"):
-        inner = parse_signal(body, here, robot)
+        inner = parse_signal(body, here, robot, base)
         if robot is None:
             return inner
         if kind == "weight":
@@ -791,7 +889,7 @@ def _scaled(signal: Signal, gain: Any, path: str) -> Signal:
     return simplify(Scaled(_broadcast(signal, n), np.broadcast_to(g, (n,))))
 
 
-def _piecewise(body: Any, here: str, robot: RobotScale | None) -> Signal:
+def _piecewise(body: Any, here: str, robot: RobotScale | None, base: Path | None) -> Signal:
     if not isinstance(body, list) or not body:
         raise ConfigError("expected a list of {until: t, signal: s}, the last without until", here)
     breaks, pieces = [], []
@@ -810,11 +908,66 @@ def _piecewise(body: Any, here: str, robot: RobotScale | None) -> Signal:
                     f"until is one time [s], got {brief(item['until'])}", f"{p}.until"
                 )
             breaks.append(float(until[0]))
-        pieces.append(parse_signal(item["signal"], f"{p}.signal", robot))
+        pieces.append(parse_signal(item["signal"], f"{p}.signal", robot, base))
     try:
         return Piecewise(breaks, pieces)
     except ValueError as exc:
         raise ConfigError(str(exc), here) from None
+
+
+_FILE_KEYS = ("path", "time", "columns", "interpolation", "outside", "header")
+
+
+def _recorded(body: Any, here: str, base: Path | None) -> Signal:
+    """A ``file`` signal (:mod:`ftic.recorded`); every problem is a ConfigError at ``here``."""
+    from .recorded import RecordingError, read_recording
+
+    if not isinstance(body, dict):
+        raise ConfigError(
+            "expected {path: file.csv, time: t, columns: [...], interpolation, outside}", here
+        )
+    _refuse_unknown(body, _FILE_KEYS, here)
+    given = body.get("path")
+    if not isinstance(given, str) or not given:
+        raise ConfigError("required: the path of a .csv or .npz file", f"{here}.path")
+
+    def column(x: Any, key: str) -> str | int:
+        if isinstance(x, str) or (isinstance(x, int) and not isinstance(x, bool) and x >= 0):
+            return x
+        raise ConfigError(f"expected a column name or a 0-based index, got {brief(x)}", key)
+
+    time = column(body.get("time", "t"), f"{here}.time")
+    if "columns" not in body:
+        raise ConfigError("required key is missing", f"{here}.columns")
+    raw = body["columns"]
+    if isinstance(raw, list):
+        if not raw:
+            raise ConfigError("expected at least one column", f"{here}.columns")
+        columns: list[str | int] = [column(c, f"{here}.columns.{i}") for i, c in enumerate(raw)]
+    else:
+        columns = [column(raw, f"{here}.columns")]
+    choices = {"interpolation": ("hold", "linear", "cubic"), "outside": ("hold", "error")}
+    chosen = {"interpolation": "linear", "outside": "error"}
+    for key, allowed in choices.items():
+        value = body.get(key, chosen[key])
+        if value not in allowed:
+            raise ConfigError(
+                f"got {brief(value)}, expected one of {', '.join(allowed)}", f"{here}.{key}"
+            )
+        chosen[key] = value
+    header = body.get("header", True)
+    if not isinstance(header, bool):
+        raise ConfigError(f"expected true or false, got {brief(header)}", f"{here}.header")
+    p = Path(given)
+    file = p if p.is_absolute() or base is None else base / p
+    try:
+        times, values = read_recording(file, time, columns, header=header, shown=given)
+    except RecordingError as exc:
+        raise ConfigError(str(exc), here) from None
+    except (OSError, ValueError) as exc:  # a path the OS refuses (NUL byte, too long…)
+        message = f"recording {brief(given)} cannot be read: {brief(str(exc))}"
+        raise ConfigError(message, here) from None
+    return Recorded(times, values, chosen["interpolation"], chosen["outside"], name=given)
 
 
 # --------------------------------------------------------------------------- per-joint values

@@ -319,7 +319,7 @@ def simplify(signal: Signal) -> Signal:
         sines = [_as_sine(p) for p in parts]
         if all(p is not None for p in sines):
             cols = [np.concatenate([getattr(p, k) for p in sines]) for k in _SINE_KEYS]
-            return Sine(*cols, dim=signal.dim)
+            return Sine(cols[0], cols[1], cols[2], cols[3], dim=signal.dim)
         return Stack(parts)
     if isinstance(signal, Scaled):
         inner = _as_sine(simplify(signal.signal))
@@ -342,3 +342,128 @@ def simplify(signal: Signal) -> Signal:
 
 
 _SINE_KEYS = ("amplitude", "omega", "phase", "offset")
+
+
+class Recorded(Signal):
+    """A recorded signal: samples ``values[i]`` at increasing ``times[i]``, interpolated.
+
+    Derivatives are those of the interpolant, in closed form:
+
+    * ``hold``: zero-order hold, ``s(t) = values[i]`` on ``[times[i], times[i+1])``; ``ṡ = s̈ = 0``.
+    * ``linear``: piecewise linear; ``ṡ`` the slope of the interval, ``s̈ = 0``.
+    * ``cubic``: the natural cubic spline (C², ``s̈ = 0`` at both ends), for references whose
+      ``q̇`` and ``q̈`` the laws need. Its second derivatives at the samples solve the usual
+      tridiagonal system (:func:`natural_spline_moments`).
+
+    Args:
+        times: ``(N,)`` strictly increasing, finite, ``N ≥ 2``.
+        values: ``(N, dim)`` finite.
+        interpolation: ``"hold"``, ``"linear"`` or ``"cubic"``.
+        outside: ``"hold"``: before the first sample the signal is ``values[0]``, after the last
+            ``values[-1]``, with zero derivatives; ``"error"``: evaluating there raises.
+        name: what to call the recording in errors (its file).
+
+    Raises:
+        ValueError: bad arrays, or (``outside="error"``) a time outside ``[times[0], times[-1]]``.
+    """
+
+    def __init__(
+        self,
+        times: ArrayLike,
+        values: ArrayLike,
+        interpolation: str = "linear",
+        outside: str = "error",
+        name: str = "recording",
+    ) -> None:
+        tt = np.asarray(times, dtype=float)
+        yy = np.asarray(values, dtype=float)
+        if yy.ndim == 1:
+            yy = yy[:, None]
+        if tt.ndim != 1 or yy.ndim != 2 or len(tt) != len(yy) or len(tt) < 2:
+            raise ValueError(f"{name}: expected N ≥ 2 times and (N, dim) values")
+        if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(yy))):
+            raise ValueError(f"{name}: times and values must be finite")
+        if not np.all(np.diff(tt) > 0):
+            raise ValueError(f"{name}: times must increase strictly")
+        if interpolation not in ("hold", "linear", "cubic"):
+            raise ValueError(f"interpolation must be hold, linear or cubic, got {interpolation!r}")
+        if outside not in ("hold", "error"):
+            raise ValueError(f"outside must be hold or error, got {outside!r}")
+        self.times, self.values = tt, yy
+        self.dim = yy.shape[1]
+        self.interpolation, self.outside, self.name = interpolation, outside, name
+        self.start, self.end = float(tt[0]), float(tt[-1])
+        self._h = np.diff(tt)[:, None]
+        self._slope = np.diff(yy, axis=0) / self._h
+        self._m = natural_spline_moments(tt, yy) if interpolation == "cubic" else None
+
+    def _eval(self, t: float | Array) -> Triple:
+        tt = np.atleast_1d(np.asarray(t, dtype=float)).reshape(-1)
+        below, above = tt < self.start - TIME_TOLERANCE, tt > self.end + TIME_TOLERANCE
+        if self.outside == "error" and (below.any() or above.any()):
+            bad = float(tt[below | above][0])
+            raise ValueError(
+                f"{self.name}: t = {bad:.6g} s is outside the recorded span "
+                f"[{self.start:.6g}, {self.end:.6g}] s (outside: error)"
+            )
+        x = np.clip(tt, self.start, self.end)
+        y, h = self.values, self._h
+        if self.interpolation == "hold":
+            i = np.clip(np.searchsorted(self.times, x + TIME_TOLERANCE, side="right") - 1, 0, None)
+            s = y[i]
+            ds = np.zeros_like(s)
+            dds = np.zeros_like(s)
+        else:
+            i = np.clip(np.searchsorted(self.times, x, side="right") - 1, 0, len(self.times) - 2)
+            a = (x - self.times[i])[:, None]  # time since the interval's start
+            if self.interpolation == "linear":
+                ds = self._slope[i]
+                s = y[i] + a * ds
+                dds = np.zeros_like(s)
+            else:
+                assert self._m is not None
+                m0, m1, hi = self._m[i], self._m[i + 1], h[i]
+                b = hi - a  # time to the interval's end
+                c0 = y[i] / hi - m0 * hi / 6.0
+                c1 = y[i + 1] / hi - m1 * hi / 6.0
+                s = (m0 * b**3 + m1 * a**3) / (6.0 * hi) + c0 * b + c1 * a
+                ds = (m1 * a**2 - m0 * b**2) / (2.0 * hi) + c1 - c0
+                dds = (m0 * b + m1 * a) / hi
+        out = (below | above)[:, None]
+        if out.any():  # held outside the span: the end value, at rest
+            ds = np.where(out, 0.0, ds)
+            dds = np.where(out, 0.0, dds)
+        if np.ndim(t) == 0:
+            return s[0], ds[0], dds[0]
+        return s, ds, dds
+
+
+def natural_spline_moments(t: Array, y: Array) -> Array:
+    """Second derivatives ``M`` at the knots of the natural cubic spline through ``(t, y)``.
+
+    Per column of ``y`` (``(N, dim)``), the C² conditions at the interior knots give the
+    tridiagonal system ``h_{i-1} M_{i-1} + 2(h_{i-1} + h_i) M_i + h_i M_{i+1} =
+    6((y_{i+1} − y_i)/h_i − (y_i − y_{i-1})/h_{i-1})`` with ``M_0 = M_{N-1} = 0``, solved by the
+    Thomas algorithm (the matrix is diagonally dominant, so no pivoting is needed).
+    """
+    n = len(t)
+    m = np.zeros_like(y)
+    if n < 3:
+        return m
+    h = np.diff(t)
+    slope = np.diff(y, axis=0) / h[:, None]
+    lower, diag, upper = h[:-1], 2.0 * (h[:-1] + h[1:]), h[1:]
+    rhs = 6.0 * np.diff(slope, axis=0)  # (n - 2, dim)
+    c = np.zeros(n - 2)
+    d = np.zeros_like(rhs)
+    c[0], d[0] = upper[0] / diag[0], rhs[0] / diag[0]
+    for i in range(1, n - 2):
+        den = diag[i] - lower[i] * c[i - 1]
+        c[i] = upper[i] / den
+        d[i] = (rhs[i] - lower[i] * d[i - 1]) / den
+    x = np.zeros_like(rhs)
+    x[-1] = d[-1]
+    for i in range(n - 4, -1, -1):
+        x[i] = d[i] - c[i] * x[i + 1]
+    m[1:-1] = x
+    return m

@@ -3,8 +3,8 @@
 from .admittance import AdmittanceModel
 from .angles import AngleMap
 from .continuity import Continuity, settling_time
-from .modes import ActiveInteraction, Mode, ModeLaw, PassiveTracking, SafetyStop
-from .multimodal import MultiModalController
+from .modes import ActiveInteraction, Mode, ModeLaw, PassiveTracking, PostureStop, SafetyStop
+from .multimodal import MultiModalController, Switch
 from .super_twisting import SuperTwisting
 
 __all__ = [
@@ -16,7 +16,9 @@ __all__ = [
     "ModeLaw",
     "MultiModalController",
     "PassiveTracking",
+    "PostureStop",
     "SafetyStop",
     "SuperTwisting",
+    "Switch",
     "settling_time",
 ]

@@ -367,3 +367,42 @@ class SafetyStop(ModeLaw):
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         stop(v, self.table, self.sta_table, self._a)
         return self._a
+
+
+class PostureStop(_Tracking):
+    """SSM at a posture, Remark 2: drive the arm to ``posture`` and hold it there.
+
+    Remark 2 asks for stops "at a desired position" (a limb brought from a bent to a stretched
+    posture). We implement it as eq. (14) with a constant reference ``q̄_r = posture``
+    (``q̄̇_r = q̄̈_r = 0``), i.e. the :func:`track` kernel with ``ref = [q_p, 0, 0]``::
+
+        e = q_p − q,  ė = −q̇,  r = ė + k·e,  a = k·ė + STA(r)
+
+    The super-twisting term brings the sliding variable ``r`` to zero in finite time (eqs.
+    (18)–(19), as for PIM); on ``r = 0`` the posture error decays as ``e^(−k t)`` and the arm is
+    at rest at the posture (``q̇ = −k·e → 0``). The switch into it, like any, is carried by ϕ.
+    The integral ``z`` restarts at zero on entry (§7), so the STA absorbs gravity afresh.
+
+    Args:
+        posture: the posture, in angle coordinates ``(n,)``.
+        k: gain of ``r = ė + k·e``, scalar or ``(n,)``.
+        sta: super-twisting term with gains ``l_s1..l_s4``.
+        dt: control period [s].
+
+    Attributes:
+        e: posture error ``q_p − q`` after the last call.
+    """
+
+    mode = Mode.SSM
+
+    def __init__(self, posture: np.ndarray, k: np.ndarray, sta: SuperTwisting, dt: float) -> None:
+        posture = np.asarray(posture, dtype=float)
+        super().__init__(
+            sta, dt, np.broadcast_to(np.asarray(k, dtype=float), posture.shape), posture.size
+        )
+        self.posture = posture.copy()
+        self._ref[: self.n] = self.posture  # q̄̇_r = q̄̈_r = 0: the kernel reads, never writes ref
+
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
+        track(self._ref, q, v, self.table, self.sta_table, self._a)
+        return self._a

@@ -31,20 +31,37 @@ this applied ``τ_{k−1}``. Anti-windup by *conditional integration* of the sup
 ``Δz_j·x_j > 0`` (it would push the torque further past the limit; ``z_j`` enters ``τ_j``
 through ``M0_jj > 0``) and kept otherwise, so ``z`` can always integrate back out of saturation.
 Unclamped joints integrate as in the paper.
+
+**Choosing the law from your own loop.** Each tick the supervisor chooses the law
+(:class:`~ftic.supervisor.Supervisor`: the timeline; :class:`~ftic.supervisor.IntentionSupervisor`:
+the human force). Two ways to choose it yourself, e.g. on a button:
+
+* :meth:`MultiModalController.request` (a law index or a :class:`~ftic.control.modes.Mode`):
+  used from the next :meth:`~MultiModalController.step` on instead of the supervisor's choice,
+  until ``request(None)``; the supervisor is still asked every tick, so ``‖f_h‖ ≥ R`` still forces
+  and latches the stop, which wins over any request until it is released
+  (``controller.supervisor.release()``).
+* ``step(..., law=k)``: this tick only, law ``k``, the supervisor not asked at all (no safety
+  stop from ``R``): for loops that run their own supervision.
+
+Every switch, however it comes, resets ϕ as above, so the torque stays continuous; each is
+recorded in :attr:`MultiModalController.switches` (:class:`Switch`: time, laws, trigger, the
+``M0 ϕ`` it started and ϕ's settling time).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..jit import kernel
-from ..supervisor import Supervisor
+from ..supervisor import SupervisorBase
 from .angles import AngleMap
-from .continuity import Continuity
+from .continuity import Continuity, settling_time
 from .modes import Mode, ModeLaw
 from .super_twisting import Z_PREV, Z
 
@@ -80,6 +97,30 @@ def compose(
             if anti_windup and (sta[Z, i] - sta[Z_PREV, i]) * excess > 0.0:
                 sta[Z, i] = sta[Z_PREV, i]
         tau[i] = x
+
+
+@dataclass(frozen=True)
+class Switch:
+    """One switch of the active law, as the controller made it.
+
+    Attributes:
+        t: time [s] of the first tick of the new law.
+        previous: the law before (``-1``: the first tick).
+        law: the law entered.
+        mode: its mode.
+        trigger: why (the supervisor's :attr:`~ftic.supervisor.SupervisorBase.trigger`,
+            ``"request"`` for :meth:`MultiModalController.request`, ``"law="`` for ``step(law=)``).
+        tau_phi: ``M0 ϕ(t)`` [N·m] the switch started, ``(nv,)`` (the torque jump ϕ absorbs).
+        settling_time: time [s] ϕ takes to reach zero from the switch (eq. (17), exact).
+    """
+
+    t: float
+    previous: int
+    law: int
+    mode: Mode
+    trigger: str
+    tau_phi: np.ndarray
+    settling_time: float
 
 
 class MultiModalController:
@@ -119,7 +160,7 @@ class MultiModalController:
         nominal: pin.Model,
         laws: Sequence[ModeLaw],
         continuity: Continuity,
-        supervisor: Supervisor,
+        supervisor: SupervisorBase,
         dt: float,
         *,
         angles: AngleMap | None = None,
@@ -171,6 +212,10 @@ class MultiModalController:
         self.tau_phi = np.zeros(nominal.nv)
         self._zero = np.zeros(nominal.nv)
         self._zero.flags.writeable = False  # shared as tau_phi while ϕ is zero
+        self._requested: int | None = None
+        self._trigger = "start"
+        #: every switch made, in order (:class:`Switch`)
+        self.switches: list[Switch] = []
 
     def reset(self) -> None:
         """Forget the state: the next :meth:`step` starts afresh (no ϕ, no latched stop)."""
@@ -180,6 +225,39 @@ class MultiModalController:
         self.continuity.reset(self._zero)
         self.supervisor.reset()
         self.saturated[:] = False
+        self._requested = None
+        self.switches = []
+
+    def request(self, law: int | Mode | None) -> None:
+        """Use ``law`` from the next :meth:`step` on, in place of the supervisor's choice.
+
+        Args:
+            law: a law index, or a :class:`Mode`: the first law of that mode (``Mode.SSM``: the
+                supervisor's stop law); ``None`` gives the choice back to the supervisor.
+
+        The supervisor is still asked every tick: a stop it latches (``‖f_h‖ ≥ R``) wins over the
+        request until it is released (``controller.supervisor.release()``). The switch, like
+        any other, keeps the torque continuous (module docstring).
+
+        Raises:
+            ValueError: no such law, or no law of that mode.
+        """
+        if law is None:
+            self._requested = None
+            return
+        if isinstance(law, Mode):
+            if law == Mode.SSM:
+                index = self.supervisor.stop
+            else:
+                found = [i for i, lw in enumerate(self.laws) if lw.mode == law]
+                if not found:
+                    raise ValueError(f"no {law.name} law in this controller")
+                index = found[0]
+        else:
+            index = int(law)
+            if not 0 <= index < len(self.laws):
+                raise ValueError(f"law {law} out of range: the controller has {len(self.laws)}")
+        self._requested = index
 
     @property
     def mode(self) -> Mode:
@@ -208,13 +286,26 @@ class MultiModalController:
             tau_h: measured human torque ``Jᵀ f_h`` [N·m], shape ``(n,)``.
             force_norm: measured ``‖f_h‖`` [N] (of the force part of a wrench) for the safety
                 threshold R; ``None``: no measurement this tick.
-            law: force this law index instead of asking the supervisor.
+            law: apply this law index at this tick without asking the supervisor (which
+                then neither advances nor forces the stop); see :meth:`request` for a choice
+                that keeps the safety stop.
 
         Returns:
             ``τ_joint`` of eq. (11) in torque units, clamped to ``effort_limit`` if there is one,
             shape ``(nv,)`` (a new array).
         """
-        k = self.supervisor.select(t, force_norm) if law is None else law
+        if law is None:
+            k = self.supervisor.select(t, force_norm)
+            if self._requested is not None and self.supervisor.latched_at is None:
+                k = self._requested
+                if k != self.active:
+                    self._trigger = "request"
+            elif k != self.active:
+                self._trigger = self.supervisor.trigger
+        else:
+            k = law
+            if k != self.active:
+                self._trigger = "law="
         current = self.laws[k]
         theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
         if k != self.active:
@@ -269,11 +360,16 @@ class MultiModalController:
         M0 = pin.crba(self.model, self.data, q)
         if self.active >= 0:
             self.continuity.reset(np.linalg.solve(M0, self.tau - tau))
-        self.active = k
+        previous, self.active = self.active, k
         if self.continuity.active:
             self.tau_phi = M0 @ self.continuity.phi
         else:
             self.tau_phi = self._zero
+        c = self.continuity
+        settle = float(np.max(settling_time(c.phi, c.k1, c.k2))) if c.active else 0.0
+        self.switches.append(
+            Switch(t, previous, k, current.mode, self._trigger, self.tau_phi.copy(), settle)
+        )
         self.continuity.step(self.dt)
         compose(
             tau,

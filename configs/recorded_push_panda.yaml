@@ -1,0 +1,38 @@
+# The recorded push of configs/recorded_push.yaml on a 7-DOF Panda (example-robot-data, fingers
+# locked, 20 % perturbed nominal model): the same sensor log (configs/data/push.csv, synthetic,
+# see configs/data/make_push.py) and the same intention supervisor, at the hand's TCP.
+name: recorded_push_panda
+description: Panda, recorded push, intention supervisor (AIM <-> PIM on the force), latched stop
+seed: 7
+
+robot:
+  urdf: panda
+  locked_joints: {panda_finger_joint1: 0.0, panda_finger_joint2: 0.0}
+  interaction_frame: panda_hand_tcp
+  nominal:
+    perturbation: {random: 0.2}
+
+controller:
+  R: 15.0
+  convention: compliant
+  aim: {M_d: 1.0, B_d: 8.0, K_d: 16.0}
+
+supervisor:
+  type: intention
+  engage: 5.0
+  release: 2.0
+  dwell_engage: 0.1
+  dwell_release: 0.3
+
+timeline:
+  - mode: pim
+    start: 0.0
+    end: 24.0
+    reference:
+      sum:
+        - [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]
+        - sin: {amplitude: 0.15, period: 12.0}
+    force:
+      file: {path: data/push.csv, time: t, columns: [fx, fy, fz], interpolation: linear}
+
+initial: {q: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]}
