@@ -55,6 +55,14 @@ def list_main(args: argparse.Namespace) -> int:
 
 #: ``urdf: ../robots/x.urdf`` lines of a shipped scenario (relative to its folder).
 _URDF = re.compile(r"^(?P<lead>\s*(?:-\s*)?(?:nominal:\s*\{\s*)?urdf:\s*)(?P<path>\.\.?/[^\s#}]+)")
+#: ``path: data/x.csv`` of a recorded (``file``) signal, block or flow style.
+_FILE_PATH = re.compile(r"(?P<lead>(?:^|[{,])\s*(?:-\s*)?path:\s*)(?P<path>[^\s,#}/][^\s,#}]*)")
+
+
+def _absolute_file(m: re.Match[str], folder: Path) -> str:
+    """A recorded signal's relative path made absolute, where it names a shipped file."""
+    target = folder / m["path"]
+    return m["lead"] + str(target.resolve()) if target.is_file() else m[0]
 
 
 def show_main(args: argparse.Namespace) -> int:
@@ -72,6 +80,7 @@ def show_main(args: argparse.Namespace) -> int:
         if m:
             absolute = (path.parent / m["path"]).resolve()
             line = m["lead"] + str(absolute) + line[m.end() :]
+        line = _FILE_PATH.sub(lambda f: _absolute_file(f, path.parent), line)
         lines.append(line)
     print("\n".join(lines))
     return 0
