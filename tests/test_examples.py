@@ -12,7 +12,7 @@ EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"
 
 
 def test_there_are_examples():
-    assert {p.name for p in EXAMPLES} >= {"own_loop.py", "panda_perturbed.py"}
+    assert {p.name for p in EXAMPLES} >= {"button_loop.py", "own_loop.py", "panda_perturbed.py"}
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
@@ -24,6 +24,11 @@ def test_example_runs(path, capsys):
         step = float(re.search(r"largest torque step between ticks: (\S+) N·m", out).group(1))
         assert "final mode SSM" in out
         assert speed < 1e-4 and step < 0.6
+    elif path.name == "button_loop.py":
+        across = float(re.search(r"across switches: (\S+) N·m", out).group(1))
+        inside = float(re.search(r"inside segments: (\S+) N·m", out).group(1))
+        assert out.count("(request)") == 4 and "final mode AIM" in out
+        assert across < 1e-9 < inside
     else:
         rows = [line.split() for line in out.splitlines() if line[:3] in ("AIM", "PIM", "SSM")]
         assert [r[0] for r in rows] == ["AIM", "PIM", "SSM"]

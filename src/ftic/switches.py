@@ -15,6 +15,7 @@ run.
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -89,7 +90,7 @@ def summary(report: list[SegmentReport]) -> dict[str, Any]:
     """Counts and extremes: switches between AIM and PIM, the largest torque step across a
     switch and inside the segments, when the stop latched (``None`` if it did not)."""
     across = [r.switch_torque_step for r in report if r.switch_torque_step is not None]
-    pairs = zip(report, report[1:], strict=False)
+    pairs = itertools.pairwise(report)
     forced = [r.start for r in report if r.forced]
     return {
         "segments": len(report),
