@@ -36,9 +36,8 @@ for k in range(round(8.0 / controller.dt)):
     plant.step(tau + tau_h, controller.dt)
 
 for s in controller.switches[1:]:
-    print(
-        f"switch at {s.t:.3f} s to {s.mode.name} ({s.trigger}), ϕ settles in {s.settling_time:.3f} s"
-    )
+    settles = f"ϕ settles in {s.settling_time:.3f} s"
+    print(f"switch at {s.t:.3f} s to {s.mode.name} ({s.trigger}), {settles}")
 print(f"largest torque step across switches: {max(switched):.3e} N·m")
 print(f"largest torque step inside segments: {max(steps):.3f} N·m")
 print(f"final mode {controller.mode.name}")
