@@ -264,6 +264,7 @@ class Scenario(_Strict):
             d["robot"]["nominal"]["urdf"] = _absolute(self.robot.nominal.urdf, self.base)
         d["sim"]["duration"] = self.duration
         _absolute_files(d["timeline"], self.base)
+        d["supervisor"] = {k: v for k, v in d["supervisor"].items() if v is not None}
         _absolute_files(d["supervisor"], self.base)
         return d
 
@@ -533,7 +534,7 @@ def _check_supervisor(s: Scenario) -> None:
     sup = s.supervisor
     if sup.type == "timeline":
         for key in _INTENTION_KEYS:
-            if key in sup.model_fields_set:
+            if getattr(sup, key) is not None:
                 raise ConfigError(
                     f"{key} is a setting of the intention supervisor; add type: intention",
                     f"supervisor.{key}",
