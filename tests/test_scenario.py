@@ -77,7 +77,7 @@ def test_unknown_top_level_key_lists_valid_keys(paper_data: dict) -> None:
     assert err.path == "colour"
     assert str(err) == (
         "colour: unknown key 'colour'; valid keys here: "
-        "name, description, seed, robot, controller, timeline, initial, limits, sim"
+        "name, description, seed, robot, controller, timeline, supervisor, initial, limits, sim"
     )
 
 
@@ -218,7 +218,7 @@ def test_unknown_signal_kind_lists_the_kinds(paper_data: dict) -> None:
     assert err.path == "timeline.0.force"
     assert str(err) == (
         "timeline.0.force: unknown signal kind 'tan'; valid kinds: "
-        "constant, sin, cos, exp, poly, sum, stack, piecewise, scale, around_home, weight"
+        "constant, sin, cos, exp, poly, sum, stack, piecewise, scale, around_home, weight, file"
     )
     assert ", ".join(SIGNAL_KINDS) in str(err)
 
@@ -718,7 +718,7 @@ def test_signal_derivatives_match_finite_differences(kind: str) -> None:
         (
             {"sin": {"omega": 1.0}, "cos": {"omega": 1.0}},
             "s: a signal is a single key, one of constant, sin, cos, exp, poly, sum, stack, "
-            "piecewise, scale, around_home, weight; got keys ['sin', 'cos']",
+            "piecewise, scale, around_home, weight, file; got keys ['sin', 'cos']",
         ),
         ("fast", "s: expected a number or a list of numbers, got 'fast'"),
         (True, "s: expected a number or a list of numbers, got True"),

@@ -107,7 +107,7 @@ class Switch:
         t: time [s] of the first tick of the new law.
         previous: the law before (``-1``: the first tick).
         law: the law entered.
-        mode: its mode.
+        mode: its mode (``None`` for a law that declares none).
         trigger: why (the supervisor's :attr:`~ftic.supervisor.SupervisorBase.trigger`,
             ``"request"`` for :meth:`MultiModalController.request`, ``"law="`` for ``step(law=)``).
         tau_phi: ``M0 ϕ(t)`` [N·m] the switch started, ``(nv,)`` (the torque jump ϕ absorbs).
@@ -117,7 +117,7 @@ class Switch:
     t: float
     previous: int
     law: int
-    mode: Mode
+    mode: Mode | None
     trigger: str
     tau_phi: np.ndarray
     settling_time: float
@@ -368,7 +368,15 @@ class MultiModalController:
         c = self.continuity
         settle = float(np.max(settling_time(c.phi, c.k1, c.k2))) if c.active else 0.0
         self.switches.append(
-            Switch(t, previous, k, current.mode, self._trigger, self.tau_phi.copy(), settle)
+            Switch(
+                t,
+                previous,
+                k,
+                getattr(current, "mode", None),
+                self._trigger,
+                self.tau_phi.copy(),
+                settle,
+            )
         )
         self.continuity.step(self.dt)
         compose(
