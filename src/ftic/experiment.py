@@ -402,21 +402,23 @@ def build(s: Scenario) -> Experiment:
             return SafetyStop(_stop_sta(), dt)
         return PostureStop(posture, gains["ssm"]["k"], _stop_sta(), dt)
 
+    def active(q_d: Signal, k: np.ndarray, sta: SuperTwisting) -> ModeLaw:
+        """An AIM law, eqs. (7), (13), with the scenario's impedance."""
+        aim = c.aim
+        adm = AdmittanceModel(
+            spd_matrix(aim.M_d, names, "controller.aim.M_d"),
+            spd_matrix(aim.B_d, names, "controller.aim.B_d"),
+            spd_matrix(aim.K_d, names, "controller.aim.K_d"),
+            dt,
+            c.convention,
+        )
+        return ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls, bend=0.15 * scale.span)
+
     for i, seg in enumerate(s.timeline):
         path = f"timeline.{i}"
         if seg.mode == "aim":
-            aim = c.aim
-            adm = AdmittanceModel(
-                spd_matrix(aim.M_d, names, "controller.aim.M_d"),
-                spd_matrix(aim.B_d, names, "controller.aim.B_d"),
-                spd_matrix(aim.K_d, names, "controller.aim.K_d"),
-                dt,
-                c.convention,
-            )
-            q_d, k, sta = tracking(seg, path, aim, "aim")
-            laws.append(
-                ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls, bend=0.15 * scale.span)
-            )
+            q_d, k, sta = tracking(seg, path, c.aim, "aim")
+            laws.append(active(q_d, k, sta))
         elif seg.mode == "pim":
             q_ref, k, sta = tracking(seg, path, c.pim, "pim")
             laws.append(PassiveTracking(q_ref, k, sta, dt))
@@ -439,13 +441,6 @@ def build(s: Scenario) -> Experiment:
     starts = [seg.start for seg in s.timeline]
     if sup.type == "intention":  # AIM, entered from the force: q_d is the task's, or its own
         aim = c.aim
-        adm = AdmittanceModel(
-            spd_matrix(aim.M_d, names, "controller.aim.M_d"),
-            spd_matrix(aim.B_d, names, "controller.aim.B_d"),
-            spd_matrix(aim.K_d, names, "controller.aim.K_d"),
-            dt,
-            c.convention,
-        )
         if sup.aim_reference is not None:
             where = "supervisor.aim_reference"
             q_d = _signal(sup.aim_reference, n, where, "the reference", scale, s.base)
@@ -457,9 +452,7 @@ def build(s: Scenario) -> Experiment:
         k = _gain(aim, "k", k_default, names, "controller.aim")
         gains.setdefault("aim", {})["k"] = k
         aim_sta = _sta(aim, names, "controller.aim", relay_j, gains, scale_j)
-        laws.append(
-            ActiveInteraction(q_d, adm, k, aim_sta, dt, bounds=walls, bend=0.15 * scale.span)
-        )
+        laws.append(active(q_d, k, aim_sta))
     laws.append(stop_law())  # force-triggered stop
     R = c.R if isinstance(c.R, float) else c.R.weight * robot_weight(robot)
     supervisor: SupervisorBase

@@ -60,13 +60,13 @@ class SegmentReport:
 def switch_report(result: Any, controller: Any) -> list[SegmentReport]:
     """The segments of ``result`` (a :class:`~ftic.simulation.Result`) with their triggers and
     ϕ transitions, from ``controller`` (the one that ran it)."""
-    steps = np.abs(np.diff(result.tau, axis=0)).max(axis=1) if len(result.t) > 1 else np.zeros(0)
+    from .metrics import segment_metrics  # the torque steps, as metrics.json has them
+
     dt = result.dt
     by_tick = {round(s.t / dt): s for s in controller.switches}
     out = []
-    for seg in result.segments:
+    for seg, metrics in zip(result.segments, segment_metrics(result), strict=True):
         sw = by_tick.get(seg.first)
-        inside = steps[seg.first : seg.stop - 1]
         settle = sw.settling_time if sw is not None else 0.0
         out.append(
             SegmentReport(
@@ -76,8 +76,8 @@ def switch_report(result: Any, controller: Any) -> list[SegmentReport]:
                 end=seg.end,
                 trigger=sw.trigger if sw is not None else "?",
                 forced=seg.forced,
-                switch_torque_step=float(steps[seg.first - 1]) if seg.first > 0 else None,
-                max_torque_step=float(inside.max()) if len(inside) else 0.0,
+                switch_torque_step=metrics.switch_torque_step,
+                max_torque_step=metrics.max_torque_step,
                 phi_start=float(np.abs(sw.tau_phi).max()) if sw is not None else 0.0,
                 phi_settling_time=settle,
                 phi_settled=settle <= seg.end - seg.start + 1e-9,
