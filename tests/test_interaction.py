@@ -441,3 +441,23 @@ def test_recorded_push_meets_the_done_when_checks(recorded_run, tmp_path: Path) 
 
 def test_the_shipped_recordings_load_from_the_configs_folder() -> None:
     assert (shipped_configs()["recorded_push"].parent / "data" / "push.csv").is_file()
+
+
+def test_pim_tracks_a_recorded_cubic_reference_as_the_analytic_one(tmp_path, paper_data) -> None:
+    # the paper's PIM trajectory sampled at 50 Hz into a file: tracking it through the natural
+    # spline (its q̇, q̈ feed eq. (14)) ends as close as tracking the closed form
+    t = np.arange(0, 401) * 0.02
+    ref = np.c_[0.3 * np.cos(np.pi * t / 6), 0.3 * np.sin(np.pi * t / 6)]
+    write_csv(tmp_path / "ref.csv", t, ref, header="t,q1,q2")
+    runs = []
+    for reference in (
+        paper_data["timeline"][1]["reference"],
+        {"file": {"path": "ref.csv", "columns": ["q1", "q2"], "interpolation": "cubic"}},
+    ):
+        data = copy.deepcopy(paper_data)
+        data["timeline"] = [{"mode": "pim", "start": 0.0, "end": 6.0, "reference": reference}]
+        data["initial"] = {"q": [0.3, 0.0]}
+        runs.append(build(validate(data, base=tmp_path)).run())
+    analytic, spline = (np.abs(r.e_p[-500:]).max() for r in runs)
+    assert analytic < 1e-4 and spline < 1e-4
+    np.testing.assert_allclose(runs[1].q[-1], runs[0].q[-1], atol=1e-5)
