@@ -15,7 +15,11 @@ robot:
 controller:
   R: 15.0
   convention: compliant
-  aim: {M_d: 1.0, B_d: 8.0, K_d: 16.0}
+  # ours: each PIM stretch lasts 1-2.7 s between pushes, so PIM and AIM get a faster sliding
+  # surface (k = 4) and integral (l3 = 30, l4 = 40) than the paper's Section 4 (2, 8, 4), whose
+  # segments last 7 s: the task is caught again in about 0.5 s after each release
+  aim: {k: 4.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
+  pim: {k: 4.0, l3: 30.0, l4: 40.0}
 
 supervisor:
   type: intention
