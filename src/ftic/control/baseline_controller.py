@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..supervisor import Supervisor
+from ..supervisor import SupervisorBase
 from .angles import AngleMap
 from .baselines import (
     KD,
@@ -82,7 +82,7 @@ class BaselineController(MultiModalController):
         law: str,
         nominal: pin.Model,
         laws: Sequence[ModeLaw],
-        supervisor: Supervisor,
+        supervisor: SupervisorBase,
         dt: float,
         *,
         kp: ArrayLike = 100.0,
