@@ -198,9 +198,7 @@ def _slope(d: np.ndarray, lag: int, dt: float) -> np.ndarray:
     return np.abs(d[lag:] - d[:-lag]).max(axis=1) / (lag * dt)
 
 
-def estimate_dc(
-    result: Any, experiment: Any, window: float = DC_WINDOW
-) -> list[dict[str, Any]]:
+def estimate_dc(result: Any, experiment: Any, window: float = DC_WINDOW) -> list[dict[str, Any]]:
     """Per segment of a run, the largest ``|ḋ_i|`` of the lumped disturbance
     (:class:`ftic.dynamics.NominalInverse`), with ``r`` and ``d`` at the segment's first tick
     (for ``V0``: ``ρ(t_k) = d(t_k)``, as ``z`` starts at zero). A switch's own jump is no
