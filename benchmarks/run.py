@@ -120,45 +120,59 @@ def measure_ratios(cases: dict, repeat: int, rounds: int) -> None:
         print(f"{name:<18} {label:<30} {min(values):>9.2f} {statistics.median(values):>7.2f}")
 
 
-#: Run in a fresh interpreter: ``ftic run ARGS`` with the time spent in ``write_outputs`` (the
-#: log, metrics, figures, replay page and nominal.urdf) and in the whole ``main`` printed.
+#: Run in a fresh interpreter: ``ftic run ARGS``, then print the seconds from the end of the
+#: simulation (``outputs.stream_run`` returning) to the end of ``main`` — the log, metrics,
+#: figures, replay page and nominal.urdf, waiting for the output worker if there is one — the
+#: whole run's seconds from the interpreter's start, and the CPU seconds of this process and its
+#: children.
 _SHARE = """
-import sys, time
+import os, sys, time
 t0 = time.perf_counter()
 from ftic import outputs
 from ftic.cli import main
-spent = [0.0]
-write = outputs.write_outputs
+ended = [0.0]
+stream = outputs.stream_run
 def timed(*args, **kwargs):
-    t = time.perf_counter()
     try:
-        return write(*args, **kwargs)
+        return stream(*args, **kwargs)
     finally:
-        spent[0] += time.perf_counter() - t
-outputs.write_outputs = timed
+        ended[0] = time.perf_counter()
+outputs.stream_run = timed
 main(sys.argv[1:])
-print(spent[0], time.perf_counter() - t0)
+t1 = time.perf_counter()
+cpu = os.times()
+print(t1 - ended[0], t1 - t0, cpu.user + cpu.system + cpu.children_user + cpu.children_system)
 """
 
 
 def output_share() -> None:
-    """Share of a full ``ftic run`` of the paper scenario (wall clock, from the interpreter's
-    start, fresh processes) spent writing its outputs, with and without the replay page."""
+    """Share of a full ``ftic run`` of the paper scenario (wall clock from the interpreter's
+    start, fresh processes) spent on its outputs after the simulation, with and without the
+    replay page, and with and without the output worker (``FTIC_WORKER=0``)."""
+    import os
     import subprocess
     import sys
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        for extra in (["--no-replay"], []):
-            args = ["run", "paper_two_link", "--out", f"{tmp}/run", *extra]
-            proc = subprocess.run(
-                [sys.executable, "-c", _SHARE, *args], capture_output=True, text=True, check=True
-            )
-            spent, total = map(float, proc.stdout.split()[-2:])
-            print(
-                f"paper run {' '.join(extra) or 'with replay':<12}: {total:.2f} s in all, "
-                f"outputs {spent:.2f} s = {100 * spent / total:.0f} %"
-            )
+        for worker in ("1", "0"):
+            for extra in (["--no-replay"], []):
+                args = ["run", "paper_two_link", "--out", f"{tmp}/run", *extra]
+                env = {**os.environ, "FTIC_WORKER": worker}
+                proc = subprocess.run(
+                    [sys.executable, "-c", _SHARE, *args],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                    env=env,
+                )
+                spent, total, cpu = map(float, proc.stdout.split()[-3:])
+                print(
+                    f"paper run {' '.join(extra) or 'with replay':<12} "
+                    f"{'(output worker)' if worker == '1' else '(no worker)   '}: "
+                    f"{total:.2f} s in all ({cpu:.2f} s CPU), outputs {spent:.2f} s = "
+                    f"{100 * spent / total:.0f} %"
+                )
 
 
 def peak_rss(durations: tuple[float, ...] = (60.0, 600.0)) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,6 +12,11 @@ import pytest
 import yaml
 
 from ftic.resources import default_scenario
+
+# ftic run's output worker (a second process per run, ftic.worker) is tested in
+# tests/test_worker.py; elsewhere each run writes its outputs itself, so hundreds of runs do not
+# each start an interpreter on this 2-core machine.
+os.environ.setdefault("FTIC_WORKER", "0")
 
 PAPER = default_scenario()
 _PAPER_DATA = yaml.safe_load(PAPER.read_text(encoding="utf-8"))

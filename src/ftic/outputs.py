@@ -298,6 +298,31 @@ def metrics_accumulator(experiment: Any) -> Any:
     )
 
 
+def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool) -> None:
+    """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/``: the
+    outputs that need matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes
+    in a second process.
+
+    Raises:
+        FileError: a file cannot be written, naming it.
+    """
+    target = folder / "nominal.urdf"
+    try:
+        if urdf:
+            from .robot import write_nominal_urdf
+
+            write_nominal_urdf(experiment.robot, target)
+        if figures and len(result.t) > 1:
+            from .plots import save_figures
+
+            target = folder / "figures"
+            save_figures(result, target)
+    except OSError as exc:
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
+
+
 def run_limits(experiment: Any) -> Any:
     """The joint limits a run's metrics measure excursions against."""
     from .metrics import Limits
@@ -317,6 +342,7 @@ def write_outputs(
     metrics: list[Any] | None = None,
     chunks: Path | None = None,
     warnings: list[str] | None = None,
+    urdf: bool = True,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
 
@@ -331,13 +357,15 @@ def write_outputs(
             ``log.npz`` is then assembled from them instead of from ``result``.
         warnings: the metrics' warnings that come with ``metrics`` (``metrics.json`` lists
             them under ``warnings``).
+        urdf: write ``nominal.urdf`` (``False`` when an :class:`ftic.worker.OutputWorker`
+            writes it, and the figures, in parallel).
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
         return _write_outputs(
-            result, experiment, folder, figures, replay, metrics, chunks, warnings
+            result, experiment, folder, figures, replay, metrics, chunks, warnings, urdf
         )
 
 
@@ -350,6 +378,7 @@ def _write_outputs(
     metrics: list[Any] | None,
     chunks: Path | None,
     warnings: list[str] | None,
+    urdf: bool,
 ) -> list[Any]:
     from .logfile import write_log_from_chunks
     from .metrics import save_metrics
@@ -378,15 +407,7 @@ def _write_outputs(
         target = folder / "scenario.yaml"
         text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)
         write_atomic(target, text.encode())
-        from .robot import write_nominal_urdf
-
-        target = folder / "nominal.urdf"
-        write_nominal_urdf(experiment.robot, target)
-        if figures and len(result.t) > 1:
-            from .plots import save_figures
-
-            target = folder / "figures"
-            save_figures(result, target)
+        write_extras(result, experiment, folder, figures=figures, urdf=urdf)
         if replay and len(result.t) > 0:
             from .viz import write_replay
 

@@ -8,6 +8,7 @@ that fails, diverges over a complete one, or is interrupted never touches the pr
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -117,14 +118,37 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..experiment import build
-    from ..metrics import summary_table
-    from ..outputs import OUTPUTS, RunFolder, stream_run, write_outputs
-    from ..scenario import load_scenario, robot_overrides
+    from ..scenario import robot_overrides
 
     path = config_path(args.config)
+    overrides = robot_overrides(args.robot) + args.overrides
+    worker = _worker(path, overrides, args)
+    try:
+        return _run(args, path, overrides, worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
+    """An :class:`~ftic.worker.OutputWorker` for the figures and nominal.urdf, started before
+    anything else so its imports overlap the run; ``None`` with a single core (it would only
+    compete with the simulation) or with ``FTIC_WORKER=0``."""
+    if os.environ.get("FTIC_WORKER", "1") == "0" or len(os.sched_getaffinity(0)) < 2:
+        return None
+    from ..worker import OutputWorker
+
+    return OutputWorker(path, overrides, urdf=True, figures=not args.no_figures)
+
+
+def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
+    from ..experiment import build
+    from ..metrics import summary_table
+    from ..outputs import OUTPUTS, RunFolder, stream_run, write_extras, write_outputs
+    from ..scenario import load_scenario
+
     with held_warnings() as caught:
-        scenario = load_scenario(path, robot_overrides(args.robot) + args.overrides)
+        scenario = load_scenario(path, overrides)
         experiment = build(scenario)
     release(caught)
     out: Path = args.out if args.out is not None else Path("results") / scenario.name
@@ -153,17 +177,23 @@ def main(args: argparse.Namespace) -> int:
             )
             result, status, failure, wall = run.result, run.status, run.failure, run.wall
             quick = status == "interrupted"  # the user wants out: no figures, no replay
+            figures = not (args.no_figures or quick)
             try:
+                if worker is not None:  # it draws while we write the log, metrics and replay
+                    worker.submit(folder.staging, result if figures else None)
                 metrics = write_outputs(
                     result,
                     experiment,
                     folder.staging,
-                    figures=not (args.no_figures or quick),
+                    figures=figures and worker is None,
                     replay=not (args.no_replay or quick),
                     metrics=run.metrics,
                     chunks=run.chunks.folder,
                     warnings=run.warnings,
+                    urdf=worker is None,
                 )
+                if worker is not None and not worker.wait():  # it could not: here, then
+                    write_extras(result, experiment, folder.staging, figures=figures, urdf=True)
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
