@@ -461,3 +461,20 @@ def test_pim_tracks_a_recorded_cubic_reference_as_the_analytic_one(tmp_path, pap
     analytic, spline = (np.abs(r.e_p[-500:]).max() for r in runs)
     assert analytic < 1e-4 and spline < 1e-4
     np.testing.assert_allclose(runs[1].q[-1], runs[0].q[-1], atol=1e-5)
+
+
+def test_ftic_run_reports_what_triggered_each_segment(tmp_path: Path) -> None:
+    """metrics.json gives the segments that happened with their triggers and ϕ transitions;
+    the figures include the force against the thresholds."""
+    import json
+
+    from ftic.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "recorded_push", "--out", str(out), "--no-replay"]) == 0
+    segments = json.loads((out / "metrics.json").read_text())["segments"]
+    triggers = [s["trigger"] for s in segments]
+    assert triggers[0] == "start" and triggers[-1] == "force ≥ R"
+    assert triggers.count("engage") >= 3 and triggers.count("release") >= 3
+    assert all(s["phi_settling_time"] is not None for s in segments[1:])
+    assert (out / "figures" / "intention.png").stat().st_size > 10_000

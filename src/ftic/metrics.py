@@ -68,6 +68,9 @@ class SegmentMetrics:
             and ``speed_at_command`` (``‖q̇‖∞`` [rad/s]); ``None`` for AIM and PIM.
         phi_settling_time: the time [s] ϕ (eq. (17)) needs to settle after the switch that
             starts the segment (``None`` for the first); longer than the segment is a warning.
+        trigger: what started the segment (``start``, ``timeline``, ``force ≥ R``, ``engage``,
+            ``release``, ``request``…: :attr:`ftic.control.Switch.trigger`), where the controller
+            records it.
     """
 
     mode: str
@@ -88,6 +91,7 @@ class SegmentMetrics:
     max_error: float = float("nan")
     stop: dict[str, Any] | None = None
     phi_settling_time: float | None = None
+    trigger: str | None = None
 
 
 @dataclass(frozen=True)

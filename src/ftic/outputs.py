@@ -298,6 +298,13 @@ def metrics_accumulator(experiment: Any) -> Any:
     )
 
 
+def _triggers(metrics: list[Any], controller: Any, dt: float) -> None:
+    """Give each segment's metrics the trigger of the switch that started it."""
+    by_tick = {round(sw.t / dt): sw.trigger for sw in getattr(controller, "switches", [])}
+    for m in metrics:
+        m.trigger = by_tick.get(round(m.start / dt), m.trigger)
+
+
 def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool) -> None:
     """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/``: the
     outputs that need matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes
@@ -317,6 +324,11 @@ def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, u
 
             target = folder / "figures"
             save_figures(result, target)
+            if experiment.scenario.supervisor.type == "intention":
+                from .intention_plot import save_intention_figure
+
+                target = folder / "figures" / "intention.png"
+                save_intention_figure(result, target, experiment.controller)
     except OSError as exc:
         if isinstance(exc, FticError):
             raise
@@ -394,6 +406,7 @@ def _write_outputs(
             accumulator = metrics_accumulator(experiment)
             accumulator.add(result.arrays())
             metrics, warnings = accumulator.result(), accumulator.warnings
+        _triggers(metrics, experiment.controller, s.sim.dt)
         target = folder / "metrics.json"
         save_metrics(
             metrics,
