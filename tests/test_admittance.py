@@ -97,3 +97,39 @@ def test_the_aim_reference_stops_at_the_wall_and_leaves_it_smoothly():
     # the reference's second difference (its acceleration) has no spike at catch or release
     acc = np.diff(refs, 2) / 1e-6
     assert np.abs(acc).max() < 20.0  # the push alone accelerates it at 16 rad/s² at most
+
+
+@pytest.mark.parametrize("reading", ["joint_torque", "force"])
+def test_what_drives_the_admittance_model(reading: str) -> None:
+    """``controller.admittance_input``: AIM's reference ``q_r = q_d + δ`` follows (7) driven by
+    ``τ_h = Jᵀ f_h`` (ours) or by the force's own components (the paper's literal reading),
+    checked by stepping (7) by hand from the logged inputs, with the exact zero-order hold."""
+    from ftic.experiment import build
+    from ftic.resources import default_scenario
+    from ftic.scenario import load_scenario
+
+    sets = [f"controller.admittance_input={reading}", "timeline.0.end=2", "timeline.1.start=2"]
+    if reading == "force":
+        sets.append("controller.admittance_components=[0, 2]")
+    x = build(load_scenario(default_scenario(), sets))
+    log = x.run()
+    law = x.controller.laws[0]
+    adm = law.admittance
+    n, dt, sigma = 2, x.controller.dt, adm.sigma
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(adm.M_d, adm.K_d),
+                  -np.linalg.solve(adm.M_d, adm.B_d)]])  # fmt: skip
+    B = np.vstack([np.zeros((n, n)), -sigma * np.linalg.inv(adm.M_d)])
+    E = expm(np.block([[A, B], [np.zeros((n, 3 * n))]]) * dt)
+    Phi, Gamma = E[: 2 * n, : 2 * n], E[: 2 * n, 2 * n :]
+    aim = log.mode == 0
+    t = log.t[aim]
+    q_d, v_d, _ = law.q_d(t)
+    inputs = {"joint_torque": log.tau_h[aim], "force": log.f_h[aim][:, [0, 2]]}
+    x_k = np.concatenate([log.q[0] - q_d[0], log.v[0] - v_d[0]])
+    deltas = []
+    for u in inputs[reading]:
+        deltas.append(x_k[:n])
+        x_k = Phi @ x_k + Gamma @ u
+    np.testing.assert_allclose(log.q_ref[aim] - q_d, np.array(deltas), atol=1e-9)
+    other = "force" if reading == "joint_torque" else "joint_torque"
+    assert not np.allclose(inputs[reading], inputs[other], atol=1e-3)  # the readings differ

@@ -115,3 +115,18 @@ def test_the_worker_does_not_outlive_its_run(tmp_path: Path, sig: signal.Signals
     while any(_alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_alive(w) for w in workers)
+
+
+def test_a_refused_scenario_is_one_line_with_the_worker_too(tmp_path: Path) -> None:
+    env = {**os.environ, "FTIC_WORKER": "1"}
+    bad = ["--set", "controller.admittance_input=force"]  # the paper's force has 3 components
+    proc = subprocess.run(
+        [sys.executable, "-m", "ftic.cli", "run", "--out", str(tmp_path / "o"), *bad],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: controller.admittance_input: "), lines

@@ -107,6 +107,33 @@ class Experiment:
         )
 
 
+def _admittance_components(c: Any, n: int, fdim: int) -> list[int] | None:
+    """The components of ``f_h`` that drive (7) under ``admittance_input: force`` (``None``:
+    ``τ_h`` drives it).
+
+    Raises:
+        ConfigError: they do not number ``n``, or name a component the force does not have.
+    """
+    if c.admittance_input == "joint_torque":
+        if c.admittance_components is not None:
+            raise ConfigError(
+                "only with admittance_input: force", "controller.admittance_components"
+            )
+        return None
+    chosen = list(range(fdim)) if c.admittance_components is None else c.admittance_components
+    where = "controller.admittance_components"
+    if any(i >= fdim for i in chosen):
+        raise ConfigError(f"the force has components 0..{fdim - 1}, got {chosen}", where)
+    if len(chosen) != n:
+        raise ConfigError(
+            f"with admittance_input: force, f_h itself drives (7), which needs {n} components "
+            f"(one per joint); the force has {fdim}: choose {n} of them in "
+            "controller.admittance_components (the paper's planar arm: [0, 2], x and z)",
+            where if c.admittance_components is not None else "controller.admittance_input",
+        )
+    return chosen
+
+
 def robot_scale(robot: Robot) -> RobotScale:
     """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``).
 
@@ -529,6 +556,7 @@ def build(s: Scenario) -> Experiment:
         "angles": None if angles.is_identity else angles,
         "effort_limit": robot.effort_limit if s.limits.effort == "clamp" else None,
         "friction": friction,
+        "admittance_components": _admittance_components(c, n, fdim),
     }
     if c.type in BASELINE_LAWS:
         b = c.baseline

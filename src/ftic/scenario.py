@@ -199,6 +199,11 @@ class ControllerSpec(_Strict):
     # the URDF damping D_j q̇_j on the joints where one tick of it is stable
     # (dt·D_j·(M0⁻¹)_jj ≤ 0.5); elsewhere it stays unknown.
     friction_compensation: Literal["none", "urdf"] = "none"
+    # What drives the admittance model (7). joint_torque (ours): τ_h = Jᵀ f_h, right for any arm.
+    # force: the paper's literal (7), f_h itself; the components of f_h it takes
+    # (admittance_components, indices into the force; default all) must number n.
+    admittance_input: Literal["joint_torque", "force"] = "joint_torque"
+    admittance_components: list[Annotated[int, Field(ge=0, le=5)]] | None = None
     phi: PhiSpec = PhiSpec()
     baseline: BaselineSpec = BaselineSpec()
     aim: AIMSpec = AIMSpec()

@@ -280,7 +280,7 @@ def simulate(
                     break
                 f = f_chunk[j]
                 tau_h = interaction.torque(q, f)
-                tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]))
+                tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]), force=f)
                 plant.step(tau + tau_h, dt)
                 lq[j], lv[j], la[j] = q, v, plant.a
                 ltau[j], ltau_h[j] = tau, tau_h
@@ -407,6 +407,8 @@ def complete_rows(
             return ref - q
         return angles.wrap(ref - angles.to_angles(q))
 
+    components = getattr(controller, "admittance_components", None)
+    drive = rows["tau_h"] if components is None else rows["f_h"][:, components]
     for k in np.unique(law):
         sel = law == k
         lw = controller.laws[int(k)]
@@ -417,7 +419,7 @@ def complete_rows(
                 (ad - rows["a"][sel]) @ adm.M_d.T
                 + (vd - rows["v"][sel]) @ adm.B_d.T
                 + minus(qd, q[sel]) @ adm.K_d.T
-                - adm.sigma * rows["tau_h"][sel]
+                - adm.sigma * drive[sel]
             )
         elif isinstance(lw, PassiveTracking):
             e_p[sel] = minus(lw.trajectory(t[sel])[0], q[sel])

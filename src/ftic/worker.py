@@ -17,7 +17,9 @@ reports a failure as one line that the parent raises as :class:`~ftic.files.File
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import os
 import signal
 import warnings
 from pathlib import Path
@@ -30,10 +32,20 @@ TIMEOUT = 120.0
 
 
 def _serve(conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool) -> None:
-    """The worker's body: prepare, then answer one job (or none, if the pipe closes)."""
+    """The worker's body: never a line on the user's terminal (the parent reports), and no
+    traceback whatever happens; its answer goes through the pipe."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     warnings.simplefilter("ignore")  # the parent shows the scenario's warnings, once
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+    with contextlib.suppress(BaseException):  # a closed pipe, a dying parent: just end
+        _answer(conn, config, overrides, urdf, figures)
+
+
+def _answer(conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool) -> None:
+    """Prepare, then answer one job (or none, if the pipe closes)."""
     try:
         if figures:
             import matplotlib.backends.backend_agg  # the imports are the point

@@ -144,12 +144,13 @@ class BaselineController(MultiModalController):
         *,
         force_norm: float | None = None,
         law: int | None = None,
+        force: np.ndarray | None = None,
     ) -> np.ndarray:
         """Joint torque [N·m] over ``[t, t + dt)``, as
         :meth:`MultiModalController.step` but with the baseline law and no ϕ."""
         k, current, theta, _ = self._select(t, q, v, force_norm, law)
         self.active = k
-        current.acceleration(t, theta, v, tau_h)  # the reference, e and r of the mode
+        current.acceleration(t, theta, v, self._drive(tau_h, force))  # reference, e, r of the mode
         if isinstance(current, _Tracking):
             ref, e = current._ref, current.table[E]
         else:

@@ -145,6 +145,10 @@ class MultiModalController:
             ``False`` only to show what windup does.
         absorb: ``"command"`` (ϕ takes over the whole previous command) or ``"feedback"`` (only
             its feedback part; module docstring).
+        admittance_components: ``None``: AIM's admittance model (7) is driven by ``τ_h = Jᵀ f_h``
+            (ours). Indices into ``f_h``, ``n`` of them: (7) is driven by those components of
+            the force itself, the paper's literal reading (``docs/paper-notes.md`` §2); then
+            :meth:`step` needs ``force``.
         friction: viscous friction the controller compensates, ``D_c q̇`` added to the torque
             (``(nv,)`` [N·m·s/rad], zero where it is not known), or ``None``: the paper's
             controller, for which friction is part of the disturbance. Not in the paper.
@@ -175,8 +179,13 @@ class MultiModalController:
         anti_windup: bool = True,
         friction: ArrayLike | None = None,
         absorb: str = "command",
+        admittance_components: Sequence[int] | None = None,
     ) -> None:
         nv = nominal.nv
+        #: the components of ``f_h`` that drive AIM's admittance model (7) instead of ``τ_h``
+        self.admittance_components = (
+            None if admittance_components is None else np.array(admittance_components, dtype=int)
+        )
         if absorb not in ("command", "feedback"):
             raise ValueError(f"absorb must be 'command' or 'feedback', got {absorb!r}")
         self.absorb_feedback = absorb == "feedback"
@@ -289,6 +298,7 @@ class MultiModalController:
         *,
         force_norm: float | None = None,
         law: int | None = None,
+        force: np.ndarray | None = None,
     ) -> np.ndarray:
         """Joint torque [N·m] to apply over ``[t, t + dt)``.
 
@@ -307,7 +317,7 @@ class MultiModalController:
             shape ``(nv,)`` (a new array).
         """
         k, current, theta, switched = self._select(t, q, v, force_norm, law)
-        a = current.acceleration(t, theta, v, tau_h)
+        a = current.acceleration(t, theta, v, self._drive(tau_h, force))
         tau = pin.rnea(self.model, self.data, q, v, a)
         feed_h, feed_v = tau_h, v
         if switched:
@@ -334,6 +344,14 @@ class MultiModalController:
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
         return tau
+
+    def _drive(self, tau_h: np.ndarray, force: np.ndarray | None) -> np.ndarray:
+        """What drives the admittance model (7): ``τ_h``, or the chosen components of ``f_h``."""
+        if self.admittance_components is None:
+            return tau_h
+        if force is None:
+            raise ValueError("admittance_components is set: step() needs force=f_h")
+        return np.asarray(force, dtype=float)[self.admittance_components]
 
     def _select(
         self, t: float, q: np.ndarray, v: np.ndarray, force_norm: float | None, law: int | None
