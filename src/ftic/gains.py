@@ -169,6 +169,10 @@ def mode_report(
             "A_minus_E": lyap.lambda_min_A_minus_E > 0,
             "B": lyap.lambda_min_B > 0,
         },
+        "proof_holds": lyap.lambda_min_Q > 0
+        and lyap.lambda_min_A_minus_E > 0
+        and lyap.lambda_min_B > 0,
+        "A_minus_E_needs_l3": ae_necessary(l1, l3, dc),
         "r0": r0,
         "rho0": rho0,
         "V0": v0,
@@ -176,15 +180,44 @@ def mode_report(
     }
 
 
+def ae_necessary(l1: float, l3: float, dc: float) -> float:
+    """The bound ``d_c + 2 d_c² / l1²`` that ``l3`` must exceed for ``A − E`` to be positive
+    definite at all: the minor of rows and columns 1 and 3 of ``A − E(d_c)`` is
+    ``l1² (l3 − d_c) / 2 − d_c²``. (16) only asks ``l3 > d_c``, so gains that satisfy (16) can
+    leave ``A − E`` indefinite and the proof's step from (29) to (30) open."""
+    return dc + 2.0 * dc**2 / l1**2 if l1 > 0 else math.inf
+
+
+def proof_holds(l1: float, l2: float, l3: float, l4: float, dc: float) -> bool:
+    """``Q``, ``A − E`` (both signs of ``ḋ``) and ``B`` positive definite: (29) → (32)."""
+    ly = lyapunov(l1, l2, l3, l4, dc)
+    return ly.lambda_min_Q > 0 and ly.lambda_min_A_minus_E > 0 and ly.lambda_min_B > 0
+
+
+#: The factors over (16)'s bounds that :func:`tuned` searches (times the margin): ``l1`` over
+#: ``5^¼ d_c^½``, ``l3`` over ``d_c``, ``l4`` over its bound.
+L1_FACTORS = tuple(float(x) for x in np.linspace(1.0, 4.0, 31))
+L3_FACTORS = tuple(float(x) for x in np.linspace(1.0, 8.0, 71))
+L4_FACTORS = (1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0)
+
+
 def tuned(dc: float, margin: float = 1.1, l2: float = 0.5) -> dict[str, float]:
-    """Gains that satisfy (16) with ``margin > 1`` for ``d_c``: each left side is ``margin``
-    times its bound, with ``l3 = 2·margin·d_c`` (so ``4 l3 − 4 d_c`` is not small) and a small
-    ``l2`` (the ``l4`` bound grows as ``l2²``)."""
+    """The smallest gains (smallest ``l3``, then ``l1``, then ``l4``: ``l3·h`` is the relay's
+    step per tick) that satisfy (16) with ``margin > 1`` for ``d_c`` *and* make ``Q``, ``A − E``
+    and ``B`` positive definite for ``|ḋ| ≤ margin·d_c``, which (16) alone does not
+    (:func:`ae_necessary`). ``l2`` is kept small: the ``l4`` bound grows as ``l2²``."""
     dc = max(float(dc), 1e-6)
-    l1 = margin * FIFTH_ROOT * math.sqrt(dc)
-    l3 = 2.0 * margin * dc
-    l4 = margin * l4_bound(l1, l2, l3, dc)
-    return {"l1": l1, "l2": l2, "l3": l3, "l4": l4}
+    for b in L3_FACTORS:
+        l3 = margin * b * dc
+        for a in L1_FACTORS:
+            l1 = margin * a * FIFTH_ROOT * math.sqrt(dc)
+            if not l3 > margin * ae_necessary(l1, l3, dc):
+                continue
+            for c in L4_FACTORS:
+                l4 = margin * c * l4_bound(l1, l2, l3, dc)
+                if proof_holds(l1, l2, l3, l4, margin * dc):
+                    return {"l1": l1, "l2": l2, "l3": l3, "l4": l4}
+    raise ValueError(f"no gains in the searched range for d_c = {dc:g}, l2 = {l2:g}")
 
 
 #: The time span [s] over which :func:`estimate_dc` takes ``ḋ`` as a difference quotient.
@@ -198,9 +231,7 @@ def _slope(d: np.ndarray, lag: int, dt: float) -> np.ndarray:
     return np.abs(d[lag:] - d[:-lag]).max(axis=1) / (lag * dt)
 
 
-def estimate_dc(
-    result: Any, experiment: Any, window: float = DC_WINDOW
-) -> list[dict[str, Any]]:
+def estimate_dc(result: Any, experiment: Any, window: float = DC_WINDOW) -> list[dict[str, Any]]:
     """Per segment of a run, the largest ``|ḋ_i|`` of the lumped disturbance
     (:class:`ftic.dynamics.NominalInverse`), with ``r`` and ``d`` at the segment's first tick
     (for ``V0``: ``ρ(t_k) = d(t_k)``, as ``z`` starts at zero). A switch's own jump is no
@@ -311,6 +342,7 @@ def check(
         "scenario": s.name,
         "modes": modes,
         "holds": all(m["holds"] for m in modes),
+        "proof_holds": all(m["proof_holds"] for m in modes),
         "phi": {"k1": k1, "k2": k2, "condition": k1cond},
     }
 
@@ -355,5 +387,12 @@ def report_text(doc: dict[str, Any]) -> str:
         if not failing
         else f"the gains VIOLATE (16) in {', '.join(failing)} (sufficient conditions: a run may "
         "still converge)"
+    )
+    open_ = [m["mode"] for m in doc["modes"] if not m["proof_holds"]]
+    lines.append(
+        "Q, A − E and B are positive definite in every mode (the proof's (29) → (32) holds)"
+        if not open_
+        else f"Q, A − E or B is NOT positive definite in {', '.join(open_)}: (16) does not imply "
+        "A − E > 0, which needs l3 > d_c + 2 d_c²/l1²"
     )
     return "\n".join(lines)
