@@ -356,9 +356,18 @@ def report_text(doc: dict[str, Any]) -> str:
             f"\n{m['mode']} [{m['start']:g}, {m['end']:g}) s: l1 = {g['l1']:g}, l2 = {g['l2']:g}, "
             f"l3 = {g['l3']:g}, l4 = {g['l4']:g}; d_c = {m['d_c']:.4g} ({m['d_c_source']})"
         )
+        lines.append(
+            f"  d_c as the |ḋ| quotient over {m['d_c_window'] * 1e3:.3g} ms: "
+            f"{m['d_c_estimated']:.4g}; over one tick (discrete chattering): {m['d_c_tick']:.4g}"
+        )
         for c in m["conditions"]:
             mark = "holds" if c["holds"] else "FAILS"
             lines.append(f"  {mark:5}  {c['name']}: {c['lhs']:.4g} vs {c['rhs']:.4g}")
+        mark = "holds" if g["l3"] > m["A_minus_E_needs_l3"] else "FAILS"
+        lines.append(
+            f"  {mark:5}  A − E > 0 needs l3 > d_c + 2 d_c²/l1² (not in (16)): "
+            f"{g['l3']:.4g} vs {m['A_minus_E_needs_l3']:.4g}"
+        )
         ly = m["lyapunov"]
         lines.append(
             f"  λmin(Q) = {ly['lambda_min_Q']:.4g}, λmin(A − E) = {ly['lambda_min_A_minus_E']:.4g} "
