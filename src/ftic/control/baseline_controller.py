@@ -64,8 +64,8 @@ class BaselineController(MultiModalController):
 
     Args:
         law: one of :data:`LAWS`.
-        nominal, laws, supervisor, dt, angles, effort_limit, friction: as for
-            :class:`~ftic.control.multimodal.MultiModalController` (the laws give the
+        nominal, laws, supervisor, dt, angles, effort_limit, friction, admittance_components:
+            as for :class:`~ftic.control.multimodal.MultiModalController` (the laws give the
             references).
         kp, kd, ks, width: the baseline's gains (:mod:`ftic.control.baselines`), scalars or
             ``(n,)``; ``lam`` its sliding-surface gain Λ per law (``None``: each tracking law's
@@ -94,6 +94,7 @@ class BaselineController(MultiModalController):
         angles: AngleMap | None = None,
         effort_limit: ArrayLike | None = None,
         friction: ArrayLike | None = None,
+        admittance_components: Sequence[int] | None = None,
     ) -> None:
         if law not in LAWS:
             raise ValueError(f"unknown baseline {law!r}; expected one of {', '.join(LAWS)}")
@@ -108,6 +109,7 @@ class BaselineController(MultiModalController):
             effort_limit=effort_limit,
             anti_windup=False,
             friction=friction,
+            admittance_components=admittance_components,
         )
         self.kind = law
         self._kernel = {"ctc": computed_torque, "pd_gravity": pd_gravity, "smc": sliding_mode}.get(
