@@ -37,17 +37,12 @@ from __future__ import annotations
 
 import base64
 import contextlib
-import ctypes
 import io
 import json
 import math
 import os
 import re
-import signal
 import socket
-import subprocess
-import sys
-import tempfile
 import time
 import warnings
 import weakref
@@ -62,8 +57,10 @@ from xml.parsers import expat
 import numpy as np
 import pinocchio as pin
 
-from .errors import FticError, FticWarning
+from .errors import FticWarning
 from .files import read_regular
+from .meshcat_server import SERVER_START_TIMEOUT, SpawnedServer, ViewerError, spawn_server
+from .meshcat_server import stop_server as _stop_server
 from .robot import Robot
 from .simulation import write_atomic
 
@@ -89,8 +86,6 @@ GHOST_MAX_MESH_BYTES = 2_000_000
 MESH_MAX_BYTES = 32_000_000
 #: A URDF larger than this is not read for visual geometry (the robot is then not drawn).
 URDF_MAX_BYTES = 16_000_000
-#: Seconds to wait for a meshcat server that :class:`LiveViewer` starts to print its URLs.
-SERVER_START_TIMEOUT = 30.0
 PLACEHOLDER_COLOR = 0x8C8C8C  # the grey box drawn for a mesh that is not read
 _MESH_FORMATS = (".stl", ".dae", ".obj")
 _FOV = 75.0  # vertical field of view of meshcat's camera [deg]
@@ -98,10 +93,6 @@ _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
 #: Properties of each animated node for one state: ``{path: {"position": [...], ...}}``.
 State = dict[str, dict[str, Any]]
-
-
-class ViewerError(FticError, RuntimeError):
-    """The viewer cannot be started, reached or fed (no server, bad log)."""
 
 
 def _warn(message: str) -> None:
@@ -840,90 +831,6 @@ def _probe(zmq_url: str, timeout: float) -> str:
         sock.close(linger=0)
 
 
-def _die_with_parent() -> Callable[[], None] | None:
-    """A ``preexec_fn`` that makes a child get SIGKILL when this process dies (Linux only).
-
-    ``prctl(PR_SET_PDEATHSIG, SIGKILL)``: the kernel kills the child when the thread that started
-    it ends, even if this process is SIGKILLed. Elsewhere: ``None`` (no such guarantee).
-    """
-    if not sys.platform.startswith("linux"):
-        return None
-    try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-    parent = os.getpid()
-    args = (ctypes.c_int(1), ctypes.c_ulong(signal.SIGKILL), *[ctypes.c_ulong(0)] * 3)
-
-    def preexec() -> None:
-        prctl(*args)  # PR_SET_PDEATHSIG = 1
-        if os.getppid() != parent:  # the parent died before that: do not outlive it
-            os.kill(os.getpid(), signal.SIGKILL)
-
-    return preexec
-
-
-def _stop_server(proc: subprocess.Popen[bytes]) -> None:
-    """Kill a server's whole process group and reap it; harmless if that is done already."""
-    if proc.returncode is None:  # not reaped, so its pid (and process group) is still its own
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(proc.pid, signal.SIGKILL)
-    with contextlib.suppress(subprocess.TimeoutExpired, ChildProcessError):
-        proc.wait(timeout=5)
-
-
-def _start_server(timeout: float) -> tuple[subprocess.Popen[bytes], str, str]:
-    """Start ``python -m meshcat.servers.zmqserver`` as meshcat does, but tied to this process.
-
-    It runs in its own session (process group, so that :func:`_stop_server` kills all of it), and
-    gets SIGKILL when this process dies (:func:`_die_with_parent`). Its output goes to an
-    unlinked file, opened for appending, which is polled for the two URLs it prints.
-
-    Returns:
-        The server process, its ZeroMQ URL and its web URL.
-
-    Raises:
-        ViewerError: it cannot be started, exits, or prints no URLs within ``timeout`` seconds.
-    """
-    site = str(Path(_meshcat().__file__).resolve().parents[1])
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join(filter(None, [site, os.getenv("PYTHONPATH")])),
-    }
-    args = [sys.executable, "-u", "-m", "meshcat.servers.zmqserver"]
-    with tempfile.TemporaryFile(mode="a+b") as log:
-        try:
-            proc = subprocess.Popen(
-                args,
-                stdin=subprocess.DEVNULL,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                env=env,
-                start_new_session=True,
-                preexec_fn=_die_with_parent(),
-            )
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise ViewerError(f"cannot start a meshcat server: {exc}") from None
-        try:
-            deadline = time.monotonic() + timeout
-            while True:
-                out = os.pread(log.fileno(), 1 << 16, 0).decode("utf-8", "replace")
-                urls = [re.search(rf"^{k}=(\S+)\r?\n", out, re.M) for k in ("zmq_url", "web_url")]
-                if urls[0] and urls[1]:
-                    return proc, urls[0][1], urls[1][1]
-                if proc.poll() is not None:
-                    last = (out.strip().splitlines() or ["no output"])[-1][:200]
-                    raise ViewerError(
-                        f"the meshcat server exited with code {proc.returncode} ({last})"
-                    )
-                if time.monotonic() > deadline:
-                    raise ViewerError(f"the meshcat server printed no URL within {timeout:g} s")
-                time.sleep(0.02)
-        except BaseException:
-            _stop_server(proc)
-            raise
-
-
 class LiveViewer:
     """Draw states of a robot into a meshcat server, paced to a multiple of real time.
 
@@ -939,6 +846,8 @@ class LiveViewer:
         force_scale: arrow length per newton [m/N]; default: 20 N is half the robot's reach.
         ghost: draw ``q_ref`` as a ghost robot; default: unless the meshes are large.
         timeout: seconds to wait for an answer of the server.
+        server: a server started by :func:`~ftic.meshcat_server.spawn_server` (not awaited yet)
+            to use instead of starting one; this viewer owns it then.
 
     Raises:
         ViewerError: the server cannot be started, or does not answer within ``timeout``.
@@ -957,6 +866,7 @@ class LiveViewer:
         force_scale: float | None = None,
         ghost: bool | None = None,
         timeout: float = 2.0,
+        server: SpawnedServer | None = None,
     ) -> None:
         import zmq
 
@@ -966,10 +876,11 @@ class LiveViewer:
         self._server: weakref.finalize[Any, Any] | None = None
         window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
         window.server_proc, self._window = None, window
-        if zmq_url is None:
-            proc, window.zmq_url, window.web_url = _start_server(SERVER_START_TIMEOUT)
-            window.server_proc = proc
+        if zmq_url is None or server is not None:
+            spawned = server if server is not None else spawn_server()
+            window.server_proc = proc = spawned.proc
             self._server = weakref.finalize(self, _stop_server, proc)  # at exit, if not closed
+            window.zmq_url, window.web_url = spawned.urls(SERVER_START_TIMEOUT)
         else:  # meshcat's own connection blocks forever on a silent URL (and leaks a socket)
             window.zmq_url = zmq_url
             window.web_url = _probe(zmq_url, timeout)
@@ -1005,6 +916,31 @@ class LiveViewer:
     def url(self) -> str:
         """The browser URL of the viewer."""
         return str(self.vis.url())
+
+    def wait_for_browser(self, poll: float = 0.2) -> None:
+        """Block until a browser has connected to the server (meshcat's ``wait`` command).
+
+        The server answers once a websocket is open; it sends the scene drawn so far to each
+        browser that connects, so a scene loaded before the wait is shown. Polled every
+        ``poll`` seconds, so Ctrl-C interrupts it at once.
+
+        Raises:
+            ViewerError: the server stopped while we waited.
+        """
+        import zmq
+
+        # a socket of its own: after meshcat's late "ok" the viewer's socket stops answering
+        sock: Any = zmq.Context.instance().socket(zmq.REQ)
+        try:
+            sock.connect(self.zmq_url)
+            self._send(lambda: sock.send(b"wait"))
+            while not sock.poll(int(poll * 1000), zmq.POLLIN):
+                proc = getattr(self._window, "server_proc", None)
+                if proc is not None and proc.poll() is not None:
+                    raise ViewerError(f"the meshcat server at {self.zmq_url} stopped")
+            self._send(sock.recv)
+        finally:
+            sock.close(linger=0)
 
     def update(
         self,
@@ -1078,8 +1014,14 @@ def replay_live(
     *,
     fps: float = 30.0,
     viewer: LiveViewer | None = None,
+    on_ready: Callable[[LiveViewer], None] | None = None,
+    server: SpawnedServer | None = None,
 ) -> LiveViewer:
     """Play a finished log in a :class:`LiveViewer` (a new one unless ``viewer`` is given).
+
+    ``on_ready(viewer)`` is called once the scene is loaded, before the first frame: to print
+    the viewer's URL, or to wait for a browser (:meth:`LiveViewer.wait_for_browser`).
+    ``server``: as for :class:`LiveViewer`.
 
     Returns:
         The viewer, still open: close it when done. A viewer this function started is closed
@@ -1091,13 +1033,15 @@ def replay_live(
     arrays = _log_arrays(robot, log)
     idx = frame_indices(arrays["t"], fps)
     ours = viewer is None
-    live = LiveViewer(robot, zmq_url, rate, fps=fps) if viewer is None else viewer
+    live = LiveViewer(robot, zmq_url, rate, fps=fps, server=server) if viewer is None else viewer
     try:
         if ours:
             _fit_force_scale(live.scene, arrays["f_h"][idx])
         trace = _reference_path(live.scene, arrays, idx)
         if trace is not None:
             live._send(lambda: live.vis["reference_path"].set_object(trace))
+        if on_ready is not None:
+            on_ready(live)
         for i in idx:
             a = arrays
             live.update(a["t"][i], a["q"][i], a["f_h"][i], int(a["mode"][i]), a["q_ref"][i])

@@ -66,6 +66,26 @@ def viewer_options(p: argparse.ArgumentParser) -> None:
         default=1.0,
         help="viewer speed, simulated seconds per second (default 1: real time; inf: no pacing)",
     )
+    p.add_argument(
+        "--wait",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="hold the start until a browser has connected to the viewer "
+        "(default: wait when run in a terminal)",
+    )
+
+
+def show_viewer(viewer: Any, wait: bool | None) -> None:
+    """Print the viewer's URL at once; then, if ``wait`` (default: in a terminal), wait for a
+    browser to connect."""
+    print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
+    if wait if wait is not None else sys.stdin.isatty():
+        print(
+            "waiting for a browser to connect (open the URL; --no-wait starts at once)",
+            file=sys.stderr,
+            flush=True,
+        )
+        viewer.wait_for_browser()
 
 
 def _positive(text: str) -> float:
@@ -118,8 +138,7 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def main(args: argparse.Namespace) -> int:
     from ..experiment import build
-    from ..metrics import summary_table
-    from ..outputs import OUTPUTS, RunFolder, stream_run, write_outputs
+    from ..outputs import OUTPUTS
     from ..scenario import load_scenario, robot_overrides
 
     path = config_path(args.config)
@@ -138,47 +157,50 @@ def main(args: argparse.Namespace) -> int:
         from ..viz import LiveViewer
 
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
-        print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
-    status = "unfinished"
     try:
-        with RunFolder(out, args.overwrite) as folder:
-            kwargs: dict = {}
-            if viewer is not None:
-                kwargs = {
-                    "on_frame": viewer.update,
-                    "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
-                }
-            run = stream_run(
-                experiment, folder.staging, progress=_progress(scenario.name), **kwargs
-            )
-            result, status, failure, wall = run.result, run.status, run.failure, run.wall
-            quick = status == "interrupted"  # the user wants out: no figures, no replay
-            try:
-                metrics = write_outputs(
-                    result,
-                    experiment,
-                    folder.staging,
-                    figures=not (args.no_figures or quick),
-                    replay=not (args.no_replay or quick),
-                    metrics=run.metrics,
-                    chunks=run.chunks.folder,
-                )
-                run.chunks.remove()  # log.npz holds it all now
-                where = folder.finish(status)  # type: ignore[arg-type]
-            except KeyboardInterrupt as exc:
-                signum = getattr(exc, "signum", None)
-                print_error(
-                    f"interrupted by {signal_name(signum)} while writing the outputs; "
-                    f"partial outputs in {folder.staging}/"
-                    + (f"; the previous run in {out}/ is kept" if folder.previous else "")
-                )
-                return exit_code(signum)
+        if viewer is not None:
+            show_viewer(viewer, args.wait)
+        return _run(args, scenario, experiment, out, viewer)
     finally:
         if viewer is not None:
-            if status == "complete":
-                _wait_then_close(viewer)
-            else:
-                viewer.close()
+            viewer.close()  # idempotent
+
+
+def _run(args: argparse.Namespace, scenario: Any, experiment: Any, out: Path, viewer: Any) -> int:
+    from ..metrics import summary_table
+    from ..outputs import RunFolder, stream_run, write_outputs
+
+    status = "unfinished"
+    with RunFolder(out, args.overwrite) as folder:
+        kwargs: dict = {}
+        if viewer is not None:
+            kwargs = {
+                "on_frame": viewer.update,
+                "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+            }
+        run = stream_run(experiment, folder.staging, progress=_progress(scenario.name), **kwargs)
+        result, status, failure, wall = run.result, run.status, run.failure, run.wall
+        quick = status == "interrupted"  # the user wants out: no figures, no replay
+        try:
+            metrics = write_outputs(
+                result,
+                experiment,
+                folder.staging,
+                figures=not (args.no_figures or quick),
+                replay=not (args.no_replay or quick),
+                metrics=run.metrics,
+                chunks=run.chunks.folder,
+            )
+            run.chunks.remove()  # log.npz holds it all now
+            where = folder.finish(status)  # type: ignore[arg-type]
+        except KeyboardInterrupt as exc:
+            signum = getattr(exc, "signum", None)
+            print_error(
+                f"interrupted by {signal_name(signum)} while writing the outputs; "
+                f"partial outputs in {folder.staging}/"
+                + (f"; the previous run in {out}/ is kept" if folder.previous else "")
+            )
+            return exit_code(signum)
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
         print_error(f"{failure}; partial log written to {where}/log.npz{kept}")
@@ -201,6 +223,9 @@ def main(args: argparse.Namespace) -> int:
     print(
         f"{scenario.name}: {simulated:g} s simulated in {wall:.2f} s "
         f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
-        f"outputs in {out}/"
+        f"outputs in {out}/",
+        flush=True,
     )
+    if viewer is not None and status == "complete":
+        _wait_then_close(viewer)  # outputs written and summary printed: now the user may look
     return 0

@@ -12,7 +12,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..files import show_path
 from . import held_warnings, release
-from .run import _wait_then_close, viewer_options
+from .run import _wait_then_close, show_viewer, viewer_options
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -23,12 +23,19 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..experiment import scenario_robot
-    from ..logfile import read_log
-    from ..scenario import load_scenario
-    from ..viz import replay_live
+    from ..meshcat_server import spawn_server
 
-    folder: Path = args.folder
+    _check_folder(args.folder)
+    # the server starts while the robot loads, so the URL comes as soon as it can
+    server = spawn_server() if args.zmq_url is None else None
+    try:
+        return _view(args, server)
+    finally:
+        if server is not None:
+            server.stop()  # idempotent: the viewer has stopped it already, unless it never began
+
+
+def _check_folder(folder: Path) -> None:
     log_path, scenario_path = folder / "log.npz", folder / "scenario.yaml"
     for p in (log_path, scenario_path):
         try:
@@ -37,11 +44,27 @@ def main(args: argparse.Namespace) -> int:
             present = False
         if not present:
             raise ConfigError(f"{show_path(folder)} is not an ftic run folder: {p.name} is missing")
+
+
+def _view(args: argparse.Namespace, server: Any) -> int:
+    from ..experiment import scenario_robot
+    from ..logfile import read_log
+    from ..scenario import load_scenario
+    from ..viz import replay_live
+
+    log_path, scenario_path = args.folder / "log.npz", args.folder / "scenario.yaml"
     with held_warnings() as caught:
         robot = scenario_robot(load_scenario(scenario_path))
         log = read_log(log_path, nq=robot.nq)
     release(caught)
-    viewer = replay_live(robot, log, args.zmq_url, args.rate)  # closes it if playback fails
+    viewer = replay_live(  # closes the viewer if the playback fails
+        robot,
+        log,
+        args.zmq_url,
+        args.rate,
+        on_ready=lambda live: show_viewer(live, args.wait),  # the URL before the playback
+        server=server,
+    )
     try:
         _wait_then_close(viewer)
     finally:
