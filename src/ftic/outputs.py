@@ -160,11 +160,20 @@ class RunFolder:
         _remove(self.staging)
 
 
-def resolved(experiment: Any) -> dict[str, Any]:
+def resolved(experiment: Any, folder: Path | None = None) -> dict[str, Any]:
     """The scenario as it ran: defaults the robot decided (locks, frame, integrator) filled in,
-    so that ``ftic run scenario.yaml`` reproduces the run."""
+    so that ``ftic run scenario.yaml`` reproduces the run.
+
+    Portable: a shipped robot file is written as its name (``two_link``), which resolves in any
+    installation; another file as a path relative to ``folder`` (the run folder the scenario is
+    written into), so a run folder moved together with its robot files still reruns; an
+    ``example-robot-data`` name stays a name. Without ``folder``, other files stay absolute.
+    """
     d: dict[str, Any] = experiment.scenario.to_dict()
     robot = experiment.robot
+    d["robot"]["urdf"] = _portable(d["robot"]["urdf"], folder)
+    if d["robot"]["nominal"].get("urdf") is not None:
+        d["robot"]["nominal"]["urdf"] = _portable(d["robot"]["nominal"]["urdf"], folder)
     d["robot"]["locked_joints"] = {k: float(v) for k, v in robot.locked.items()}
     d["robot"]["interaction_frame"] = robot.frame
     d["sim"]["integrator"] = experiment.plant.integrator
@@ -172,6 +181,28 @@ def resolved(experiment: Any) -> dict[str, Any]:
         for name, value in values.items():
             d["controller"][mode][name] = [float(x) for x in value]
     return d
+
+
+def _portable(urdf: str, folder: Path | None) -> str:
+    """``urdf`` (absolute, or a name) as a shipped name, or relative to ``folder``."""
+    from .resources import data_dir
+    from .robot import shipped_robot
+
+    path = Path(urdf)
+    if not path.is_absolute():
+        return urdf  # a name
+    try:
+        shipped = data_dir().resolve() / "robots"
+        if path.parent == shipped and shipped_robot(path.stem) == path:
+            return path.stem
+    except (FileNotFoundError, OSError):
+        pass
+    if folder is None:
+        return urdf
+    try:
+        return os.path.relpath(path, Path(folder).resolve())
+    except (OSError, ValueError):  # another drive (Windows)
+        return urdf
 
 
 def _link_or_copy(src: str, dst: str) -> None:

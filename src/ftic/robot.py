@@ -40,6 +40,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import stat
 import sys
 import tempfile
@@ -347,9 +348,24 @@ def _file_kind(mode: int) -> str:
     return "not a regular file"  # pragma: no cover - door, whiteout…
 
 
+def shipped_robot(name: str) -> Path | None:
+    """The shipped ``robots/<name>.urdf``, if ``name`` is a plain name of one."""
+    from .resources import data_dir
+
+    if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", name) or name.endswith(".urdf"):
+        return None
+    try:
+        path = data_dir() / "robots" / f"{name}.urdf"
+    except FileNotFoundError:
+        return None
+    return path if path.is_file() else None
+
+
 def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tuple[str, ...]]:
-    """Find a URDF: a file path (relative to ``base``), else an ``example-robot-data`` name
-    (any name of :func:`ftic.robot_files.model_files`: ``ur5``, ``ur5_robot``, ``talos_arm``…).
+    """Find a URDF: a file path (relative to ``base``), else the name of one of ftic's shipped
+    robot files (``two_link``, ``two_link_nominal``: ``robots/<name>.urdf``), else an
+    ``example-robot-data`` name (any name of :func:`ftic.robot_files.model_files`: ``ur5``,
+    ``ur5_robot``, ``talos_arm``…).
 
     A path is only opened if it is a readable regular file of at most :data:`MAX_URDF_BYTES`
     (so a FIFO never blocks and ``/dev/zero`` is never read).
@@ -377,6 +393,9 @@ def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tu
             raise RobotError(f"URDF {_q(path)} is not readable: expected a readable URDF file")
         return path, (str(path.parent),)
     name = str(source)
+    shipped = shipped_robot(name)
+    if shipped is not None:
+        return shipped, (str(shipped.parent),)
     found = model_path(name)
     if found is not None:
         return found, (str(example_robot_data_dir().parent),)
