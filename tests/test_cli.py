@@ -117,7 +117,7 @@ def test_resolved_scenario_round_trips(short_run: Path, tmp_path: Path) -> None:
     assert s.to_dict() == resolved(build(original))
     assert s.to_dict()["controller"]["aim"]["l1"] == [3.0, 3.0]
     assert s.duration == 0.5
-    assert Path(s.robot.urdf).is_absolute()  # runs from anywhere
+    assert s.robot.urdf == "two_link"  # a shipped name: runs from anywhere
     # ...and running it gives the same log, bit for bit
     argv = ["run", str(short_run / "scenario.yaml"), "--out", str(tmp_path / "again")]
     assert main([*argv, "--no-figures"]) == 0
