@@ -73,7 +73,7 @@ class _Version(argparse.Action):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import check_gains, compare, listing, robots, run, sweep, tune, view
+    from . import check_gains, compare, export, listing, robots, run, sweep, tune, view
 
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
@@ -83,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     commands = [
         (module.add_parser, module.main)
-        for module in (run, view, robots, sweep, compare, check_gains, tune)
+        for module in (run, view, export, robots, sweep, compare, check_gains, tune)
     ]
     commands += [
         (listing.add_list_parser, listing.list_main),
