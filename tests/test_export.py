@@ -122,3 +122,10 @@ def test_continuous_joints_and_wrenches_get_their_own_columns() -> None:
     ]
     assert units["q.slide"] == "m" and units["v.wheel"] == "rad/s" and units["f_h.mz"] == "N·m"
     assert table(log)[1]["v.slide"] == "rad/s or m/s"
+
+
+def test_the_cli_lists_the_formats_export_writes() -> None:
+    from ftic.cli import export as cli_export
+    from ftic.export import FORMATS
+
+    assert cli_export.FORMATS == FORMATS

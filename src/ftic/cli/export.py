@@ -14,9 +14,10 @@ from typing import Any
 from . import held_warnings
 
 
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    from ..export import FORMATS
+FORMATS = ("csv", "hdf5", "parquet")  # ftic.export.FORMATS, without importing numpy for --help
 
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
     p = sub.add_parser("export", help="write a run's log.npz as CSV, HDF5 or Parquet")
     p.add_argument("folder", type=Path, help="output folder of an ftic run")
     p.add_argument(
