@@ -13,7 +13,6 @@ from typing import Any
 
 from . import held_warnings
 
-
 FORMATS = ("csv", "hdf5", "parquet")  # ftic.export.FORMATS, without importing numpy for --help
 
 
