@@ -130,6 +130,7 @@ def test_full_default_run_writes_figures(full_run: Path) -> None:
     figures = full_run / "figures"
     assert sorted(p.name for p in figures.iterdir()) == [
         "aim.png",
+        "force.png",
         "pim.png",
         "ssm.png",
         "torque.png",
@@ -326,7 +327,7 @@ def test_rerun_leaves_no_stale_outputs(tmp_path: Path) -> None:
     # A first run with figures, a second without: the old figures must not sit beside the new log.
     out = tmp_path / "run"
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.1"]) == 0
-    assert sorted(p.name for p in (out / "figures").iterdir()) == ["aim.png", "torque.png"]
+    assert sorted(p.name for p in (out / "figures").iterdir()) == ["aim.png", "force.png", "torque.png"]
     user_note = out / "figures" / "notes.txt"  # not ours: stays
     user_note.write_text("mine")
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures"]) == 0
@@ -444,3 +445,12 @@ def test_summary_reports_the_time_actually_simulated(tmp_path: Path, capsys) -> 
     assert main([*args, "--set", "sim.duration=0.0015"]) == 0
     assert "paper_two_link: 0.002 s simulated" in capsys.readouterr().out
     assert load_log(tmp_path / "r" / "log.npz")["t"].shape == (2,)
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf"])
+def test_figure_format(tmp_path: Path, fmt: str) -> None:
+    out = tmp_path / "run"
+    args = ["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-replay"]
+    assert main([*args, "--figure-format", fmt]) == 0
+    names = sorted(p.name for p in (out / "figures").iterdir())
+    assert names == [f"aim.{fmt}", f"force.{fmt}", f"torque.{fmt}"]

@@ -136,13 +136,57 @@ def test_fixed_layout_cuts_nothing_off(n_joints: int, scale: float) -> None:
             assert all(lab.get_window_extent(renderer).x0 >= 0 for lab in labels), stem
             for line in ax.lines:
                 assert len(line.get_xdata()) <= plots.MAX_POINTS + 2, stem  # + gaps
-    assert stems == ["aim", "pim", "ssm", "torque"]
+    assert stems == ["aim", "pim", "ssm", "torque", "force"]
+
+
+@pytest.mark.parametrize("n_joints", [1, 2, 7, 17, 30])
+def test_legends_sit_outside_the_data_for_any_n(n_joints: int) -> None:
+    result = _result(n_joints, 3000, 1.0)
+    for stem, fig in plots.figures(result, R=15.0):
+        renderer = fig.canvas.get_renderer()
+        fig.draw(renderer)
+        width = fig.get_size_inches()[0] * fig.dpi
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            if legend is None:
+                continue
+            box = legend.get_window_extent(renderer)
+            assert box.x0 >= ax.get_window_extent(renderer).x1, (stem, n_joints)  # right of it
+            assert box.x1 <= width, (stem, n_joints)  # and on the figure
+        assert fig.axes[0].get_legend() is not None, stem
+        for ax in fig.axes:  # every axis names its unit
+            assert "[" in ax.get_ylabel() and "]" in ax.get_ylabel(), (stem, ax.get_ylabel())
+
+
+def test_force_figure_marks_R_and_the_forced_stop() -> None:
+    result = _result(2, 3000, 1.0)
+    stems = dict(plots.figures(result, R=15.0, stop=1.25))
+    fig = stems["force"]
+    ax = fig.axes[0]
+    labels = [line.get_label() for line in ax.lines]
+    assert "R = 15 N" in labels and "forced stop" in labels
+    (r_line,) = [line for line in ax.lines if line.get_label() == "R = 15 N"]
+    assert list(r_line.get_ydata()) == [15.0, 15.0]
+    (stop_line,) = [line for line in ax.lines if line.get_label() == "forced stop"]
+    assert list(stop_line.get_xdata()) == [1.25, 1.25]
+
+
+@pytest.mark.parametrize(("fmt", "magic"), [("svg", b"<?xml"), ("pdf", b"%PDF")])
+def test_save_figures_writes_svg_and_pdf(tmp_path: Path, fmt: str, magic: bytes) -> None:
+    written = plots.save_figures(_result(2, 2000, 1.0), tmp_path, fmt=fmt)
+    assert [p.name for p in written] == [
+        f"{s}.{fmt}" for s in ("aim", "pim", "ssm", "torque", "force")
+    ]
+    for p in written:
+        assert p.read_bytes().startswith(magic), p
+    with pytest.raises(ValueError, match="figure format"):
+        plots.save_figures(_result(2, 100, 1.0), tmp_path, fmt="jpg")
 
 
 def test_save_figures_writes_pngs(tmp_path: Path) -> None:
     written = plots.save_figures(_result(3, 3000, 1.0), tmp_path / "figures")
-    assert [p.name for p in written] == ["aim.png", "pim.png", "ssm.png", "torque.png"]
-    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == [p.name for p in written]
+    assert [p.name for p in written] == ["aim.png", "pim.png", "ssm.png", "torque.png", "force.png"]
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(p.name for p in written)
     for p in written:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -4,7 +4,12 @@
 * ``pim.png`` (Fig. 3): tracking errors ``e_p`` and the control inputs during PIM;
 * ``ssm.png`` (Fig. 4): joint velocities ``q̇`` and the control inputs during SSM;
 * ``torque.png`` (Fig. 5): the joint torques over the whole run with the switches marked, and the
-  continuity term ``M0 ϕ`` below.
+  continuity term ``M0 ϕ`` below;
+* ``force.png``: the human force's norm ``‖f_h‖`` with the stop threshold ``R`` and the forced
+  stop marked, and the force's components below.
+
+Each axis names its unit; the legend sits right of the axes, outside the data, whatever the
+number of joints (the figure widens to hold it). ``fmt`` writes SVG or PDF instead of PNG.
 
 Kept cheap, since every ``ftic run`` draws them: matplotlib is imported only by
 :func:`save_figures` (importing this module does not load it); the figures are
@@ -41,11 +46,20 @@ _MARGINS = {"left": 0.125, "right": 0.975, "bottom": 0.09, "top": 0.925, "hspace
 #: By mode code of the log (``ftic.control.Mode``: 0 AIM, 1 PIM, 2 SSM; not imported, since
 #: :mod:`ftic.control` loads Pinocchio): file stem, array, axis label, title.
 _TITLES = {
-    0: ("aim", "e_im", "impedance error $e_{im}$", "Active interaction mode (cf. Fig. 2)"),
+    0: ("aim", "e_im", "impedance error $e_{im}$ [N·m]", "Active interaction mode (cf. Fig. 2)"),
     1: ("pim", "e_p", "tracking error $e_p$ [rad]", "Passive interaction mode (cf. Fig. 3)"),
     2: ("ssm", "v", r"joint velocity $\dot q$ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
 }
 _TORQUE = r"joint torque $\tau$ [N·m]"
+#: Figure formats :func:`save_figures` writes.
+FORMATS = ("png", "svg", "pdf")
+_METADATA: dict[str, dict[str, Any]] = {  # no date: the same run writes the same file
+    "png": {},
+    "svg": {"Date": None},
+    "pdf": {"CreationDate": None},
+}
+_LEGEND_ROWS = 12  # legend entries per column (at font size 8, in one axes' height)
+_INCH_PER_CHAR = 0.075  # width of a legend label's character at font size 8 (generous)
 
 
 def decimate(
@@ -117,8 +131,26 @@ def _plot(ax: Any, xs: np.ndarray, ys: np.ndarray, names: list[str]) -> None:
         ax.plot(xs[:, j], ys[:, j], lw=1, label=name)
 
 
+def _legend_columns(names: list[str]) -> int:
+    return max(1, -(-len(names) // _LEGEND_ROWS))
+
+
+def _legend_width(names: list[str]) -> float:
+    """Inches the legend takes right of the axes (its columns, their handles and padding)."""
+    longest = max((len(n) for n in [*names, "forced stop"]), default=1)  # force.png's too
+    return _legend_columns(names) * (0.55 + _INCH_PER_CHAR * min(longest, 40)) + 0.15
+
+
 def _legend(ax: Any, names: list[str]) -> None:
-    ax.legend(loc="upper right", fontsize=8, ncol=1 if len(names) <= 4 else 2)
+    """The legend right of the axes, in the figure's margin: never over the data."""
+    ax.legend(
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+        fontsize=8,
+        ncol=_legend_columns(names),
+        frameon=False,
+    )
 
 
 class _Sheet:
@@ -129,14 +161,19 @@ class _Sheet:
     with a fresh figure each time, checked on the configs' scenarios).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, names: list[str] | None = None) -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        self.fig = Figure(figsize=_SIZE, dpi=DPI, layout=None)
+        extra = _legend_width(names or [])  # the plot area keeps its size; the legend is added
+        width = _SIZE[0] + extra
+        self.fig = Figure(figsize=(width, _SIZE[1]), dpi=DPI, layout=None)
         FigureCanvasAgg(self.fig)
         self.ax1, self.ax2 = self.fig.subplots(2, 1, sharex=True)
-        self.fig.subplots_adjust(**_MARGINS)
+        margins = dict(_MARGINS)
+        margins["left"] = _MARGINS["left"] * _SIZE[0] / width
+        margins["right"] = (_MARGINS["right"] * _SIZE[0]) / width
+        self.fig.subplots_adjust(**margins)
         for ax in (self.ax1, self.ax2):
             ax.grid(alpha=0.3)
             # A "1e6" scale above the axis goes to the margin, clear of the titles and mode names.
@@ -157,15 +194,26 @@ class _Sheet:
         self.fig.suptitle("")
 
 
-def figures(result: Result, max_points: int = MAX_POINTS) -> Iterator[tuple[str, Figure]]:
+def figures(
+    result: Result,
+    max_points: int = MAX_POINTS,
+    *,
+    R: float | None = None,
+    stop: float | None = None,
+) -> Iterator[tuple[str, Figure]]:
     """The figures of ``result`` with their file stems, one after another.
 
     Each is the same :class:`~matplotlib.figure.Figure`, redrawn: save it before asking for the
     next.
+
+    Args:
+        R: the stop threshold on ``‖f_h‖`` [N], drawn on ``force``; ``None``: not drawn.
+        stop: the time [s] of the forced stop; default: the start of the segment that
+            ``result.segments`` marks as forced, if any.
     """
     names = list(result.joint_names)
     t = np.asarray(result.t)
-    sheet = _Sheet()
+    sheet = _Sheet(names)
     fig, ax1, ax2 = sheet.fig, sheet.ax1, sheet.ax2
     for mode, (stem, attr, ylabel, title) in _TITLES.items():
         sel = np.asarray(result.mode) == mode
@@ -192,15 +240,59 @@ def figures(result: Result, max_points: int = MAX_POINTS) -> Iterator[tuple[str,
     _legend(ax1, names)
     fig.suptitle("Control inputs over the run, switches dashed (cf. Fig. 5)")
     yield "torque", fig
+    yield "force", _force(sheet, result, max_points, R, stop)
 
 
-def save_figures(result: Result, folder: Path, max_points: int = MAX_POINTS) -> list[Path]:
-    """Draw the figures of ``result`` into ``folder``; returns the files written."""
+def _force(
+    sheet: _Sheet, result: Result, max_points: int, R: float | None, stop: float | None
+) -> Figure:
+    """‖f_h‖ with R and the forced stop above; the force's components below."""
+    sheet.clear()
+    fig, ax1, ax2 = sheet.fig, sheet.ax1, sheet.ax2
+    t = np.asarray(result.t)
+    f = np.asarray(result.f_h)
+    if stop is None:
+        stop = next((seg.start for seg in result.segments if seg.forced), None)
+    lines = ["$‖f_h‖$"]
+    _plot(ax1, *decimate(t, np.linalg.norm(f[:, :3], axis=1), max_points), lines)
+    if R is not None:
+        ax1.axhline(R, color="C3", lw=1, ls="--", label=f"R = {R:g} N")
+        lines.append("R")
+    if stop is not None:
+        ax1.axvline(stop, color="k", lw=1, ls=":", label="forced stop")
+        ax2.axvline(stop, color="k", lw=1, ls=":")
+    for seg in result.segments[1:]:
+        ax2.axvline(seg.start, color="0.5", lw=0.8, ls="--")
+    for seg in result.segments:
+        ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
+    parts = ["$f_x$", "$f_y$", "$f_z$", "$m_x$", "$m_y$", "$m_z$"][: f.shape[1]]
+    _plot(ax2, *decimate(t, f, max_points), parts)
+    ax1.set_ylabel("human force $‖f_h‖$ [N]")
+    ax2.set_ylabel("components of $f_h$ [N" + (", N·m]" if f.shape[1] == 6 else "]"))
+    _legend(ax1, lines)
+    _legend(ax2, parts)
+    fig.suptitle("Human force and the stop threshold R")
+    return fig
+
+
+def save_figures(
+    result: Result,
+    folder: Path,
+    max_points: int = MAX_POINTS,
+    *,
+    R: float | None = None,
+    stop: float | None = None,
+    fmt: str = "png",
+) -> list[Path]:
+    """Draw the figures of ``result`` into ``folder`` as ``<stem>.<fmt>`` (``fmt`` one of
+    :data:`FORMATS`); ``R`` and ``stop`` as for :func:`figures`. Returns the files written."""
+    if fmt not in FORMATS:
+        raise ValueError(f"figure format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     written = []
-    for stem, fig in figures(result, max_points):
+    for stem, fig in figures(result, max_points, R=R, stop=stop):
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=DPI)
-        path = Path(folder) / f"{stem}.png"
+        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
+        path = Path(folder) / f"{stem}.{fmt}"
         write_atomic(path, buf.getvalue())
         written.append(path)
     return written

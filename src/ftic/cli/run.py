@@ -32,7 +32,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         help="run the scenario on another arm: a name from 'ftic robots' or a URDF file "
         "(its interaction frame and locked joints become the arm's defaults)",
     )
-    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-figures", action="store_true", help="skip the figures")
+    run.add_argument(
+        "--figure-format",
+        choices=("png", "svg", "pdf"),
+        default="png",
+        help="format of the figures (default png; svg or pdf for papers)",
+    )
     run.add_argument("--no-replay", action="store_true", help="skip replay.html")
     run.add_argument(
         "--overwrite",
@@ -129,6 +135,22 @@ def _wait_then_close(viewer: Any) -> None:
     viewer.close()
 
 
+def _figures(result: Any, experiment: Any, folder: Path, fmt: str) -> None:
+    """The run's figures, with the stop threshold R on the force figure."""
+    from ..errors import FticError
+    from ..files import FileError
+    from ..plots import save_figures
+
+    if len(result.t) < 2:
+        return
+    try:
+        save_figures(result, folder, R=float(experiment.scenario.controller.R), fmt=fmt)
+    except OSError as exc:
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(folder)}: {exc.strerror or exc}") from None
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve()
@@ -186,11 +208,13 @@ def _run(args: argparse.Namespace, scenario: Any, experiment: Any, out: Path, vi
                 result,
                 experiment,
                 folder.staging,
-                figures=not (args.no_figures or quick),
+                figures=False,  # drawn below, with R and in the format asked for
                 replay=not (args.no_replay or quick),
                 metrics=run.metrics,
                 chunks=run.chunks.folder,
             )
+            if not (args.no_figures or quick):
+                _figures(result, experiment, folder.staging / "figures", args.figure_format)
             run.chunks.remove()  # log.npz holds it all now
             where = folder.finish(status)  # type: ignore[arg-type]
         except KeyboardInterrupt as exc:
