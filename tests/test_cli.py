@@ -327,7 +327,11 @@ def test_rerun_leaves_no_stale_outputs(tmp_path: Path) -> None:
     # A first run with figures, a second without: the old figures must not sit beside the new log.
     out = tmp_path / "run"
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.1"]) == 0
-    assert sorted(p.name for p in (out / "figures").iterdir()) == ["aim.png", "force.png", "torque.png"]
+    assert sorted(p.name for p in (out / "figures").iterdir()) == [
+        "aim.png",
+        "force.png",
+        "torque.png",
+    ]
     user_note = out / "figures" / "notes.txt"  # not ours: stays
     user_note.write_text("mine")
     assert main(["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-figures"]) == 0

@@ -186,7 +186,9 @@ def test_save_figures_writes_svg_and_pdf(tmp_path: Path, fmt: str, magic: bytes)
 def test_save_figures_writes_pngs(tmp_path: Path) -> None:
     written = plots.save_figures(_result(3, 3000, 1.0), tmp_path / "figures")
     assert [p.name for p in written] == ["aim.png", "pim.png", "ssm.png", "torque.png", "force.png"]
-    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(p.name for p in written)
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(
+        p.name for p in written
+    )
     for p in written:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
