@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import gzip
 import html as html_lib
 import json
 import math
@@ -90,9 +91,16 @@ def synthetic_log(n: int = 2001, dt: float = 1e-3) -> dict[str, np.ndarray]:
 _CMDS = re.compile(r"\}\)\((\[\"[^\]]*\])\);")
 
 
+def decode(c: str) -> dict[str, Any]:
+    """One command of the page: base64 msgpack, gzipped after a ``z:``."""
+    if c.startswith("z:"):
+        return umsgpack.unpackb(gzip.decompress(base64.b64decode(c[2:])))
+    return umsgpack.unpackb(base64.b64decode(c))
+
+
 def commands(html: str) -> list[dict[str, Any]]:
     """The meshcat commands embedded in a replay page."""
-    return [umsgpack.unpackb(base64.b64decode(c)) for c in json.loads(_CMDS.search(html)[1])]
+    return [decode(c) for c in json.loads(_CMDS.search(html)[1])]
 
 
 def without(html: str, prefix: str) -> str:
@@ -101,10 +109,7 @@ def without(html: str, prefix: str) -> str:
     kept = [
         c
         for c in json.loads(m[1])
-        if not (
-            (d := umsgpack.unpackb(base64.b64decode(c)))["type"] == "set_object"
-            and d["path"].startswith(prefix)
-        )
+        if not ((d := decode(c))["type"] == "set_object" and d["path"].startswith(prefix))
     ]
     return html[: m.start(1)] + json.dumps(kept) + html[m.end(1) :]
 
@@ -386,7 +391,10 @@ def robot_objects(html: str) -> dict[str, dict[str, Any]]:
 
 def raw_page(html: str) -> bytes:
     """All the command bytes of a replay page (mesh files appear in them verbatim)."""
-    return b"".join(base64.b64decode(c) for c in json.loads(_CMDS.search(html)[1]))
+    return b"".join(
+        gzip.decompress(base64.b64decode(c[2:])) if c.startswith("z:") else base64.b64decode(c)
+        for c in json.loads(_CMDS.search(html)[1])
+    )
 
 
 def mesh_layout(tmp_path: Path) -> tuple[Path, Path]:
@@ -562,8 +570,10 @@ def test_collada_images_are_not_inlined(tmp_path: Path) -> None:
     robot = load_robot(arm_urdf(robot_dir, ["link0.dae"]), frame="arm")
     html = viz.write_replay(tmp_path / "r.html", robot, arm_log()).read_text("utf-8")
     _, mesh = robot_objects(html).values()
-    assert mesh["geometries"][0]["format"] == "dae"
-    assert "<library_geometries" in mesh["geometries"][0]["data"]
+    # drawn with its own materials, through meshcat's Collada loader
+    assert mesh["object"]["type"] == "_meshfile_object" and mesh["object"]["format"] == "dae"
+    assert mesh["object"]["resources"] == {}  # nothing to fetch
+    assert "<library_geometries" in mesh["object"]["data"]
     assert b"leak.png" not in raw_page(html) and b"library_images" not in raw_page(html)
 
 
@@ -837,3 +847,50 @@ def test_a_viewer_that_cannot_start_touches_no_file(tmp_path: Path) -> None:
     assert (out / "log.npz").read_bytes() == before  # the previous run is still there
     assert main([*args[:2], str(tmp_path / "new"), *args[3:], "--view", "--zmq-url", url]) == 2
     assert not (tmp_path / "new").exists()
+
+
+# --- the Panda's page: its colours, a floor, the controls hint, under 8 MB --------------------
+
+
+@pytest.fixture(scope="module")
+def panda_replay(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("panda") / "run"
+    assert main(["run", "panda_compliant", "--out", str(out), "--no-figures"]) == 0
+    return out / "replay.html"
+
+
+def test_panda_page_is_under_8_mb_with_its_meshes_gzipped(panda_replay: Path) -> None:
+    html = panda_replay.read_text("utf-8")
+    assert panda_replay.stat().st_size < 8_000_000
+    meshes = [c for c in json.loads(_CMDS.search(html)[1]) if c.startswith("z:")]
+    assert len(meshes) >= 8  # link0…link7 at least, each gzipped
+    objs = robot_objects(html)
+    assert all(o["object"]["type"] == "_meshfile_object" for o in objs.values())
+
+
+@needs_chromium
+def test_panda_renders_coloured_links_on_a_visible_floor(
+    panda_replay: Path, tmp_path: Path
+) -> None:
+    shot, _ = chromium(f"{panda_replay.as_uri()}#t=2", tmp_path, "panda")
+    px = image.imread(str(shot))[..., :3]
+    h, w, _ = px.shape
+    middle = px[h // 8 : h - h // 8, w // 8 : w - w // 8]  # clear of the HUD and the hint
+    rgb = (middle * 255).astype(int)
+    # the .dae's own materials: the Panda's black joint caps beside its white links
+    dark = (rgb.max(axis=2) < 50).sum()
+    white = (rgb.min(axis=2) > 225).sum()
+    assert dark > 500 and white > 2000, (dark, white)
+    # the floor (FLOOR_COLOR, shaded): warm grey pixels across the lower half
+    lower = rgb[rgb.shape[0] // 2 :]
+    r, g, b = lower[..., 0], lower[..., 1], lower[..., 2]
+    floor = ((r - b > 12) & (r > 90) & (r < 235) & (abs(r - g) < 25)).mean()
+    assert floor > 0.3, floor
+
+
+@needs_chromium
+def test_the_page_points_at_the_playback_controls(replay: Path, tmp_path: Path) -> None:
+    dom = chromium_dom(replay.as_uri(), tmp_path, "hint")
+    m = re.search(r'<div id="ftic-controls-hint"[^>]*>([^<]*)</div>', dom)
+    assert m is not None and html_lib.unescape(m[1]) == viz.CONTROLS_HINT
+    assert "Open Controls" in viz.CONTROLS_HINT

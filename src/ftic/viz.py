@@ -87,6 +87,9 @@ MESH_MAX_BYTES = 32_000_000
 #: A URDF larger than this is not read for visual geometry (the robot is then not drawn).
 URDF_MAX_BYTES = 16_000_000
 PLACEHOLDER_COLOR = 0x8C8C8C  # the grey box drawn for a mesh that is not read
+FLOOR_COLOR = 0xC8BFA8  # a warm light grey, unlike any mode's colour or the default grey
+#: Shown under meshcat's "Open Controls" button: where play, pause and the time slider are.
+CONTROLS_HINT = "\u2197 play, pause, time slider: Open Controls (top right)"
 _MESH_FORMATS = (".stl", ".dae", ".obj")
 _FOV = 75.0  # vertical field of view of meshcat's camera [deg]
 _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
@@ -417,7 +420,21 @@ class _Recorder:
             cmds += [node.object] if node.object is not None else []
             cmds += [*node.properties, *([node.transform] if node.transform is not None else [])]
         cmds += [self.animation] if self.animation is not None else []
-        return _page([base64.b64encode(c).decode("ascii") for c in cmds], self.hud)
+        return _page([_packed(c) for c in cmds], self.hud)
+
+
+#: Commands larger than this many bytes are gzipped in the page (meshes: COLLADA text shrinks
+#: about fourfold), and inflated by the browser (``DecompressionStream``).
+GZIP_OVER = 16_384
+
+
+def _packed(command: bytes) -> str:
+    """A command for the page: base64, after ``"z:"`` when it is gzipped."""
+    if len(command) > GZIP_OVER:
+        import gzip
+
+        return "z:" + base64.b64encode(gzip.compress(command, 9, mtime=0)).decode("ascii")
+    return base64.b64encode(command).decode("ascii")
 
 
 _HUD_JS = """(function (hud) {
@@ -454,7 +471,8 @@ _HUD_JS = """(function (hud) {
 
 
 def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
-    """meshcat's static page, its commands decoded synchronously, with an optional HUD.
+    """meshcat's static page, its commands decoded in order (gzipped ones, ``"z:"``, inflated
+    by the browser), then the optional HUD; a hint points at the playback controls.
 
     The data is inlined as :func:`_script_json`; a command that fails does not stop the rest.
     """
@@ -473,18 +491,35 @@ def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
 </head>
 <body>
 <div id="meshcat-pane"></div>
+<div id="ftic-controls-hint" style="position:absolute;right:10px;top:26px;padding:3px 8px;
+font:13px sans-serif;color:#fff;background:rgba(0,0,0,0.6);border-radius:4px"></div>
 {hud_div}
 <script>{js}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-(function (cmds) {{
+(function (hint) {{
+  var el = document.getElementById("ftic-controls-hint");
+  el.textContent = hint;  // text, never HTML
+  var button = document.querySelector(".dg .close-button");
+  if (button) button.addEventListener("click", function () {{ el.style.display = "none"; }});
+}})({_script_json(CONTROLS_HINT)});
+var loaded = (async function (cmds) {{
   for (var i = 0; i < cmds.length; i++) {{
-    var s = atob(cmds[i]), b = new Uint8Array(s.length);
+    var zipped = cmds[i].slice(0, 2) === "z:";
+    var s = atob(zipped ? cmds[i].slice(2) : cmds[i]), b = new Uint8Array(s.length);
     for (var j = 0; j < s.length; j++) b[j] = s.charCodeAt(j);
-    try {{ viewer.handle_command_bytearray(b); }} catch (e) {{ console.error(e); }}
+    try {{
+      if (zipped) {{
+        var inflated = new Blob([b]).stream().pipeThrough(new DecompressionStream("gzip"));
+        b = new Uint8Array(await new Response(inflated).arrayBuffer());
+      }}
+      viewer.handle_command_bytearray(b);
+    }} catch (e) {{ console.error(e); }}
   }}
 }})({_script_json(cmds)});
+loaded.then(function () {{
 {hud_js}
+}});
 </script>
 </body>
 </html>
@@ -528,6 +563,32 @@ def _geometry(obj: Any, mesh: _Mesh | None) -> Any | None:
     return None
 
 
+def _collada_object(text: str, scale: tuple[float, float, float]) -> Any:
+    """A COLLADA mesh as meshcat's ``_meshfile_object``: drawn with the file's own materials
+    (its colours), through meshcat's Collada loader. Images were removed (:func:`_clean_dae`),
+    and no resource is given, so nothing is fetched."""
+    mg = _meshcat().geometry
+
+    class ColladaObject(mg.Object):  # type: ignore[name-defined]
+        def lower(self) -> dict[str, Any]:
+            matrix = np.diag([*scale, 1.0]).T.flatten()  # column-major, as three.js reads it
+            return {
+                "metadata": {"version": 4.5, "type": "Object"},
+                "geometries": [],
+                "materials": [],
+                "object": {
+                    "uuid": self.uuid,
+                    "type": "_meshfile_object",
+                    "format": "dae",
+                    "data": text,
+                    "resources": {},
+                    "matrix": [float(x) for x in matrix],
+                },
+            }
+
+    return ColladaObject(None, None)
+
+
 def _node_name(index: int, name: str) -> str:
     """A scene node's name: the object's index and name, reduced to ``[A-Za-z0-9_.-]``."""
     return f"{index:02d}_{re.sub(r'[^A-Za-z0-9_.-]', '_', name)[:80]}"
@@ -551,6 +612,9 @@ class _Scene:
         objs = self.geom.geometryObjects
         self.nodes = [_node_name(i, o.name) for i, o in enumerate(objs)]
         self.reach = max(float(np.linalg.norm(self.samples(), axis=1).max()), 0.05)
+        # the floor: at the base, or under the robot's lowest point at rest (a hanging arm)
+        rest = float(self.positions(pin.neutral(self.model))[:, 2].min())
+        self.floor = min(0.0, rest) - (0.02 * self.reach if rest < -1e-9 else 0.0)
         self.force_scale = 0.5 * self.reach / 20 if force_scale is None else float(force_scale)
         size = sum(m.size for m in self.meshes if m is not None)
         self.ghost = size <= GHOST_MAX_MESH_BYTES if ghost is None else ghost
@@ -582,13 +646,23 @@ class _Scene:
                 geometry = mg.Box([max(0.05 * self.reach, 0.02)] * 3)
                 rgba = np.array([*(((PLACEHOLDER_COLOR >> s) & 255) / 255 for s in (16, 8, 0)), 1])
             color = int.from_bytes(bytes(round(255 * c) for c in rgba[:3]), "big")
-            vis["robot"][node].set_object(
-                geometry, mg.MeshPhongMaterial(color=color, opacity=rgba[3])
-            )
+            if mesh is not None and mesh.fmt == "dae" and isinstance(mesh.data, str):
+                # the file's own colours (a URDF rarely gives a .dae a <material>)
+                vis["robot"][node].set_object(_collada_object(mesh.data, mesh.scale))
+            else:
+                vis["robot"][node].set_object(
+                    geometry, mg.MeshPhongMaterial(color=color, opacity=rgba[3])
+                )
             if self.ghost:
                 ghost = mg.MeshPhongMaterial(color=0xFFFFFF, opacity=0.3, depthWrite=False)
                 vis["ghost"][node].set_object(geometry, ghost)
         s = self.reach
+        # a floor under the robot: meshcat's grid fades out near the camera in software rendering
+        floor = _placed(
+            mg.Box([6 * s, 6 * s, 0.002 * s]),
+            pin.SE3(np.eye(3), np.array([0.0, 0.0, self.floor - 0.001 * s])).homogeneous,
+        )
+        vis["floor"].set_object(floor, mg.MeshLambertMaterial(color=FLOOR_COLOR))
         head = _placed(
             mg.Cylinder(0.06 * s, 0, 0, 0.02 * s), pin.SE3(np.eye(3), 0.03 * s * _Y).homogeneous
         )
