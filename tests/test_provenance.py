@@ -17,6 +17,7 @@ from ftic.metrics import SegmentMetrics
 from ftic.outputs import resolved
 from ftic.provenance import (
     ERROR_UNITS,
+    STOP_UNITS,
     TIME_FIELDS,
     UNITS,
     provenance,
@@ -31,12 +32,14 @@ from ftic.scenario import load_scenario
 def test_units_cover_every_segment_metrics_field() -> None:
     fields = [f.name for f in dataclasses.fields(SegmentMetrics)]
     assert sorted(UNITS) == sorted(fields)
-    assert {UNITS[f] for f in TIME_FIELDS} == {"s"}
+    assert {({**UNITS, **STOP_UNITS})[f] for f in TIME_FIELDS} == {"s"}
     assert "N·m" in UNITS["max_torque_step"] and "N·m" in UNITS["switch_torque_step"]
     assert segment_units("e_im")["final_error"] == "N·m or N"
     assert segment_units("e_p")["rms_error"] == "rad or m"
     assert segment_units("v")["final_error"] == "rad/s or m/s"
     assert set(ERROR_UNITS) == {"e_im", "e_p", "v"}
+    assert segment_units("e_p")["max_error"] == "rad or m"
+    assert STOP_UNITS["stopping_time"] == "s" and STOP_UNITS["path_length"] == "m"
 
 
 def test_times_round_to_the_tick_and_errors_to_four_digits() -> None:
@@ -57,6 +60,16 @@ def test_times_round_to_the_tick_and_errors_to_four_digits() -> None:
     out = rounded_segment(dataclasses.asdict(segment), 0.001)
     assert out["end"] == 2.088 and out["final_error"] == 0.1235 and out["max_torque_step"] == 0.3931
     assert out["convergence_time"] is None and out["mode"] == "AIM"
+    stop = {
+        "stopping_time": 2.0880000000000001,
+        "path_length": 0.123456,
+        "joint_distance": [1.23],
+    }
+    assert rounded(stop, "stop", 0.001) == {
+        "stopping_time": 2.088,
+        "path_length": 0.1235,
+        "joint_distance": [1.23],
+    }
 
 
 def test_provenance_names_versions_date_command_and_scenario() -> None:

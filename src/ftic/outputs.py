@@ -262,6 +262,7 @@ class StreamedRun:
         wall: seconds the simulation took.
         metrics: the segment metrics, computed from the streamed rows.
         chunks: the log's chunk files (one per simulated second), for :func:`write_outputs`.
+        warnings: what the metrics warn of (a ϕ that settles after its segment has ended).
     """
 
     result: Any
@@ -270,6 +271,7 @@ class StreamedRun:
     wall: float
     metrics: list[Any]
     chunks: Any
+    warnings: list[str]
 
 
 def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
@@ -282,12 +284,10 @@ def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
 
     from .errors import RunInterrupted, SimulationDiverged
     from .logfile import ChunkWriter
-    from .metrics import SegmentAccumulator
 
     chunks = ChunkWriter(folder / "log.chunks")
-    ctrl, dt = experiment.controller, experiment.scenario.sim.dt
-    modes = [law.mode for law in ctrl.laws]
-    accumulator = SegmentAccumulator(modes, ctrl.supervisor.stop, dt, limits=run_limits(experiment))
+    dt = experiment.scenario.sim.dt
+    accumulator = metrics_accumulator(experiment)
 
     def streamed(rows: dict[str, np.ndarray]) -> None:
         chunks.write(rows)
@@ -303,7 +303,67 @@ def stream_run(experiment: Any, folder: Path, **kwargs: Any) -> StreamedRun:
     except RunInterrupted as exc:
         result, status, failure = exc.result, "interrupted", exc
     wall = time.perf_counter() - start
-    return StreamedRun(result, status, failure, wall, accumulator.result(), chunks)
+    metrics = accumulator.result()
+    return StreamedRun(result, status, failure, wall, metrics, chunks, accumulator.warnings)
+
+
+def metrics_accumulator(experiment: Any) -> Any:
+    """The :class:`~ftic.metrics.SegmentAccumulator` of a run of ``experiment``: its limits,
+    the interaction frame's path for the stop figures, and ϕ's settling at each switch."""
+    from .dynamics import NominalInverse, Statics
+    from .metrics import SegmentAccumulator
+
+    ctrl, s = experiment.controller, experiment.scenario
+    phi = (
+        NominalInverse(experiment.robot).acceleration_units,
+        s.controller.phi.k1,
+        s.controller.phi.k2,
+    )
+    return SegmentAccumulator(
+        [law.mode for law in ctrl.laws],
+        ctrl.supervisor.stop,
+        s.sim.dt,
+        limits=run_limits(experiment),
+        positions=Statics(experiment.robot).frame_positions,
+        phi=phi,
+    )
+
+
+def _triggers(metrics: list[Any], controller: Any, dt: float) -> None:
+    """Give each segment's metrics the trigger of the switch that started it."""
+    by_tick = {round(sw.t / dt): sw.trigger for sw in getattr(controller, "switches", [])}
+    for m in metrics:
+        m.trigger = by_tick.get(round(m.start / dt), m.trigger)
+
+
+def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool) -> None:
+    """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/``: the
+    outputs that need matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes
+    in a second process.
+
+    Raises:
+        FileError: a file cannot be written, naming it.
+    """
+    target = folder / "nominal.urdf"
+    try:
+        if urdf:
+            from .robot import write_nominal_urdf
+
+            write_nominal_urdf(experiment.robot, target)
+        if figures and len(result.t) > 1:
+            from .plots import save_figures
+
+            target = folder / "figures"
+            save_figures(result, target)
+            if experiment.scenario.supervisor.type == "intention":
+                from .intention_plot import save_intention_figure
+
+                target = folder / "figures" / "intention.png"
+                save_intention_figure(result, target, experiment.controller)
+    except OSError as exc:
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
 
 
 def run_limits(experiment: Any) -> Any:
@@ -324,6 +384,8 @@ def write_outputs(
     replay: bool = True,
     metrics: list[Any] | None = None,
     chunks: Path | None = None,
+    warnings: list[str] | None = None,
+    urdf: bool = True,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
 
@@ -336,12 +398,18 @@ def write_outputs(
             (:class:`ftic.metrics.SegmentAccumulator`); else computed from ``result``.
         chunks: the folder of the run's log chunks (:class:`ftic.logfile.ChunkWriter`):
             ``log.npz`` is then assembled from them instead of from ``result``.
+        warnings: the metrics' warnings that come with ``metrics`` (``metrics.json`` lists
+            them under ``warnings``).
+        urdf: write ``nominal.urdf`` (``False`` when an :class:`ftic.worker.OutputWorker`
+            writes it, and the figures, in parallel).
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
-        return _write_outputs(result, experiment, folder, figures, replay, metrics, chunks)
+        return _write_outputs(
+            result, experiment, folder, figures, replay, metrics, chunks, warnings, urdf
+        )
 
 
 def _write_outputs(
@@ -352,9 +420,11 @@ def _write_outputs(
     replay: bool,
     metrics: list[Any] | None,
     chunks: Path | None,
+    warnings: list[str] | None,
+    urdf: bool,
 ) -> list[Any]:
     from .logfile import write_log_from_chunks
-    from .metrics import save_metrics, segment_metrics
+    from .metrics import save_metrics
 
     s = experiment.scenario
     target = folder / "log.npz"
@@ -363,8 +433,11 @@ def _write_outputs(
             write_log_from_chunks(target, chunks, result.ARRAYS, result.joint_names, result.dt)
         else:
             result.save(target)
-        if metrics is None:
-            metrics = segment_metrics(result, limits=run_limits(experiment))
+        if metrics is None:  # from the rows in memory (every tick), as from the stream
+            accumulator = metrics_accumulator(experiment)
+            accumulator.add(result.arrays())
+            metrics, warnings = accumulator.result(), accumulator.warnings
+        _triggers(metrics, experiment.controller, s.sim.dt)
         target = folder / "metrics.json"
         save_metrics(
             metrics,
@@ -373,19 +446,12 @@ def _write_outputs(
             complete=result.complete,
             dt=s.sim.dt,
             duration=float((result.ticks - 1) * result.dt + result.dt) if result.ticks else 0.0,
+            warnings=list(warnings or []),
         )
         target = folder / "scenario.yaml"
         text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)
         write_atomic(target, text.encode())
-        from .robot import write_nominal_urdf
-
-        target = folder / "nominal.urdf"
-        write_nominal_urdf(experiment.robot, target)
-        if figures and len(result.t) > 1:
-            from .plots import save_figures
-
-            target = folder / "figures"
-            save_figures(result, target)
+        write_extras(result, experiment, folder, figures=figures, urdf=urdf)
         if replay and len(result.t) > 0:
             from .viz import write_replay
 

@@ -7,6 +7,7 @@ what they mean.
 - :data:`UNITS`: the unit of every :class:`~ftic.metrics.SegmentMetrics` field;
   :data:`ERROR_UNITS` the unit of ``final_error``/``rms_error`` for each kind of ``error``
   (:func:`segment_units` gives a segment's units with that filled in).
+- :data:`STOP_UNITS`: the units of a segment's ``stop`` figures.
 - :func:`rounded`: times to the tick, everything else to 4 significant digits
   (``2.088000000000001`` → ``2.088``).
 """
@@ -27,6 +28,7 @@ from typing import Any
 __all__ = [
     "ERROR_UNITS",
     "SIGNIFICANT_DIGITS",
+    "STOP_UNITS",
     "TIME_FIELDS",
     "UNITS",
     "provenance",
@@ -62,10 +64,26 @@ UNITS: dict[str, str] = {
     "saturated_fraction": "1 (fraction of the segment's ticks)",
     "position_excursion": "rad or m (per joint)",
     "velocity_excursion": "rad/s or m/s (per joint)",
+    "max_error_last_second": "unit of error: "
+    + "; ".join(f"{k}: {u}" for k, u in ERROR_UNITS.items()),
+    "max_error": "unit of error: " + "; ".join(f"{k}: {u}" for k, u in ERROR_UNITS.items()),
+    "stop": "a mapping: see STOP_UNITS",
+    "phi_settling_time": "s",
+    "trigger": "",
+}
+
+#: The units of the fields of a segment's ``stop`` mapping (:mod:`ftic.stops`).
+STOP_UNITS: dict[str, str] = {
+    "stopping_time": "s",
+    "joint_distance": "rad or m (per joint)",
+    "max_joint_distance": "rad or m",
+    "path_length": "m",
+    "peak_speed": "rad/s or m/s",
+    "speed_at_command": "rad/s or m/s",
 }
 
 #: Fields that are times, rounded to the tick by :func:`rounded`.
-TIME_FIELDS = frozenset({"start", "end", "convergence_time"})
+TIME_FIELDS = frozenset({"start", "end", "convergence_time", "phi_settling_time", "stopping_time"})
 #: Significant digits :func:`rounded` keeps of every other number.
 SIGNIFICANT_DIGITS = 4
 
@@ -74,7 +92,8 @@ def segment_units(error: str) -> dict[str, str]:
     """:data:`UNITS` for a segment whose ``error`` is ``error`` (``e_im``, ``e_p`` or ``v``)."""
     units = dict(UNITS)
     if error in ERROR_UNITS:
-        units["final_error"] = units["rms_error"] = ERROR_UNITS[error]
+        for field in ("final_error", "rms_error", "max_error_last_second", "max_error"):
+            units[field] = ERROR_UNITS[error]
     return units
 
 
@@ -101,6 +120,8 @@ def rounded(value: Any, field: str, dt: float) -> Any:
         raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
     if isinstance(value, list | tuple):
         return [rounded(v, field, dt) for v in value]
+    if isinstance(value, Mapping):  # a stop's figures: each by its own name
+        return {k: rounded(v, str(k), dt) for k, v in value.items()}
     if value is None or isinstance(value, bool | str) or not isinstance(value, int | float):
         return value
     x = float(value)

@@ -8,13 +8,14 @@ that fails, diverges over a complete one, or is interrupted never touches the pr
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
-from . import exit_code, held_warnings, print_error, release, signal_name
+from . import exit_code, held_warnings, print_error, print_warning, release, signal_name
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -159,13 +160,38 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..experiment import build
-    from ..outputs import OUTPUTS
-    from ..scenario import load_scenario, robot_overrides
+    from ..scenario import robot_overrides
 
     path = config_path(args.config)
+    overrides = robot_overrides(args.robot) + args.overrides
+    worker = _worker(path, overrides, args)
+    try:
+        return _run(args, path, overrides, worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
+    """An :class:`~ftic.worker.OutputWorker` for the figures and nominal.urdf, started before
+    anything else so its imports overlap the run; ``None`` with a single core (it would only
+    compete with the simulation) or with ``FTIC_WORKER=0``."""
+    if os.environ.get("FTIC_WORKER", "1") == "0" or len(os.sched_getaffinity(0)) < 2:
+        return None
+    from ..worker import OutputWorker
+
+    figures = not args.no_figures and args.figure_format == "png"  # svg, pdf: drawn here
+    return OutputWorker(path, overrides, urdf=True, figures=figures)
+
+
+def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
+    from ..experiment import build
+    from ..metrics import summary_table
+    from ..outputs import OUTPUTS, RunFolder, stream_run, write_extras, write_outputs
+    from ..scenario import load_scenario
+
     with held_warnings() as caught:
-        scenario = load_scenario(path, robot_overrides(args.robot) + args.overrides)
+        scenario = load_scenario(path, overrides)
         experiment = build(scenario)
     release(caught)
     out: Path = args.out if args.out is not None else Path("results") / scenario.name
@@ -179,52 +205,57 @@ def main(args: argparse.Namespace) -> int:
         from ..viz import LiveViewer
 
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+    status, written = "unfinished", False
     try:
         if viewer is not None:
-            show_viewer(viewer, args.wait)
-        return _run(args, scenario, experiment, out, viewer)
+            show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
+        with RunFolder(out, args.overwrite) as folder:
+            kwargs: dict = {}
+            if viewer is not None:
+                kwargs = {
+                    "on_frame": viewer.update,
+                    "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+                }
+            run = stream_run(
+                experiment, folder.staging, progress=_progress(scenario.name), **kwargs
+            )
+            result, status, failure, wall = run.result, run.status, run.failure, run.wall
+            quick = status == "interrupted"  # the user wants out: no figures, no replay
+            figures = not (args.no_figures or quick)
+            here = figures and args.figure_format != "png"  # svg, pdf: drawn below, with R
+            figures = figures and not here
+            try:
+                if worker is not None:  # it draws while we write the log, metrics and replay
+                    worker.submit(folder.staging, result if figures else None)
+                metrics = write_outputs(
+                    result,
+                    experiment,
+                    folder.staging,
+                    figures=figures and worker is None,
+                    replay=not (args.no_replay or quick),
+                    metrics=run.metrics,
+                    chunks=run.chunks.folder,
+                    warnings=run.warnings,
+                    urdf=worker is None,
+                )
+                if worker is not None and not worker.wait():  # it could not: here, then
+                    write_extras(result, experiment, folder.staging, figures=figures, urdf=True)
+                if here:
+                    _figures(result, experiment, folder.staging / "figures", args.figure_format)
+                run.chunks.remove()  # log.npz holds it all now
+                where = folder.finish(status)  # type: ignore[arg-type]
+            except KeyboardInterrupt as exc:
+                signum = getattr(exc, "signum", None)
+                print_error(
+                    f"interrupted by {signal_name(signum)} while writing the outputs; "
+                    f"partial outputs in {folder.staging}/"
+                    + (f"; the previous run in {out}/ is kept" if folder.previous else "")
+                )
+                return exit_code(signum)
+        written = True
     finally:
-        if viewer is not None:
-            viewer.close()  # idempotent
-
-
-def _run(args: argparse.Namespace, scenario: Any, experiment: Any, out: Path, viewer: Any) -> int:
-    from ..metrics import summary_table
-    from ..outputs import RunFolder, stream_run, write_outputs
-
-    status = "unfinished"
-    with RunFolder(out, args.overwrite) as folder:
-        kwargs: dict = {}
-        if viewer is not None:
-            kwargs = {
-                "on_frame": viewer.update,
-                "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
-            }
-        run = stream_run(experiment, folder.staging, progress=_progress(scenario.name), **kwargs)
-        result, status, failure, wall = run.result, run.status, run.failure, run.wall
-        quick = status == "interrupted"  # the user wants out: no figures, no replay
-        try:
-            metrics = write_outputs(
-                result,
-                experiment,
-                folder.staging,
-                figures=False,  # drawn below, with R and in the format asked for
-                replay=not (args.no_replay or quick),
-                metrics=run.metrics,
-                chunks=run.chunks.folder,
-            )
-            if not (args.no_figures or quick):
-                _figures(result, experiment, folder.staging / "figures", args.figure_format)
-            run.chunks.remove()  # log.npz holds it all now
-            where = folder.finish(status)  # type: ignore[arg-type]
-        except KeyboardInterrupt as exc:
-            signum = getattr(exc, "signum", None)
-            print_error(
-                f"interrupted by {signal_name(signum)} while writing the outputs; "
-                f"partial outputs in {folder.staging}/"
-                + (f"; the previous run in {out}/ is kept" if folder.previous else "")
-            )
-            return exit_code(signum)
+        if viewer is not None and not (written and status == "complete"):
+            viewer.close()  # kept open only for a complete run, until its summary is printed
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
         print_error(f"{failure}; partial log written to {where}/log.npz{kept}")
@@ -241,6 +272,8 @@ def _run(args: argparse.Namespace, scenario: Any, experiment: Any, out: Path, vi
             f"note: {experiment.robot.name}'s floating base was welded to the world "
             "(robot.fixed_base: true)"
         )
+    for text in run.warnings:
+        print_warning(text)
     print(summary_table(metrics))
     steps = result.ticks
     simulated = steps * result.dt

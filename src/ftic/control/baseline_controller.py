@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..supervisor import Supervisor
+from ..supervisor import SupervisorBase
 from .angles import AngleMap
 from .baselines import (
     KD,
@@ -82,7 +82,7 @@ class BaselineController(MultiModalController):
         law: str,
         nominal: pin.Model,
         laws: Sequence[ModeLaw],
-        supervisor: Supervisor,
+        supervisor: SupervisorBase,
         dt: float,
         *,
         kp: ArrayLike = 100.0,
@@ -147,12 +147,8 @@ class BaselineController(MultiModalController):
     ) -> np.ndarray:
         """Joint torque [N·m] over ``[t, t + dt)``, as
         :meth:`MultiModalController.step` but with the baseline law and no ϕ."""
-        k = self.supervisor.select(t, force_norm) if law is None else law
-        current = self.laws[k]
-        theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
-        if k != self.active:
-            current.enter(t, theta, v)
-            self.active = k
+        k, current, theta, _ = self._select(t, q, v, force_norm, law)
+        self.active = k
         current.acceleration(t, theta, v, tau_h)  # the reference, e and r of the mode
         if isinstance(current, _Tracking):
             ref, e = current._ref, current.table[E]
