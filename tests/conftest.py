@@ -52,3 +52,15 @@ def write_scenario(tmp_path: Path) -> Callable[[Any, str], Path]:
         return path
 
     return write
+
+
+@pytest.fixture(scope="module")
+def run_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder of a short ``ftic run`` of the paper's scenario (0.5 s; no figures, no
+    replay), one per test module."""
+    from ftic.cli import main
+
+    out = tmp_path_factory.mktemp("short") / "run"
+    args = ["run", "--out", str(out), "--set", "sim.duration=0.5", "--no-figures", "--no-replay"]
+    assert main(args) == 0
+    return out

@@ -14,11 +14,8 @@ from ftic.logfile import read_log
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("export") / "run"
-    args = ["run", "--out", str(out), "--set", "sim.duration=0.3", "--no-figures", "--no-replay"]
-    assert main(args) == 0
-    return out
+def run(run_folder: Path) -> Path:
+    return run_folder
 
 
 def _expected(run: Path) -> dict[str, np.ndarray]:

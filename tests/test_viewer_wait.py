@@ -21,11 +21,8 @@ FTIC = [sys.executable, "-m", "ftic.cli"]
 
 
 @pytest.fixture(scope="module")
-def short_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("short") / "run"
-    args = ["run", "--out", str(out), "--set", "sim.duration=0.5", "--no-figures", "--no-replay"]
-    assert main(args) == 0
-    return out
+def short_run(run_folder: Path) -> Path:
+    return run_folder
 
 
 def _line(proc: subprocess.Popen[bytes], deadline: float) -> str:
