@@ -33,7 +33,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         help="run the scenario on another arm: a name from 'ftic robots' or a URDF file "
         "(its interaction frame and locked joints become the arm's defaults)",
     )
-    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-figures", action="store_true", help="skip the figures")
+    run.add_argument(
+        "--figure-format",
+        choices=("png", "svg", "pdf"),
+        default="png",
+        help="format of the figures (default png; svg or pdf for papers)",
+    )
     run.add_argument("--no-replay", action="store_true", help="skip replay.html")
     run.add_argument(
         "--overwrite",
@@ -67,6 +73,26 @@ def viewer_options(p: argparse.ArgumentParser) -> None:
         default=1.0,
         help="viewer speed, simulated seconds per second (default 1: real time; inf: no pacing)",
     )
+    p.add_argument(
+        "--wait",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="hold the start until a browser has connected to the viewer "
+        "(default: wait when run in a terminal)",
+    )
+
+
+def show_viewer(viewer: Any, wait: bool | None) -> None:
+    """Print the viewer's URL at once; then, if ``wait`` (default: in a terminal), wait for a
+    browser to connect."""
+    print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
+    if wait if wait is not None else sys.stdin.isatty():
+        print(
+            "waiting for a browser to connect (open the URL; --no-wait starts at once)",
+            file=sys.stderr,
+            flush=True,
+        )
+        viewer.wait_for_browser()
 
 
 def _positive(text: str) -> float:
@@ -110,6 +136,22 @@ def _wait_then_close(viewer: Any) -> None:
     viewer.close()
 
 
+def _figures(result: Any, experiment: Any, folder: Path, fmt: str) -> None:
+    """The run's figures, with the stop threshold R on the force figure."""
+    from ..errors import FticError
+    from ..files import FileError
+    from ..plots import save_figures
+
+    if len(result.t) < 2:
+        return
+    try:
+        save_figures(result, folder, R=float(experiment.scenario.controller.R), fmt=fmt)
+    except OSError as exc:
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(folder)}: {exc.strerror or exc}") from None
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve()
@@ -138,7 +180,8 @@ def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
         return None
     from ..worker import OutputWorker
 
-    return OutputWorker(path, overrides, urdf=True, figures=not args.no_figures)
+    figures = not args.no_figures and args.figure_format == "png"  # svg, pdf: drawn here
+    return OutputWorker(path, overrides, urdf=True, figures=figures)
 
 
 def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
@@ -162,9 +205,10 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
         from ..viz import LiveViewer
 
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
-        print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
-    status = "unfinished"
+    status, written = "unfinished", False
     try:
+        if viewer is not None:
+            show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
         with RunFolder(out, args.overwrite) as folder:
             kwargs: dict = {}
             if viewer is not None:
@@ -178,6 +222,8 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
             result, status, failure, wall = run.result, run.status, run.failure, run.wall
             quick = status == "interrupted"  # the user wants out: no figures, no replay
             figures = not (args.no_figures or quick)
+            here = figures and args.figure_format != "png"  # svg, pdf: drawn below, with R
+            figures = figures and not here
             try:
                 if worker is not None:  # it draws while we write the log, metrics and replay
                     worker.submit(folder.staging, result if figures else None)
@@ -194,6 +240,8 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
                 )
                 if worker is not None and not worker.wait():  # it could not: here, then
                     write_extras(result, experiment, folder.staging, figures=figures, urdf=True)
+                if here:
+                    _figures(result, experiment, folder.staging / "figures", args.figure_format)
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
@@ -204,12 +252,10 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
                     + (f"; the previous run in {out}/ is kept" if folder.previous else "")
                 )
                 return exit_code(signum)
+        written = True
     finally:
-        if viewer is not None:
-            if status == "complete":
-                _wait_then_close(viewer)
-            else:
-                viewer.close()
+        if viewer is not None and not (written and status == "complete"):
+            viewer.close()  # kept open only for a complete run, until its summary is printed
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
         print_error(f"{failure}; partial log written to {where}/log.npz{kept}")
@@ -234,6 +280,9 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
     print(
         f"{scenario.name}: {simulated:g} s simulated in {wall:.2f} s "
         f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
-        f"outputs in {out}/"
+        f"outputs in {out}/",
+        flush=True,
     )
+    if viewer is not None and status == "complete":
+        _wait_then_close(viewer)  # outputs written and summary printed: now the user may look
     return 0
