@@ -55,8 +55,9 @@ def test_a_moved_run_folder_reruns(tmp_path: Path, capsys) -> None:
     assert main(["run", str(moved / "scenario.yaml"), "--out", str(again), *SHORT[2:]]) == 0
     capsys.readouterr()
 
-    def numbers(folder: Path) -> dict:
-        return json.loads((folder / "metrics.json").read_text())
+    def numbers(folder: Path) -> tuple[dict, str]:
+        doc = json.loads((folder / "metrics.json").read_text())
+        return doc, doc.pop("provenance")["scenario_sha256"]  # its date and command differ
 
-    assert numbers(again) == numbers(moved)
+    assert numbers(again) == numbers(moved)  # the same numbers, from the same scenario
     assert (again / "scenario.yaml").read_text() == (moved / "scenario.yaml").read_text()

@@ -171,13 +171,14 @@ def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
     log = read_log(tmp_path / "a" / "log.npz")
     sl = slice(15_000, 20_000)
     v = log["v"][sl]
-    assert ssm["stop"]["peak_speed"] == pytest.approx(np.abs(v).max(), rel=1e-12)
+    digits = 1e-3  # metrics.json rounds to 4 significant digits (times to the tick)
+    assert ssm["stop"]["peak_speed"] == pytest.approx(np.abs(v).max(), rel=digits)
     assert ssm["stop"]["peak_speed"] > 2.0  # the surge: 2.13 rad/s from 0.16 at the command
-    assert ssm["stop"]["joint_distance"] == pytest.approx(list(np.abs(v).sum(0) * 1e-3))
+    assert ssm["stop"]["joint_distance"] == pytest.approx(list(np.abs(v).sum(0) * 1e-3), rel=digits)
     assert ssm["stop"]["stopping_time"] == ssm["convergence_time"]
     assert 0.5 < ssm["stop"]["path_length"] < 2.0
     tail = np.abs(log["e_p"][14_000:15_000]).max()  # PIM's last second
-    assert doc["segments"][1]["max_error_last_second"] == pytest.approx(tail, rel=1e-12)
+    assert doc["segments"][1]["max_error_last_second"] == pytest.approx(tail, rel=digits)
     assert doc["segments"][1]["phi_settling_time"] == pytest.approx(0.72, abs=0.01)
     capsys.readouterr()
     slow = ["--set", "controller.phi.k1=0.5", "--set", "controller.phi.k2=0.5"]

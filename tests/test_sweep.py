@@ -313,7 +313,12 @@ def test_a_point_gives_the_metrics_of_ftic_run(local: tuple[Path, Path], tmp_pat
         run_out = tmp_path / row["folder"]
         assert main(["run", "--out", str(run_out), "--no-figures", "--no-replay", *sets]) == code
         point = out / "points" / row["folder"] / "metrics.json"
-        assert point.read_bytes() == (run_out / "metrics.json").read_bytes()
+        ours, theirs = (json.loads(p.read_text()) for p in (point, run_out / "metrics.json"))
+        # the same numbers, bit for bit; the provenance differs by its date and command only
+        assert (
+            ours.pop("provenance")["scenario_sha256"] == theirs.pop("provenance")["scenario_sha256"]
+        )
+        assert ours == theirs
 
 
 def test_a_finished_sweep_reruns_nothing(

@@ -362,10 +362,20 @@ def window_max(result: Result, name: str, start: float, end: float) -> float:
     return float(np.nanmax(np.abs(getattr(result, name)[sel])))
 
 
-def save_metrics(metrics: list[SegmentMetrics], path: Path, **extra: object) -> None:
-    """Write ``metrics.json`` atomically."""
-    doc = {**extra, "segments": [asdict(m) for m in metrics]}
-    write_atomic(path, (json.dumps(doc, indent=2) + "\n").encode())
+def save_metrics(
+    metrics: list[SegmentMetrics], path: Path, dt: float | None = None, **extra: object
+) -> None:
+    """Write ``metrics.json`` atomically: ``extra`` entries, the units of every field, and the
+    segments, with their numbers rounded to what they mean when the control period ``dt`` is
+    given (times to the tick; :func:`ftic.provenance.rounded`)."""
+    from .provenance import STOP_UNITS, UNITS, rounded_segment
+
+    rows = [asdict(m) for m in metrics]
+    if dt is not None:
+        rows = [rounded_segment(row, dt) for row in rows]
+        extra = {"dt": dt, **extra}
+    doc = {**extra, "units": {"fields": UNITS, "stop": STOP_UNITS}, "segments": rows}
+    write_atomic(path, (json.dumps(doc, indent=2, ensure_ascii=False) + "\n").encode())
 
 
 def summary_table(metrics: list[SegmentMetrics]) -> str:

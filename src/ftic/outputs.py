@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -223,7 +224,7 @@ def _carry_over(old: Path, new: Path) -> None:
             continue
         if entry.name == "figures" and entry.is_dir() and not entry.is_symlink():
             for f in entry.iterdir():
-                if f.suffix != ".png":  # ftic's figures are PNGs; anything else is the user's
+                if f.suffix not in (".png", ".svg", ".pdf"):  # not ftic's figures: the user's
                     (new / "figures").mkdir(exist_ok=True)
                     _copy_entry(f, new / "figures" / f.name)
         elif not (new / entry.name).exists():
@@ -336,10 +337,13 @@ def _triggers(metrics: list[Any], controller: Any, dt: float) -> None:
         m.trigger = by_tick.get(round(m.start / dt), m.trigger)
 
 
-def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool) -> None:
-    """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/``: the
-    outputs that need matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes
-    in a second process.
+def write_extras(
+    result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool, fmt: str = "png"
+) -> None:
+    """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/`` as
+    ``fmt`` files (with the stop threshold R on ``force.<fmt>``): the outputs that need
+    matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes in a second
+    process.
 
     Raises:
         FileError: a file cannot be written, naming it.
@@ -354,11 +358,11 @@ def write_extras(result: Any, experiment: Any, folder: Path, *, figures: bool, u
             from .plots import save_figures
 
             target = folder / "figures"
-            save_figures(result, target)
+            save_figures(result, target, R=float(experiment.controller.supervisor.R), fmt=fmt)
             if experiment.scenario.supervisor.type == "intention":
                 from .intention_plot import save_intention_figure
 
-                target = folder / "figures" / "intention.png"
+                target = folder / "figures" / f"intention.{fmt}"
                 save_intention_figure(result, target, experiment.controller)
     except OSError as exc:
         if isinstance(exc, FticError):
@@ -386,6 +390,8 @@ def write_outputs(
     chunks: Path | None = None,
     warnings: list[str] | None = None,
     urdf: bool = True,
+    fmt: str = "png",
+    command: list[str] | None = None,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
 
@@ -402,14 +408,18 @@ def write_outputs(
             them under ``warnings``).
         urdf: write ``nominal.urdf`` (``False`` when an :class:`ftic.worker.OutputWorker`
             writes it, and the figures, in parallel).
+        fmt: the figures' file format, ``png``, ``svg`` or ``pdf``.
+        command: the command line ``metrics.json``'s provenance names (default: this
+            process's, as ``ftic …``).
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
     """
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
         return _write_outputs(
-            result, experiment, folder, figures, replay, metrics, chunks, warnings, urdf
-        )
+            result, experiment, folder, figures, replay, metrics, chunks, warnings, urdf, fmt,
+            command,
+        )  # fmt: skip
 
 
 def _write_outputs(
@@ -422,9 +432,12 @@ def _write_outputs(
     chunks: Path | None,
     warnings: list[str] | None,
     urdf: bool,
+    fmt: str,
+    command: list[str] | None,
 ) -> list[Any]:
     from .logfile import write_log_from_chunks
     from .metrics import save_metrics
+    from .provenance import provenance
 
     s = experiment.scenario
     target = folder / "log.npz"
@@ -439,19 +452,21 @@ def _write_outputs(
             metrics, warnings = accumulator.result(), accumulator.warnings
         _triggers(metrics, experiment.controller, s.sim.dt)
         target = folder / "metrics.json"
+        scenario = resolved(experiment, folder)
         save_metrics(
             metrics,
             target,
+            dt=s.sim.dt,
             scenario=s.name,
             complete=result.complete,
-            dt=s.sim.dt,
             duration=float((result.ticks - 1) * result.dt + result.dt) if result.ticks else 0.0,
             warnings=list(warnings or []),
+            provenance=provenance(command or ["ftic", *sys.argv[1:]], scenario),
         )
         target = folder / "scenario.yaml"
-        text = yaml.safe_dump(resolved(experiment), sort_keys=False, allow_unicode=True)
+        text = yaml.safe_dump(scenario, sort_keys=False, allow_unicode=True)
         write_atomic(target, text.encode())
-        write_extras(result, experiment, folder, figures=figures, urdf=urdf)
+        write_extras(result, experiment, folder, figures=figures, urdf=urdf, fmt=fmt)
         if replay and len(result.t) > 0:
             from .viz import write_replay
 

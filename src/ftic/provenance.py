@@ -67,7 +67,7 @@ UNITS: dict[str, str] = {
     "max_error_last_second": "unit of error: "
     + "; ".join(f"{k}: {u}" for k, u in ERROR_UNITS.items()),
     "max_error": "unit of error: " + "; ".join(f"{k}: {u}" for k, u in ERROR_UNITS.items()),
-    "stop": "a mapping: see STOP_UNITS",
+    "stop": "the stop figures, with their units under units.stop",
     "phi_settling_time": "s",
     "trigger": "",
 }

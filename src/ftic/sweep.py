@@ -544,6 +544,11 @@ class Task:
     keep: Keep
 
 
+def _set_options(overrides: tuple[str, ...]) -> list[str]:
+    """The point's overrides as ``ftic run`` options: ``--set A --set B…``."""
+    return [x for assignment in overrides for x in ("--set", assignment)]
+
+
 def run_point(task: Task) -> dict[str, Any]:
     """Run one point as ``ftic run`` does, into a temporary folder (the Dask task).
 
@@ -587,6 +592,7 @@ def run_point(task: Task) -> dict[str, Any]:
                 metrics=run.metrics,
                 chunks=run.chunks.folder,
                 warnings=run.warnings,
+                command=["ftic", "run", str(task.base), *_set_options(task.overrides)],
             )
             run.chunks.remove()
             out["metrics"] = (folder / "metrics.json").read_text("utf-8")

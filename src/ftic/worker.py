@@ -31,7 +31,9 @@ from .files import FileError
 TIMEOUT = 120.0
 
 
-def _serve(conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool) -> None:
+def _serve(
+    conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool, fmt: str
+) -> None:
     """The worker's body: never a line on the user's terminal (the parent reports), and no
     traceback whatever happens; its answer goes through the pipe."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -41,10 +43,12 @@ def _serve(conn: Any, config: str, overrides: list[str], urdf: bool, figures: bo
     os.dup2(devnull, 1)
     os.dup2(devnull, 2)
     with contextlib.suppress(BaseException):  # a closed pipe, a dying parent: just end
-        _answer(conn, config, overrides, urdf, figures)
+        _answer(conn, config, overrides, urdf, figures, fmt)
 
 
-def _answer(conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool) -> None:
+def _answer(
+    conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool, fmt: str
+) -> None:
     """Prepare, then answer one job (or none, if the pipe closes)."""
     try:
         if figures:
@@ -70,7 +74,7 @@ def _answer(conn: Any, config: str, overrides: list[str], urdf: bool, figures: b
     folder, result = job
     try:
         draw = result is not None
-        write_extras(result, experiment, folder, figures=draw, urdf=urdf)
+        write_extras(result, experiment, folder, figures=draw, urdf=urdf, fmt=fmt)
     except FileError as exc:
         conn.send(("failed", str(exc)))
         return
@@ -106,18 +110,20 @@ class OutputWorker:
         config: the scenario file of the run, and ``overrides`` its ``--set`` assignments: the
             worker builds the same robot for ``nominal.urdf``.
         urdf: write ``nominal.urdf``.
-        figures: draw ``figures/``.
+        figures: draw ``figures/``, as ``fmt`` files (``png``, ``svg``, ``pdf``).
 
     Use :meth:`submit` once the run has ended, then :meth:`wait`; :meth:`close` in any case.
     """
 
-    def __init__(self, config: Path, overrides: list[str], *, urdf: bool, figures: bool) -> None:
+    def __init__(
+        self, config: Path, overrides: list[str], *, urdf: bool, figures: bool, fmt: str = "png"
+    ) -> None:
         ctx = multiprocessing.get_context("spawn")
         self._conn, child = ctx.Pipe()
         self.urdf, self.figures = urdf, figures
         self._process = ctx.Process(
             target=_serve,
-            args=(child, str(config), list(overrides), urdf, figures),
+            args=(child, str(config), list(overrides), urdf, figures, fmt),
             daemon=True,
             name="ftic-outputs",
         )

@@ -166,6 +166,7 @@ def _interrupts_as_exceptions() -> Iterator[None]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ftic`` console script."""
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # for the outputs' provenance
     _shown.clear()
     old_show = warnings.showwarning
     warnings.showwarning = print_warning

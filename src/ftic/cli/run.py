@@ -136,22 +136,6 @@ def _wait_then_close(viewer: Any) -> None:
     viewer.close()
 
 
-def _figures(result: Any, experiment: Any, folder: Path, fmt: str) -> None:
-    """The run's figures, with the stop threshold R on the force figure."""
-    from ..errors import FticError
-    from ..files import FileError
-    from ..plots import save_figures
-
-    if len(result.t) < 2:
-        return
-    try:
-        save_figures(result, folder, R=float(experiment.scenario.controller.R), fmt=fmt)
-    except OSError as exc:
-        if isinstance(exc, FticError):
-            raise
-        raise FileError(f"cannot write {show_path(folder)}: {exc.strerror or exc}") from None
-
-
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve()
@@ -180,8 +164,9 @@ def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
         return None
     from ..worker import OutputWorker
 
-    figures = not args.no_figures and args.figure_format == "png"  # svg, pdf: drawn here
-    return OutputWorker(path, overrides, urdf=True, figures=figures)
+    return OutputWorker(
+        path, overrides, urdf=True, figures=not args.no_figures, fmt=args.figure_format
+    )
 
 
 def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
@@ -222,8 +207,7 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
             result, status, failure, wall = run.result, run.status, run.failure, run.wall
             quick = status == "interrupted"  # the user wants out: no figures, no replay
             figures = not (args.no_figures or quick)
-            here = figures and args.figure_format != "png"  # svg, pdf: drawn below, with R
-            figures = figures and not here
+            fmt = args.figure_format
             try:
                 if worker is not None:  # it draws while we write the log, metrics and replay
                     worker.submit(folder.staging, result if figures else None)
@@ -237,11 +221,13 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
                     chunks=run.chunks.folder,
                     warnings=run.warnings,
                     urdf=worker is None,
+                    fmt=fmt,
+                    command=["ftic", *getattr(args, "argv", [])],
                 )
                 if worker is not None and not worker.wait():  # it could not: here, then
-                    write_extras(result, experiment, folder.staging, figures=figures, urdf=True)
-                if here:
-                    _figures(result, experiment, folder.staging / "figures", args.figure_format)
+                    write_extras(
+                        result, experiment, folder.staging, figures=figures, urdf=True, fmt=fmt
+                    )
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
