@@ -53,7 +53,7 @@ def test_the_worker_writes_the_same_files(
 
     monkeypatch.setattr(worker_module.OutputWorker, "__init__", spy)
     assert main([*ARGS, "--out", str(tmp_path / "run")]) == 0
-    assert started == [{"urdf": True, "figures": True, "fmt": "png"}]
+    assert started == [{"figures": True}]
     got = _files(tmp_path / "run")
     assert sorted(got) == sorted(alone)
     assert any(name.startswith("figures/") for name in got)

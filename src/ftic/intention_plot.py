@@ -72,18 +72,27 @@ def intention_figure(
     return fig
 
 
-def save_intention_figure(result: Any, path: Path, controller: Any = None) -> Path:
-    """Draw :func:`intention_figure` into ``path`` (PNG); the thresholds come from
-    ``controller.supervisor`` where it has them (an intention supervisor: engage, release;
-    any: R)."""
+def thresholds(controller: Any) -> dict[str, float | None]:
+    """The force thresholds of ``controller.supervisor`` where it has them: ``engage`` and
+    ``release`` (an intention supervisor) and ``R`` (any)."""
     sup = getattr(controller, "supervisor", None)
+    return {
+        "engage": getattr(sup, "engage", None),
+        "release": getattr(sup, "release_threshold", None),
+        "R": getattr(sup, "R", None),
+    }
+
+
+def save_intention_figure(
+    result: Any, path: Path, controller: Any = None, *, limits: dict | None = None
+) -> Path:
+    """Draw :func:`intention_figure` into ``path`` (its format from the suffix: png, svg,
+    pdf); the thresholds are ``limits`` (:func:`thresholds`), or ``controller``'s."""
+    limits = thresholds(controller) if limits is None else limits
     fig = intention_figure(
-        result,
-        engage=getattr(sup, "engage", None),
-        release=getattr(sup, "release_threshold", None),
-        R=getattr(sup, "R", None),
+        result, engage=limits["engage"], release=limits["release"], R=limits["R"]
     )
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=DPI)
     write_atomic(Path(path), buf.getvalue())
     return Path(path)

@@ -337,33 +337,69 @@ def _triggers(metrics: list[Any], controller: Any, dt: float) -> None:
         m.trigger = by_tick.get(round(m.start / dt), m.trigger)
 
 
-def write_extras(
-    result: Any, experiment: Any, folder: Path, *, figures: bool, urdf: bool, fmt: str = "png"
-) -> None:
-    """Write ``nominal.urdf`` and (if ``figures`` and the run has two ticks) ``figures/`` as
-    ``fmt`` files (with the stop threshold R on ``force.<fmt>``): the outputs that need
-    matplotlib and yourdfpy, which :class:`ftic.worker.OutputWorker` writes in a second
-    process.
+@dataclass
+class Extras:
+    """What ``nominal.urdf`` and the figures need, as plain data: it pickles without Pinocchio,
+    numba or the scenario models, so the output worker (:mod:`ftic.worker`) writes them with
+    only matplotlib and yourdfpy loaded (:func:`extras`, :func:`write_extras`).
+
+    Attributes:
+        description: the nominal model (:func:`ftic.robot.nominal_description`), or ``None``:
+            no ``nominal.urdf``.
+        data: what the figures draw (:func:`ftic.plots.figure_data`), or ``None``: no figures.
+        limits: the force thresholds (``R``; ``engage``, ``release`` of an intention
+            supervisor).
+        intention: also draw ``intention.<fmt>`` (an intention supervisor's run).
+        fmt: the figures' format, ``png``, ``svg`` or ``pdf``.
+    """
+
+    description: dict[str, Any] | None
+    data: Any
+    limits: dict[str, Any]
+    intention: bool
+    fmt: str = "png"
+
+
+def extras(result: Any, experiment: Any, *, figures: bool, urdf: bool, fmt: str = "png") -> Extras:
+    """The :class:`Extras` of a run: figures only if asked and the run has two ticks."""
+    from .intention_plot import thresholds
+    from .plots import figure_data
+    from .robot import nominal_description
+
+    draw = figures and len(result.t) > 1
+    return Extras(
+        description=nominal_description(experiment.robot) if urdf else None,
+        data=figure_data(result) if draw else None,
+        limits=thresholds(experiment.controller),
+        intention=experiment.scenario.supervisor.type == "intention",
+        fmt=fmt,
+    )
+
+
+def write_extras(job: Extras, folder: Path) -> None:
+    """Write ``nominal.urdf`` and ``figures/`` (as ``job.fmt`` files, with the stop threshold
+    R on ``force``) into ``folder``.
 
     Raises:
         FileError: a file cannot be written, naming it.
     """
     target = folder / "nominal.urdf"
     try:
-        if urdf:
-            from .robot import write_nominal_urdf
+        if job.description is not None:
+            from .urdf_write import urdf_text
 
-            write_nominal_urdf(experiment.robot, target)
-        if figures and len(result.t) > 1:
+            write_atomic(target, urdf_text(job.description).encode("utf-8"))
+        if job.data is not None:
             from .plots import save_figures
 
             target = folder / "figures"
-            save_figures(result, target, R=float(experiment.controller.supervisor.R), fmt=fmt)
-            if experiment.scenario.supervisor.type == "intention":
+            R = job.limits["R"]
+            save_figures(job.data, target, R=None if R is None else float(R), fmt=job.fmt)
+            if job.intention:
                 from .intention_plot import save_intention_figure
 
-                target = folder / "figures" / f"intention.{fmt}"
-                save_intention_figure(result, target, experiment.controller)
+                target = folder / "figures" / f"intention.{job.fmt}"
+                save_intention_figure(job.data, target, limits=job.limits)
     except OSError as exc:
         if isinstance(exc, FticError):
             raise
@@ -442,9 +478,9 @@ def _write_outputs(
     s = experiment.scenario
     target = folder / "log.npz"
     try:
-        if chunks is not None:
+        if chunks is not None and result.bin != 1:  # an envelope in memory: the log is on disk
             write_log_from_chunks(target, chunks, result.ARRAYS, result.joint_names, result.dt)
-        else:
+        else:  # every row is in memory: the same file, without reading the chunks back
             result.save(target)
         if metrics is None:  # from the rows in memory (every tick), as from the stream
             accumulator = metrics_accumulator(experiment)
@@ -466,7 +502,8 @@ def _write_outputs(
         target = folder / "scenario.yaml"
         text = yaml.safe_dump(scenario, sort_keys=False, allow_unicode=True)
         write_atomic(target, text.encode())
-        write_extras(result, experiment, folder, figures=figures, urdf=urdf, fmt=fmt)
+        if figures or urdf:
+            write_extras(extras(result, experiment, figures=figures, urdf=urdf, fmt=fmt), folder)
         if replay and len(result.t) > 0:
             from .viz import write_replay
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -53,6 +54,13 @@ _TITLES = {
 _TORQUE = r"joint torque $\tau$ [N·m]"
 #: Figure formats :func:`save_figures` writes.
 FORMATS = ("png", "svg", "pdf")
+#: PNGs at zlib level 1: a third of the encoding time of the default level 6, for files about
+#: a fifth larger (line plots on a white background compress well at any level).
+_SAVE: dict[str, dict[str, Any]] = {
+    "png": {"pil_kwargs": {"compress_level": 1}},
+    "svg": {},
+    "pdf": {},
+}
 _METADATA: dict[str, dict[str, Any]] = {  # no date: the same run writes the same file
     "png": {},
     "svg": {"Date": None},
@@ -60,6 +68,57 @@ _METADATA: dict[str, dict[str, Any]] = {  # no date: the same run writes the sam
 }
 _LEGEND_ROWS = 12  # legend entries per column (at font size 8, in one axes' height)
 _INCH_PER_CHAR = 0.075  # width of a legend label's character at font size 8 (generous)
+
+
+_MODE_NAMES = ("AIM", "PIM", "SSM")
+
+
+class ModeCode(int):
+    """A mode's log code that also has the name of :class:`ftic.control.Mode` (without
+    importing it: that loads Pinocchio and numba)."""
+
+    @property
+    def name(self) -> str:
+        return _MODE_NAMES[int(self)]
+
+
+@dataclass
+class FigureSegment:
+    """What a figure needs of a :class:`~ftic.simulation.Segment`."""
+
+    start: float
+    end: float
+    mode: ModeCode
+    forced: bool
+
+
+@dataclass
+class FigureData:
+    """What the figures draw of a run, as plain arrays: picklable without ftic's heavy modules,
+    so the output worker (:mod:`ftic.worker`) draws from it (:func:`figure_data`)."""
+
+    t: np.ndarray
+    mode: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    phi: np.ndarray
+    f_h: np.ndarray
+    e_im: np.ndarray
+    e_p: np.ndarray
+    joint_names: list[str]
+    segments: list[FigureSegment]
+
+
+def figure_data(result: Any) -> FigureData:
+    """The arrays and segments of ``result`` (a :class:`~ftic.simulation.Result`) the figures
+    draw."""
+    names = ("t", "mode", "v", "tau", "phi", "f_h", "e_im", "e_p")
+    arrays = {k: np.asarray(getattr(result, k)) for k in names}
+    segments = [
+        FigureSegment(float(s.start), float(s.end), ModeCode(int(s.mode)), bool(s.forced))
+        for s in result.segments
+    ]
+    return FigureData(**arrays, joint_names=list(result.joint_names), segments=segments)
 
 
 def decimate(
@@ -195,7 +254,7 @@ class _Sheet:
 
 
 def figures(
-    result: Result,
+    result: Result | FigureData,
     max_points: int = MAX_POINTS,
     *,
     R: float | None = None,
@@ -244,7 +303,7 @@ def figures(
 
 
 def _force(
-    sheet: _Sheet, result: Result, max_points: int, R: float | None, stop: float | None
+    sheet: _Sheet, result: Result | FigureData, max_points: int, R: float | None, stop: float | None
 ) -> Figure:
     """‖f_h‖ with R and the forced stop above; the force's components below."""
     sheet.clear()
@@ -276,7 +335,7 @@ def _force(
 
 
 def save_figures(
-    result: Result,
+    result: Result | FigureData,
     folder: Path,
     max_points: int = MAX_POINTS,
     *,
@@ -291,7 +350,7 @@ def save_figures(
     written = []
     for stem, fig in figures(result, max_points, R=R, stop=stop):
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
+        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt], **_SAVE[fmt])
         path = Path(folder) / f"{stem}.{fmt}"
         write_atomic(path, buf.getvalue())
         written.append(path)

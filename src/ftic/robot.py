@@ -49,6 +49,7 @@ import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -1205,11 +1206,12 @@ def _homogeneous(placement: pin.SE3) -> np.ndarray:
     return np.array(placement.homogeneous, dtype=float)
 
 
-def nominal_urdf_text(robot: Robot) -> str:
-    """The URDF text of :func:`write_nominal_urdf`."""
-    from yourdfpy import URDF
-    from yourdfpy import urdf as y
-
+def nominal_description(robot: Robot) -> dict[str, Any]:
+    """The nominal model (:attr:`Robot.nominal`) as plain data for
+    :func:`ftic.urdf_write.urdf_text`: its name, links (with their nominal inertia) and joints
+    (placements, axes, types, limits), and the interaction frame as a massless link if it is
+    not a body. Plain lists, floats and arrays: it pickles, so a second process can write the
+    file (:class:`ftic.worker.OutputWorker`)."""
     model = robot.nominal
     true_links = _link_names(robot.model)
     root = next(
@@ -1217,9 +1219,18 @@ def nominal_urdf_text(robot: Robot) -> str:
         "base_link",
     )
     link_of = {0: root}
-    links = [y.Link(name=root)]
-    placements: dict[str, pin.SE3] = {}
-    joints = []
+    links: list[dict[str, Any]] = [{"name": root, "inertial": None}]
+    joints: list[dict[str, Any]] = []
+
+    def placed(placement: pin.SE3) -> dict[str, Any]:
+        # yourdfpy's matrix → rpy loses digits near pitch = ±π/2 (baxter, tiago): Pinocchio's
+        # conversion handles it, so origins are also written from the placements directly
+        return {
+            "origin": _homogeneous(placement),
+            "xyz": [float(x) for x in placement.translation],
+            "rpy": [float(a) for a in pin.rpy.matrixToRpy(placement.rotation)],
+        }
+
     for j in range(1, model.njoints):
         joint = model.joints[j]
         link = true_links.get(j, str(model.names[j]))
@@ -1231,76 +1242,61 @@ def nominal_urdf_text(robot: Robot) -> str:
         if inertia.mass > 0.0 or np.any(inertia.inertia):
             origin = np.eye(4)
             origin[:3, 3] = np.asarray(inertia.lever, dtype=float)
-            inertial = y.Inertial(
-                origin=origin,
-                mass=float(inertia.mass),
-                inertia=np.array(inertia.inertia, dtype=float),
-            )
-        links.append(y.Link(name=link, inertial=inertial))
+            inertial = {
+                "origin": origin,
+                "mass": float(inertia.mass),
+                "inertia": np.array(inertia.inertia, dtype=float),
+            }
+        links.append({"name": link, "inertial": inertial})
         i, iq = joint.idx_v, joint.idx_q
         effort, velocity = float(model.effortLimit[i]), float(model.velocityLimit[i])
-        effort = effort if np.isfinite(effort) and effort < 1e300 else 0.0
-        velocity = velocity if np.isfinite(velocity) and velocity < 1e300 else 0.0
+        limit: dict[str, float] = {
+            "effort": effort if np.isfinite(effort) and effort < 1e300 else 0.0,
+            "velocity": velocity if np.isfinite(velocity) and velocity < 1e300 else 0.0,
+        }
         if _is_continuous(joint):
-            kind, limit = "continuous", y.Limit(effort=effort, velocity=velocity)
+            kind = "continuous"
         else:
             kind = "prismatic" if robot.joint_types[i] == "prismatic" else "revolute"
-            limit = y.Limit(
-                effort=effort,
-                velocity=velocity,
-                lower=float(model.lowerPositionLimit[iq]),
-                upper=float(model.upperPositionLimit[iq]),
-            )
-        placements[str(model.names[j])] = model.jointPlacements[j]
+            limit["lower"] = float(model.lowerPositionLimit[iq])
+            limit["upper"] = float(model.upperPositionLimit[iq])
         joints.append(
-            y.Joint(
-                name=str(model.names[j]),
-                type=kind,
-                parent=link_of[int(model.parents[j])],
-                child=link,
-                origin=_homogeneous(model.jointPlacements[j]),
-                axis=_axis(joint, model, j),
-                limit=limit,
-            )
+            {
+                "name": str(model.names[j]),
+                "type": kind,
+                "parent": link_of[int(model.parents[j])],
+                "child": link,
+                "axis": _axis(joint, model, j),
+                "limit": limit,
+                **placed(model.jointPlacements[j]),
+            }
         )
     frame = robot.model.frames[robot.frame_id]
     if robot.frame not in link_of.values():  # the interaction frame, as a massless link
-        links.append(y.Link(name=robot.frame))
+        links.append({"name": robot.frame, "inertial": None})
         names = {str(n) for n in model.names}
         joint_name = next(
             n for n in (f"{robot.frame}_joint", f"{robot.frame}_fixed") if n not in names
         )
-        placements[joint_name] = frame.placement
         joints.append(
-            y.Joint(
-                name=joint_name,
-                type="fixed",
-                parent=link_of[int(frame.parentJoint)],
-                child=robot.frame,
-                origin=_homogeneous(frame.placement),
-            )
+            {
+                "name": joint_name,
+                "type": "fixed",
+                "parent": link_of[int(frame.parentJoint)],
+                "child": robot.frame,
+                "axis": None,
+                "limit": None,
+                **placed(frame.placement),
+            }
         )
-    urdf = URDF(
-        robot=y.Robot(name=robot.name, links=links, joints=joints),
-        build_scene_graph=False,
-        load_meshes=False,
-    )
-    from lxml import etree  # yourdfpy's XML library
+    return {"name": robot.name, "links": links, "joints": joints}
 
-    xml = urdf.write_xml()
-    # yourdfpy's matrix → rpy loses digits near pitch = ±π/2 (baxter, tiago): Pinocchio's
-    # conversion handles it, so joint origins are written from the placements directly.
-    for element in xml.iter("joint"):
-        origin = element.find("origin")
-        if origin is not None:
-            placement = placements[element.get("name")]
-            origin.set("xyz", " ".join(repr(float(x)) for x in placement.translation))
-            origin.set(
-                "rpy", " ".join(repr(float(a)) for a in pin.rpy.matrixToRpy(placement.rotation))
-            )
-    # write_xml_string() drops its keyword arguments and gives ASCII bytes: serialise here
-    text: bytes = etree.tostring(xml, xml_declaration=True, encoding="utf-8", pretty_print=True)
-    return text.decode("utf-8")
+
+def nominal_urdf_text(robot: Robot) -> str:
+    """The URDF text of :func:`write_nominal_urdf`."""
+    from .urdf_write import urdf_text
+
+    return urdf_text(nominal_description(robot))
 
 
 def write_nominal_urdf(robot: Robot, path: str | Path) -> Path:

@@ -4,10 +4,11 @@ Of a full ``ftic run``, most of the time spent on outputs is not writing: it is 
 matplotlib and yourdfpy (about a second together) and drawing the four figures. None of it
 needs the simulation's core. So ``ftic run`` starts an :class:`OutputWorker` first: a fresh
 interpreter (``spawn``, so nothing of the parent's state is shared) that imports matplotlib's
-Agg canvas and yourdfpy, builds the same robot from the same scenario, and draws a throwaway
-figure (matplotlib's first drawing loads its fonts and parsers), then waits. When the run ends,
-the figures' data goes to it over a pipe, and it writes ``nominal.urdf`` and draws the figures
-while the main process writes the log, the metrics and the replay page. On a machine with a
+Agg canvas and yourdfpy (not Pinocchio, numba or the scenario models: it needs none of them),
+draws a throwaway figure (matplotlib's first drawing loads its fonts and parsers), then waits.
+When the run ends, what the figures draw and the nominal model, as plain data
+(:class:`ftic.outputs.Extras`), go to it over a pipe, and it writes ``nominal.urdf`` and the
+figures while the main process writes the log, the metrics and the replay page. On a machine with a
 free core, the imports and most of the drawing leave the user's wall-clock time.
 
 The worker writes only into the folder it is given (the run's staging folder), ignores
@@ -31,38 +32,29 @@ from .files import FileError
 TIMEOUT = 120.0
 
 
-def _serve(
-    conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool, fmt: str
-) -> None:
+def _serve(conn: Any, figures: bool) -> None:
     """The worker's body: never a line on the user's terminal (the parent reports), and no
     traceback whatever happens; its answer goes through the pipe."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    warnings.simplefilter("ignore")  # the parent shows the scenario's warnings, once
+    warnings.simplefilter("ignore")
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)
     os.dup2(devnull, 2)
     with contextlib.suppress(BaseException):  # a closed pipe, a dying parent: just end
-        _answer(conn, config, overrides, urdf, figures, fmt)
+        _answer(conn, figures)
 
 
-def _answer(
-    conn: Any, config: str, overrides: list[str], urdf: bool, figures: bool, fmt: str
-) -> None:
-    """Prepare, then answer one job (or none, if the pipe closes)."""
+def _answer(conn: Any, figures: bool) -> None:
+    """Prepare (import, warm up), then answer one job (or none, if the pipe closes)."""
+    from .outputs import write_extras
+
     try:
         if figures:
-            import matplotlib.backends.backend_agg  # the imports are the point
-            import matplotlib.figure  # noqa: F401
-        if urdf:
-            import yourdfpy  # noqa: F401
-        from .experiment import build
-        from .outputs import write_extras
-        from .scenario import load_scenario
+            _warm_up()
+        import lxml.etree  # noqa: F401 - yourdfpy's, for nominal.urdf: the imports are the point
+        import yourdfpy  # noqa: F401
 
-        experiment = build(load_scenario(Path(config), overrides))  # the same, seeded
-        if figures:
-            _warm_up(experiment)
         job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
         return
@@ -71,10 +63,9 @@ def _answer(
         return
     if job is None:
         return
-    folder, result = job
+    folder, extras = job
     try:
-        draw = result is not None
-        write_extras(result, experiment, folder, figures=draw, urdf=urdf, fmt=fmt)
+        write_extras(extras, folder)
     except FileError as exc:
         conn.send(("failed", str(exc)))
         return
@@ -84,58 +75,56 @@ def _answer(
     conn.send(("ok", ""))
 
 
-def _warm_up(experiment: Any) -> None:
-    """Draw the figures of a two-tick run into a scratch folder: matplotlib's first drawing
-    loads fonts and builds its mathtext parser, which the real figures then find ready."""
+def _warm_up() -> None:
+    """Draw the figures of a two-tick stand-in run into a scratch folder: matplotlib's first
+    drawing loads its fonts and builds its mathtext parser, which the real figures then find
+    ready."""
     import tempfile
 
-    from .plots import save_figures
-    from .simulation import simulate
+    import numpy as np
 
-    x = experiment
-    q, v = x.plant.q.copy(), x.plant.v.copy()
-    try:
-        tiny = simulate(x.controller, x.plant, x.interaction, x.force, 2 * x.controller.dt)
-    finally:
-        x.plant.q, x.plant.v = q, v
-        x.controller.reset()
+    from .plots import FigureData, FigureSegment, ModeCode, save_figures
+
+    z = np.zeros((2, 2))
+    tiny = FigureData(
+        t=np.array([0.0, 0.001]),
+        mode=np.zeros(2, dtype=int),
+        v=z,
+        tau=z,
+        phi=z,
+        f_h=np.zeros((2, 3)),
+        e_im=z,
+        e_p=z,
+        joint_names=["a", "b"],
+        segments=[FigureSegment(0.0, 0.002, ModeCode(0), False)],
+    )
     with tempfile.TemporaryDirectory(prefix="ftic-warm-") as tmp:
-        save_figures(tiny, Path(tmp))
+        save_figures(tiny, Path(tmp), R=1.0)
 
 
 class OutputWorker:
-    """Figures and ``nominal.urdf`` of one run, written by a second process.
+    """``nominal.urdf`` and the figures of one run, written by a second process.
 
     Args:
-        config: the scenario file of the run, and ``overrides`` its ``--set`` assignments: the
-            worker builds the same robot for ``nominal.urdf``.
-        urdf: write ``nominal.urdf``.
-        figures: draw ``figures/``, as ``fmt`` files (``png``, ``svg``, ``pdf``).
+        figures: the run will draw figures (the worker warms matplotlib up for them).
 
     Use :meth:`submit` once the run has ended, then :meth:`wait`; :meth:`close` in any case.
     """
 
-    def __init__(
-        self, config: Path, overrides: list[str], *, urdf: bool, figures: bool, fmt: str = "png"
-    ) -> None:
+    def __init__(self, *, figures: bool = True) -> None:
         ctx = multiprocessing.get_context("spawn")
         self._conn, child = ctx.Pipe()
-        self.urdf, self.figures = urdf, figures
         self._process = ctx.Process(
-            target=_serve,
-            args=(child, str(config), list(overrides), urdf, figures, fmt),
-            daemon=True,
-            name="ftic-outputs",
+            target=_serve, args=(child, figures), daemon=True, name="ftic-outputs"
         )
         self._process.start()
         child.close()
         self._submitted = False
 
-    def submit(self, folder: Path, result: Any) -> None:
-        """Hand over the run: write into ``folder``; draw ``result``'s figures if it is given
-        (``None``: no figures this time)."""
+    def submit(self, folder: Path, extras: Any) -> None:
+        """Hand over the run's :class:`~ftic.outputs.Extras`, to be written into ``folder``."""
         try:
-            self._conn.send((Path(folder), result if self.figures else None))
+            self._conn.send((Path(folder), extras))
             self._submitted = True
         except (OSError, ValueError):  # the worker died: wait() says so
             self._submitted = False

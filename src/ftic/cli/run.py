@@ -148,7 +148,7 @@ def main(args: argparse.Namespace) -> int:
 
     path = config_path(args.config)
     overrides = robot_overrides(args.robot) + args.overrides
-    worker = _worker(path, overrides, args)
+    worker = _worker(args)
     try:
         return _run(args, path, overrides, worker)
     finally:
@@ -156,7 +156,7 @@ def main(args: argparse.Namespace) -> int:
             worker.close()
 
 
-def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
+def _worker(args: argparse.Namespace) -> Any:
     """An :class:`~ftic.worker.OutputWorker` for the figures and nominal.urdf, started before
     anything else so its imports overlap the run; ``None`` with a single core (it would only
     compete with the simulation) or with ``FTIC_WORKER=0``."""
@@ -164,15 +164,13 @@ def _worker(path: Path, overrides: list[str], args: argparse.Namespace) -> Any:
         return None
     from ..worker import OutputWorker
 
-    return OutputWorker(
-        path, overrides, urdf=True, figures=not args.no_figures, fmt=args.figure_format
-    )
+    return OutputWorker(figures=not args.no_figures)
 
 
 def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
     from ..experiment import build
     from ..metrics import summary_table
-    from ..outputs import OUTPUTS, RunFolder, stream_run, write_extras, write_outputs
+    from ..outputs import OUTPUTS, RunFolder, extras, stream_run, write_extras, write_outputs
     from ..scenario import load_scenario
 
     with held_warnings() as caught:
@@ -209,8 +207,10 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
             figures = not (args.no_figures or quick)
             fmt = args.figure_format
             try:
+                job = None
                 if worker is not None:  # it draws while we write the log, metrics and replay
-                    worker.submit(folder.staging, result if figures else None)
+                    job = extras(result, experiment, figures=figures, urdf=True, fmt=fmt)
+                    worker.submit(folder.staging, job)
                 metrics = write_outputs(
                     result,
                     experiment,
@@ -224,10 +224,8 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
                     fmt=fmt,
                     command=["ftic", *getattr(args, "argv", [])],
                 )
-                if worker is not None and not worker.wait():  # it could not: here, then
-                    write_extras(
-                        result, experiment, folder.staging, figures=figures, urdf=True, fmt=fmt
-                    )
+                if job is not None and not worker.wait():  # it could not: here, then
+                    write_extras(job, folder.staging)
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
