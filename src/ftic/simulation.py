@@ -253,14 +253,22 @@ def simulate(
             f = np.asarray(force(t)[0], dtype=float)
             return f, np.linalg.norm(f[:, :3], axis=1)
 
+    handed = {"chunk": 0, "store": 0}  # ticks handed to on_chunk and to the store so far
+
     def emit(n: int) -> None:
+        # Each step is done once per block, even if an interrupt lands inside it and the block
+        # is emitted again after the loop.
         buf["t"][:n] = (base + np.arange(n)) * dt
         buf["f_h"][:n] = f_chunk[:n]
         rows = {name: a[:n] for name, a in buf.items()}
         complete_rows(rows, controller, modes)
-        if on_chunk is not None:
-            on_chunk(rows)
-        store.add(base, rows)
+        if handed["chunk"] < base + n:
+            if on_chunk is not None:
+                on_chunk(rows)
+            handed["chunk"] = base + n
+        if handed["store"] < base + n:
+            store.add(base, rows)
+            handed["store"] = base + n
 
     f_chunk, fn_chunk = forces(0)
     k = 0
