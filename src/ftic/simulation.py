@@ -26,6 +26,7 @@ from .control import ActiveInteraction, Mode, MultiModalController, PassiveTrack
 from .dynamics import InteractionJacobian, Plant
 from .errors import RunInterrupted, SimulationDiverged
 from .files import write_atomic  # noqa: F401 - re-exported (viz)
+from .jit import kernel
 from .logfile import write_log
 from .signals import Signal
 
@@ -167,8 +168,38 @@ def find_segments(law: np.ndarray, t: np.ndarray, modes: list[Mode], forced: int
 
 
 #: Per-tick float arrays of the log other than ``t`` and ``f_h``: ``q`` has ``nq`` columns, the
-#: others ``nv``.
+#: others ``nv``. In the loop they are column blocks of one ``(rows, nq + 7·nv)`` buffer, in
+#: this order, that :func:`record` fills.
 _STATE = ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref")
+
+
+@kernel
+def _put(rows: np.ndarray, j: int, column: int, x: np.ndarray) -> int:
+    for i in range(x.size):
+        rows[j, column + i] = x[i]
+    return column + x.size
+
+
+@kernel
+def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+           tau: np.ndarray, tau_h: np.ndarray, r: np.ndarray, phi: np.ndarray,
+           q_ref: np.ndarray, v_next: np.ndarray) -> float:  # fmt: skip
+    """Write one tick's row of the log (the arrays of :data:`_STATE`, in order) into row ``j``
+    of ``rows``; return ``‖v_next‖²``, the next state's, for the divergence check."""
+    c = _put(rows, j, 0, q)
+    c = _put(rows, j, c, v)
+    c = _put(rows, j, c, a)
+    c = _put(rows, j, c, tau)
+    c = _put(rows, j, c, tau_h)
+    c = _put(rows, j, c, r)
+    c = _put(rows, j, c, phi)
+    _put(rows, j, c, q_ref)
+    s = 0.0
+    for i in range(v_next.size):
+        s += v_next[i] * v_next[i]
+    return s
+
+
 #: Bins of ticks of the envelope a long run keeps for its figures (:class:`_Store`).
 ENVELOPE_BINS = 10_000
 #: Frames per simulated second a long run keeps for its replay page (as the page draws).
@@ -228,14 +259,16 @@ def simulate(
     nv, nq = plant.model.nv, plant.model.nq
     size = max(1, min(int(chunk_every), N))
     kf = force.dim
+    state = np.full((size, nq + 7 * nv), np.nan)  # the _STATE blocks, which record() fills
+    edges = np.cumsum([0, nq] + [nv] * 7)
     buf: dict[str, np.ndarray] = {
         "t": np.zeros(size),
         "law": np.zeros(size, dtype=np.int64),
         "f_h": np.zeros((size, kf)),
         "saturated": np.zeros((size, nv), dtype=bool),
-        **{name: np.full((size, nq if name == "q" else nv), np.nan) for name in _STATE},
+        **{name: state[:, edges[i] : edges[i + 1]] for i, name in enumerate(_STATE)},
     }
-    lq, lv, la, ltau, ltau_h, lr, lphi, lref = (buf[k] for k in _STATE)
+    lq, lref = buf["q"], buf["q_ref"]
     law, saturated = buf["law"], buf["saturated"]
     modes = [lw.mode for lw in controller.laws]
     row_bytes = sum(a[:1].nbytes for a in buf.values()) + 3 * 8 * nv  # + mode, e_im, e_p
@@ -272,6 +305,7 @@ def simulate(
 
     f_chunk, fn_chunk = forces(0)
     k = 0
+    vv = float(plant.v @ plant.v)  # ‖q̇‖² of the state at the tick about to run
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
             for k in range(N):
@@ -280,20 +314,18 @@ def simulate(
                     emit(size)
                     base, j, pending = k, 0, 0
                     f_chunk, fn_chunk = forces(k)
-                tk = k * dt
-                q, v = plant.q, plant.v
-                vv = float(v @ v)
                 if not vv < V_LIMIT:
                     n_done = k
                     break
+                tk = k * dt
+                q, v = plant.q, plant.v
                 f = f_chunk[j]
                 tau_h = interaction.torque(q, f)
                 tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]), force=f)
                 plant.step(tau + tau_h, dt)
-                lq[j], lv[j], la[j] = q, v, plant.a
-                ltau[j], ltau_h[j] = tau, tau_h
                 current = controller.law
-                lr[j], lphi[j], lref[j] = current.r, controller.tau_phi, current.q_ref
+                vv = record(state, j, q, v, plant.a, tau, tau_h, current.r, controller.tau_phi,
+                            current.q_ref, plant.v)  # fmt: skip
                 law[j] = controller.active
                 if clamps:
                     saturated[j] = controller.saturated
