@@ -305,9 +305,9 @@ def simulate(
 
     f_chunk, fn_chunk = forces(0)
     k = 0
-    vv = float(plant.v @ plant.v)  # ‖q̇‖² of the state at the tick about to run
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
+            vv = float(plant.v @ plant.v)  # ‖q̇‖² of the state at the tick about to run
             for k in range(N):
                 j = k - base
                 if j == size:
@@ -337,7 +337,8 @@ def simulate(
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
         interrupt, n_done = exc, base + pending  # a half-written row is dropped
     if pending:
-        emit(pending)
+        with np.errstate(all="ignore"):  # the rows of a run that blew up are inf: no warnings
+            emit(pending)
     result = store.result(list(plant.model.names)[1:], controller.supervisor.stop)
     result.complete = n_done == N
     if progress is not None:
