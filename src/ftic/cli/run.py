@@ -164,7 +164,10 @@ def _worker(args: argparse.Namespace) -> Any:
         return None
     from ..worker import OutputWorker
 
-    return OutputWorker(figures=not args.no_figures)
+    try:
+        return OutputWorker(figures=not args.no_figures)
+    except (OSError, RuntimeError):  # no second process here: the run writes everything itself
+        return None
 
 
 def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
