@@ -162,7 +162,8 @@ def _tick_us(case: Case, ticks: int) -> float:
     return 1e6 * (_run(case, ticks) - one) / (ticks - 1)
 
 
-def _floor_us(fn: Callable[[], None], calls: int) -> float:
+def cpu_us(fn: Callable[[], None], calls: int) -> float:
+    """CPU time of this thread per call of ``fn`` [µs], garbage collector off."""
     gc.disable()
     try:
         t0 = time.thread_time()
@@ -182,11 +183,11 @@ def measure(cases: list[Case], rounds: int, ticks: int) -> None:
                 continue
             try:
                 if r % 2:
-                    floor = _floor_us(floors[case.name], ticks)
+                    floor = cpu_us(floors[case.name], ticks)
                     tick = _tick_us(case, ticks)
                 else:
                     tick = _tick_us(case, ticks)
-                    floor = _floor_us(floors[case.name], ticks)
+                    floor = cpu_us(floors[case.name], ticks)
             except Exception as exc:  # a diverging run is reported
                 case.error = f"{type(exc).__name__}: {exc}".splitlines()[0][:80]
                 continue

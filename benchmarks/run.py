@@ -15,9 +15,7 @@ Pinocchio calls the tick makes, and how both grow with the number of joints n
 from __future__ import annotations
 
 import argparse
-import gc
 import statistics
-import time
 
 import arms  # benchmarks/arms.py, next to this file
 import numpy as np
@@ -26,18 +24,6 @@ import pinocchio as pin
 from ftic.experiment import build
 from ftic.resources import default_scenario
 from ftic.scenario import load_scenario, validate
-
-
-def cpu_us(fn, calls: int) -> float:
-    """CPU time of this thread per call of ``fn`` [µs], garbage collector off."""
-    gc.disable()
-    try:
-        t0 = time.thread_time()
-        for _ in range(calls):
-            fn()
-        return 1e6 * (time.thread_time() - t0) / calls
-    finally:
-        gc.enable()
 
 
 def ratio_pairs(experiment, repeat: int) -> dict[str, tuple]:
@@ -108,11 +94,11 @@ def measure_ratios(cases: dict, repeat: int, rounds: int) -> None:
         for name, group in pairs.items():
             for label, (ours, floor) in group.items():
                 if r % 2:
-                    f = cpu_us(floor, 1)
-                    o = cpu_us(ours, 1)
+                    f = arms.cpu_us(floor, 1)
+                    o = arms.cpu_us(ours, 1)
                 else:
-                    o = cpu_us(ours, 1)
-                    f = cpu_us(floor, 1)
+                    o = arms.cpu_us(ours, 1)
+                    f = arms.cpu_us(floor, 1)
                 if r:
                     ratios.setdefault((name, label), []).append(o / f)
     print(f"{'robot':<18} {'what':<30} {'ratio min':>9} {'median':>7}")
