@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .control.continuity import settling_time
+
 #: ``‖q̇‖∞`` [rad/s] below which the arm counts as stopped.
 STOP_TOLERANCE = 1e-3
 
@@ -134,8 +136,8 @@ def stop_figures(
 def phi_settling(phi0: np.ndarray, k1: float, k2: float) -> float:
     """Time [s] for every component of ϕ to reach zero from ``phi0`` (eq. (17)):
     ``max_i ln(1 + k1|ϕ0,i|/k2)/k1`` (0 for ϕ0 = 0)."""
-    phi0 = np.abs(np.asarray(phi0, dtype=float))
-    return float(np.max(np.log1p(k1 * phi0 / k2) / k1)) if phi0.size else 0.0
+    times = settling_time(phi0, k1, k2)
+    return float(np.max(times)) if times.size else 0.0
 
 
 def phi_warnings(

@@ -152,7 +152,8 @@ class BaselineController(MultiModalController):
         :meth:`MultiModalController.step` but with the baseline law and no ϕ."""
         k, current, theta, _ = self._select(t, q, v, force_norm, law)
         self.active = k
-        current.acceleration(t, theta, v, self._drive(tau_h, force))  # reference, e, r of the mode
+        drive = tau_h if self.admittance_components is None else self._drive(force)
+        current.acceleration(t, theta, v, drive)  # the reference, e and r of the mode
         if isinstance(current, _Tracking):
             ref, e = current._ref, current.table[E]
         else:

@@ -317,7 +317,8 @@ class MultiModalController:
             shape ``(nv,)`` (a new array).
         """
         k, current, theta, switched = self._select(t, q, v, force_norm, law)
-        a = current.acceleration(t, theta, v, self._drive(tau_h, force))
+        drive = tau_h if self.admittance_components is None else self._drive(force)
+        a = current.acceleration(t, theta, v, drive)
         tau = pin.rnea(self.model, self.data, q, v, a)
         feed_h, feed_v = tau_h, v
         if switched:
@@ -345,10 +346,10 @@ class MultiModalController:
             self._tau_h_prev[:] = tau_h
         return tau
 
-    def _drive(self, tau_h: np.ndarray, force: np.ndarray | None) -> np.ndarray:
-        """What drives the admittance model (7): ``τ_h``, or the chosen components of ``f_h``."""
-        if self.admittance_components is None:
-            return tau_h
+    def _drive(self, force: np.ndarray | None) -> np.ndarray:
+        """The components of ``f_h`` that drive the admittance model (7) under
+        ``admittance_components`` (without them, ``τ_h`` does: the callers pass it on the tick's
+        path without a call)."""
         if force is None:
             raise ValueError("admittance_components is set: step() needs force=f_h")
         return np.asarray(force, dtype=float)[self.admittance_components]
