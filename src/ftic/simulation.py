@@ -272,7 +272,7 @@ def simulate(
     law, saturated = buf["law"], buf["saturated"]
     modes = [lw.mode for lw in controller.laws]
     row_bytes = sum(a[:1].nbytes for a in buf.values()) + 3 * 8 * nv  # + mode, e_im, e_p
-    store = _Store(N, dt, modes, nq, nv, kf, keep_bytes is None or N * row_bytes <= keep_bytes)
+    store = _Store(N, dt, modes, keep_bytes is None or N * row_bytes <= keep_bytes)
     clamps = controller.effort_limit is not None  # else nothing is ever clamped
     every = max(N // 20, 1)
     n_done = N
@@ -357,11 +357,8 @@ class _Store:
     """What a run keeps of its rows for the :class:`Result`: all of them, or (``full=False``)
     an envelope for figures and frames for a replay, plus its segments."""
 
-    def __init__(
-        self, N: int, dt: float, modes: list[Mode], nq: int, nv: int, kf: int, full: bool
-    ) -> None:
+    def __init__(self, N: int, dt: float, modes: list[Mode], full: bool) -> None:
         self.dt, self.modes, self.full = dt, modes, full
-        self.codes = np.array([int(m) for m in modes])
         self.ticks = 0
         self.segments: list[list[int]] = []  # [law, first, stop]
         self.parts: list[dict[str, np.ndarray]] = []
