@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError
-from .jit import kernel
+from .jit import bound, kernel
 from .robot import Robot
 
 Integrator = Literal["rk4", "euler", "implicit"]
@@ -44,58 +44,65 @@ STABILITY_BOUNDS: dict[str, float] = {"rk4": RK4_BOUND, "euler": EULER_BOUND, "i
 AUTO_MARGIN = 0.5
 
 
-#: Rows of the RK4 workspace (``(9, n)``): the stage's state and torque handed to ABA, the
-#: accelerations and velocities of the stages kept for the final combination, and the new state.
-QS, VS, US, A1, A2, A3, V2, V3, NEW_Q = range(9)
+#: Rows of the plant's configuration table ``(3, nq)``: the state, the state at the start of
+#: the last control tick, and an RK4 stage's configuration.
+Q, Q0, QS = range(3)
+#: Rows of the plant's velocity table ``(11, nv)``: the state, the state at the start of the
+#: last control tick, the joint friction ``F``, the total torque ``τ + τ_h`` held over the tick,
+#: an RK4 stage's velocity and the torque handed to ABA, and the RK4 stages' accelerations and
+#: velocities kept for the final combination.
+V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3 = range(11)
 
 
 @kernel
-def rk4_stage(
-    stage: int,
-    h: float,
-    q: np.ndarray,
-    v: np.ndarray,
-    tau: np.ndarray,
-    friction: np.ndarray,
-    a: np.ndarray,
-    X: np.ndarray,
-    v_new: np.ndarray,
-) -> None:
-    """One stage of classic RK4 on eq. (1), ``q̈ = aba(q, q̇, τ − F q̇)``, in a vector space.
+def hold(Qt: np.ndarray, X: np.ndarray, tau: np.ndarray, tau_h: np.ndarray) -> None:
+    """Start a control tick: keep the state as ``(Q0, V0)``, hold ``τ + τ_h`` in
+    :data:`TOTAL`, and write the first ABA call's torque ``τ + τ_h − F q̇`` into :data:`US`."""
+    for i in range(Qt.shape[1]):
+        Qt[Q0, i] = Qt[Q, i]
+    for i in range(X.shape[1]):
+        X[V0, i] = X[V, i]
+        X[TOTAL, i] = tau[i] + tau_h[i]
+        X[US, i] = X[TOTAL, i] - X[FRICTION, i] * X[V, i]
 
-    ``stage`` 0 writes the torque of the first ABA call (at ``q, v``); stage ``s`` = 1, 2, 3
-    takes that call's acceleration ``a`` and writes the state ``(QS, VS)`` and torque ``US`` of
-    the next one; stage 4 takes the last and writes the new position into row ``NEW_Q`` and the
-    new velocity into ``v_new``::
+
+@kernel
+def rk4_stage(stage: int, h: float, Qt: np.ndarray, X: np.ndarray, a: np.ndarray) -> None:
+    """One stage of classic RK4 on eq. (1), ``q̈ = aba(q, q̇, τ − F q̇)``, in a vector space,
+    on the plant's tables (:data:`Q` …, :data:`V` …) with ``τ`` = row :data:`TOTAL`.
+
+    Stage 0 writes the torque of the first ABA call (at the state ``Q, V``; :func:`hold` does
+    it at a tick's start); stage ``s`` = 1, 2, 3 takes that call's acceleration ``a`` and
+    writes the state ``(QS, VS)`` and torque ``US`` of the next one; stage 4 takes the last and
+    writes the new state into ``Q, V``::
 
         k_v = a(q + c·h·k_q, v + c·h·k_v),  c = ½, ½, 1
         q⁺ = q + h/6·(v + v₄ + 2(v₂ + v₃)),  v⁺ = v + h/6·(a₁ + a₄ + 2(a₂ + a₃))
     """
-    n = q.size
     hh = 0.5 * h
     h6 = h / 6.0
-    for i in range(n):
+    for i in range(X.shape[1]):
+        q, v = Qt[Q, i], X[V, i]
         if stage == 0:
-            X[US, i] = tau[i] - friction[i] * v[i]
+            vs = v
         elif stage == 1:
             X[A1, i] = a[i]
-            X[V2, i] = v[i] + hh * a[i]
-            X[QS, i] = q[i] + hh * v[i]
+            X[V2, i] = vs = v + hh * a[i]
+            Qt[QS, i] = q + hh * v
         elif stage == 2:
             X[A2, i] = a[i]
-            X[V3, i] = v[i] + hh * a[i]
-            X[QS, i] = q[i] + hh * X[V2, i]
+            X[V3, i] = vs = v + hh * a[i]
+            Qt[QS, i] = q + hh * X[V2, i]
         elif stage == 3:
             X[A3, i] = a[i]
-            X[VS, i] = v[i] + h * a[i]  # v₄
-            X[QS, i] = q[i] + h * X[V3, i]
+            vs = v + h * a[i]  # v₄
+            Qt[QS, i] = q + h * X[V3, i]
         else:
-            X[NEW_Q, i] = q[i] + h6 * (v[i] + X[VS, i] + 2.0 * (X[V2, i] + X[V3, i]))
-            v_new[i] = v[i] + h6 * (X[A1, i] + a[i] + 2.0 * (X[A2, i] + X[A3, i]))
-        if 1 <= stage <= 3:
-            vs = X[V2, i] if stage == 1 else X[V3, i] if stage == 2 else X[VS, i]
-            X[VS, i] = vs
-            X[US, i] = tau[i] - friction[i] * vs
+            Qt[Q, i] = q + h6 * (v + X[VS, i] + 2.0 * (X[V2, i] + X[V3, i]))
+            X[V, i] = v + h6 * (X[A1, i] + a[i] + 2.0 * (X[A2, i] + X[A3, i]))
+            continue
+        X[VS, i] = vs
+        X[US, i] = X[TOTAL, i] - X[FRICTION, i] * vs
 
 
 class Plant:
@@ -114,6 +121,12 @@ class Plant:
         substeps: integration steps per call of :meth:`step`.
         q0, v0: initial state (default: zero).
 
+    Attributes:
+        q, v: the state, ``(nq,)`` and ``(nv,)``: rows of the plant's tables, updated in place
+            by :meth:`step` (copy them to keep them); assigning copies into them.
+        q_start, v_start: the state at the start of the last :meth:`step`.
+        a: the acceleration over the last step (:meth:`step`).
+
     Raises:
         ValueError: an integrator that is not one of :data:`INTEGRATORS`.
     """
@@ -128,13 +141,18 @@ class Plant:
     ) -> None:
         self.model = robot.model
         self.data = self.model.createData()
-        self.friction = np.asarray(robot.friction, dtype=float)
         self.substeps = int(substeps)
         self.integrator = integrator
-        self.q = robot.neutral() if q0 is None else np.array(q0, dtype=float)
-        self.v = np.zeros(robot.nv) if v0 is None else np.array(v0, dtype=float)
+        self._Q = np.zeros((3, self.model.nq))
+        self._X = np.zeros((11, robot.nv))
+        self.friction = self._X[FRICTION]
+        self.friction[:] = np.asarray(robot.friction, dtype=float)
+        self.q_start, self.v_start = self._Q[Q0], self._X[V0]
+        self.q = robot.neutral() if q0 is None else q0
+        self.v = np.zeros(robot.nv) if v0 is None else v0
         self.a = np.zeros(robot.nv)
-        advance: dict[str, Callable[[float, np.ndarray], np.ndarray]] = {
+        self._zero = np.zeros(robot.nv)
+        advance: dict[str, Callable[[float], np.ndarray]] = {
             "rk4": self._rk4,
             "euler": self._euler,
             "implicit": self._implicit_first,
@@ -146,8 +164,7 @@ class Plant:
             )
         self._advance = advance[integrator]
         # the substeps after the first (the implicit scheme skips the start acceleration there)
-        self._implicit_rest = self._implicit
-        self._rest = self._implicit_rest if integrator == "implicit" else self._advance
+        self._rest = self._implicit if integrator == "implicit" else self._advance
         self._h = math.nan  # the step the cached h·D is for
         self._hD = np.zeros((robot.nv, robot.nv))
         vector_space = self.model.nq == self.model.nv
@@ -155,41 +172,58 @@ class Plant:
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
         )
         if integrator == "rk4" and vector_space:  # compiled stages (rk4_stage)
-            self._advance = self._rest = self._rk4_compiled
-        self._X = np.zeros((9, robot.nv))
-        self._rows = tuple(self._X[i] for i in (QS, VS, US))
+            self._advance, self._rest = self._rk4_compiled, self._rk4_compiled_substep
+            # its own tables and ABA's results: always of these types
+            self._stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._Q[Q]
+
+    @q.setter
+    def q(self, value: np.ndarray) -> None:
+        self._Q[Q] = value
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._X[V]
+
+    @v.setter
+    def v(self, value: np.ndarray) -> None:
+        self._X[V] = value
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """``q̈ = M⁻¹(τ − C q̇ − G − F q̇)``, eq. (1), with ``τ`` the total applied torque."""
         return pin.aba(self.model, self.data, q, v, tau - self.friction * v)
 
-    def step(self, tau: np.ndarray, dt: float) -> None:
-        """Advance the state by ``dt`` [s] with the total joint torque ``tau`` held constant.
+    def step(self, tau: np.ndarray, dt: float, tau_h: np.ndarray | None = None) -> None:
+        """Advance the state by ``dt`` [s] with the total joint torque ``τ + τ_h`` held
+        constant (``tau_h``: the human torque, zero if ``None``).
 
         Afterwards :attr:`a` holds the acceleration over the step: for the explicit integrators
         eq. (1) at the state before the step; for ``implicit`` the realised mean acceleration
         ``(v⁺ − v)/dt`` (with stiff damping the explicit acceleration at the start, ``−D v/M``
         for a light link, says nothing about the motion).
         """
+        hold(self._Q, self._X, tau, self._zero if tau_h is None else tau_h)
         h = dt / self.substeps
-        v0 = self.v
-        self.a = self._advance(h, tau)
+        self.a = self._advance(h)
         for _ in range(self.substeps - 1):
-            self._rest(h, tau)
-        if self._rest is self._implicit_rest:
-            self.a = (self.v - v0) / dt
+            self._rest(h)
+        if self.integrator == "implicit":
+            self.a = (self.v - self.v_start) / dt
 
-    def _euler(self, h: float, tau: np.ndarray) -> np.ndarray:
-        a = self.acceleration(self.q, self.v, tau)
-        self.v = self.v + h * a
+    def _euler(self, h: float) -> np.ndarray:
+        a = self.acceleration(self.q, self.v, self._X[TOTAL])
+        self.v += h * a
         self.q = self._integrate(self.q, h * self.v)
         return a
 
-    def _rk4(self, h: float, tau: np.ndarray) -> np.ndarray:
+    def _rk4(self, h: float) -> np.ndarray:
         # The four stages of ``acceleration`` written out: a method call per stage costs as
         # much as the arithmetic at this size.
         model, data, F, step, aba = self.model, self.data, self.friction, self._integrate, pin.aba
-        q, v, hh = self.q, self.v, 0.5 * h
+        q, v, tau, hh = self.q, self.v, self._X[TOTAL], 0.5 * h
         a1 = aba(model, data, q, v, tau - F * v)
         v2 = v + hh * a1
         a2 = aba(model, data, step(q, hh * v), v2, tau - F * v2)
@@ -202,26 +236,27 @@ class Plant:
         self.v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
         return a1
 
-    def _rk4_compiled(self, h: float, tau: np.ndarray) -> np.ndarray:
-        """:meth:`_rk4` with the arithmetic in :func:`rk4_stage`: the same numbers."""
-        model, data, F, X, aba = self.model, self.data, self.friction, self._X, pin.aba
-        q, v = self.q, self.v
-        qs, vs, us = self._rows
-        v_new = np.empty(v.size)
-        rk4_stage(0, h, q, v, tau, F, v, X, v_new)
-        a1 = aba(model, data, q, v, us)
-        rk4_stage(1, h, q, v, tau, F, a1, X, v_new)
+    def _rk4_compiled(self, h: float) -> np.ndarray:
+        """:meth:`_rk4` with the arithmetic in :func:`rk4_stage`: the same numbers. The first
+        ABA call's torque is the tick's (:func:`hold`)."""
+        model, data, aba, stage = self.model, self.data, pin.aba, self._stage
+        Qt, X = self._Q, self._X
+        qs, vs, us = Qt[QS], X[VS], X[US]
+        a1 = aba(model, data, Qt[Q], X[V], us)
+        stage(1, h, Qt, X, a1)
         a = aba(model, data, qs, vs, us)
-        rk4_stage(2, h, q, v, tau, F, a, X, v_new)
+        stage(2, h, Qt, X, a)
         a = aba(model, data, qs, vs, us)
-        rk4_stage(3, h, q, v, tau, F, a, X, v_new)
+        stage(3, h, Qt, X, a)
         a = aba(model, data, qs, vs, us)
-        rk4_stage(4, h, q, v, tau, F, a, X, v_new)
-        self.q = X[NEW_Q].copy()
-        self.v = v_new
+        stage(4, h, Qt, X, a)
         return a1
 
-    def _implicit_step(self, h: float, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _rk4_compiled_substep(self, h: float) -> np.ndarray:
+        self._stage(0, h, self._Q, self._X, self._zero)
+        return self._rk4_compiled(h)
+
+    def _implicit_step(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One implicit-damping step; returns ``M(q)`` and ``f = τ − C q̇ − G − D v`` at its
         start."""
         model, data, q, v = self.model, self.data, self.q, self.v
@@ -229,18 +264,18 @@ class Plant:
             self._h = h
             np.fill_diagonal(self._hD, h * self.friction)
         M = pin.crba(model, data, q)  # the full symmetric matrix in the Python binding
-        f = tau - pin.nonLinearEffects(model, data, q, v)  # C q̇ + G: RNEA at zero acceleration
+        f = self._X[TOTAL] - pin.nonLinearEffects(model, data, q, v)  # C q̇ + G: RNEA at q̈ = 0
         f -= self.friction * v
         self.v = v + h * np.linalg.solve(M + self._hD, f)
         self.q = self._integrate(q, h * self.v)
         return M, f
 
-    def _implicit_first(self, h: float, tau: np.ndarray) -> np.ndarray:
-        M, f = self._implicit_step(h, tau)
+    def _implicit_first(self, h: float) -> np.ndarray:
+        M, f = self._implicit_step(h)
         return np.linalg.solve(M, f)  # q̈ = M⁻¹ f at the start, as the explicit schemes report
 
-    def _implicit(self, h: float, tau: np.ndarray) -> np.ndarray:
-        return self._implicit_step(h, tau)[1]
+    def _implicit(self, h: float) -> np.ndarray:
+        return self._implicit_step(h)[1]
 
 
 def _dof_names(model: pin.Model) -> list[str]:
@@ -363,6 +398,19 @@ def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.diag(np.triu(Minv) + np.triu(Minv, 1).T).copy()
 
 
+_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@kernel
+def transpose_times(J: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
+    """``out = J[:k]ᵀ f`` for ``f`` of size ``k`` (the first ``k`` rows of a frame Jacobian)."""
+    for i in range(out.size):
+        s = 0.0
+        for r in range(f.size):
+            s += J[r, i] * f[r]
+        out[i] = s
+
+
 class InteractionJacobian:
     """``τ_h = J(q)ᵀ f_h`` for a force (3) or wrench (6) in the world frame at a robot frame.
 
@@ -388,9 +436,20 @@ class InteractionJacobian:
         )
         return J[: self.dim]
 
-    def torque(self, q: np.ndarray, f_h: np.ndarray) -> np.ndarray:
-        """``τ_h = Jᵀ f_h`` [N·m], shape ``(nv,)``."""
-        return self.jacobian(q).T @ f_h
+    def torque(self, q: np.ndarray, f_h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``τ_h = Jᵀ f_h`` [N·m], shape ``(nv,)``, written into ``out`` if given (a float
+        array of that shape), else into a new array.
+
+        Raises:
+            ValueError: ``f_h`` is not of shape ``(dim,)``.
+        """
+        f_h = np.asarray(f_h, dtype=float)
+        if f_h.shape != (self.dim,):
+            raise ValueError(f"f_h must have shape ({self.dim},), got {f_h.shape}")
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _WORLD_ALIGNED)
+        out = np.empty(self.model.nv) if out is None else out
+        transpose_times(J, f_h, out)
+        return out
 
 
 class NominalInverse:

@@ -35,3 +35,16 @@ F = TypeVar("F", bound=Callable[..., Any])
 def kernel(fn: F) -> F:
     """Compile ``fn`` (a function of arrays and numbers) with numba, cached on disk."""
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[return-value]
+
+
+def bound(fn: F, *example: Any) -> F:
+    """``fn`` (a :func:`kernel`) compiled for the types of ``example`` and called without numba's
+    type dispatch, which costs about as much as a small kernel's work (0.1–0.3 µs a call).
+
+    For the loop's own buffers only: the result trusts its arguments to have exactly the
+    example's types (dtype, dimensions, layout), as numba's dispatch would otherwise check, and
+    a wrong one is undefined behaviour. With ``NUMBA_DISABLE_JIT=1`` it is ``fn`` itself.
+    """
+    if not isinstance(fn, numba.core.registry.CPUDispatcher):
+        return fn
+    return fn.compile(tuple(numba.typeof(a) for a in example))  # type: ignore[no-any-return]

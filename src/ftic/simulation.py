@@ -307,7 +307,10 @@ def simulate(
     k = 0
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
-            vv = float(plant.v @ plant.v)  # ‖q̇‖² of the state at the tick about to run
+            q, v = plant.q, plant.v  # the state, updated in place by plant.step
+            q0, v0 = plant.q_start, plant.v_start  # the state at the start of the last step
+            tau_h = np.zeros(nv)  # the human torque of the tick, rewritten every tick
+            vv = float(v @ v)  # ‖q̇‖² of the state at the tick about to run
             for k in range(N):
                 j = k - base
                 if j == size:
@@ -318,14 +321,13 @@ def simulate(
                     n_done = k
                     break
                 tk = k * dt
-                q, v = plant.q, plant.v
                 f = f_chunk[j]
-                tau_h = interaction.torque(q, f)
+                tau_h = interaction.torque(q, f, tau_h)
                 tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]), force=f)
-                plant.step(tau + tau_h, dt)
+                plant.step(tau, dt, tau_h)
                 current = controller.law
-                vv = record(state, j, q, v, plant.a, tau, tau_h, current.r, controller.tau_phi,
-                            current.q_ref, plant.v)  # fmt: skip
+                vv = record(state, j, q0, v0, plant.a, tau, tau_h, current.r, controller.tau_phi,
+                            current.q_ref, v)  # fmt: skip
                 law[j] = controller.active
                 if clamps:
                     saturated[j] = controller.saturated

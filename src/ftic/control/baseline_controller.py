@@ -181,17 +181,7 @@ class BaselineController(MultiModalController):
                 tau += pin.computeGeneralizedGravity(model, data, q)
             else:
                 tau = pin.rnea(model, data, q, v, self._a)
-        self.tau_phi = self._zero
-        compose(
-            tau,
-            tau_h,
-            v,
-            self._friction,
-            self._zero,
-            self._limit,
-            current.sta_table,
-            False,
-            self.saturated,
-        )
+        # ϕ is disabled and anti-windup off, so the table's PHI and ANTI_WINDUP rows are zero
+        compose(tau, tau_h, v, self._table, current.sta_table, self.saturated)
         self.tau = tau
         return tau

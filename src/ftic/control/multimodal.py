@@ -70,17 +70,19 @@ from .continuity import Continuity, settling_time
 from .modes import Mode, ModeLaw
 from .super_twisting import Z_PREV, Z
 
+#: Rows of the controller's torque table (``(4, nv)``, :func:`compose`): the friction ``D_c`` it
+#: compensates (zero where none), the effort limit ``τ_max`` (``inf`` where none), the continuity
+#: torque ``M0 ϕ`` (zero while ϕ is), and 1.0 where the STA integral is held while clamped.
+FRICTION, LIMIT, PHI, ANTI_WINDUP = range(4)
+
 
 @kernel
 def compose(
     tau: np.ndarray,
     tau_h: np.ndarray,
     v: np.ndarray,
-    friction: np.ndarray,
-    tau_phi: np.ndarray,
-    limit: np.ndarray,
+    table: np.ndarray,
     sta: np.ndarray,
-    anti_windup: bool,
     saturated: np.ndarray,
 ) -> None:
     """The joint torque from the nominal RNEA of the law's acceleration, in place (eq. (11),
@@ -88,18 +90,19 @@ def compose(
 
         τ = rnea(q, q̇, a) − τ_h + D_c q̇ + M0 ϕ ,   then clamped to ±τ_max
 
-    ``friction`` is zero where nothing is compensated, ``tau_phi`` zero while ϕ is, ``limit``
-    infinite where there is none. On a clamped joint (``saturated``) with excess
-    ``x = τ − clip(τ)``, the tick's increment of the STA integral (rows ``Z``, ``Z_PREV`` of the
-    active law's term) is undone if ``anti_windup`` and it has the sign of ``x``.
+    with ``D_c``, ``τ_max`` and ``M0 ϕ`` from the controller's ``table`` (rows :data:`FRICTION`
+    …). On a clamped joint (``saturated``) with excess ``x = τ − clip(τ)``, the tick's increment
+    of the STA integral (rows ``Z``, ``Z_PREV`` of the active law's term ``sta``) is undone where
+    :data:`ANTI_WINDUP` is set and it has the sign of ``x``.
     """
     for i in range(tau.size):
-        x = tau[i] - tau_h[i] + friction[i] * v[i] + tau_phi[i]
-        saturated[i] = abs(x) > limit[i]
+        x = tau[i] - tau_h[i] + table[FRICTION, i] * v[i] + table[PHI, i]
+        limit = table[LIMIT, i]
+        saturated[i] = abs(x) > limit
         if saturated[i]:
-            excess = x - min(max(x, -limit[i]), limit[i])
+            excess = x - min(max(x, -limit), limit)
             x -= excess
-            if anti_windup and (sta[Z, i] - sta[Z_PREV, i]) * excess > 0.0:
+            if table[ANTI_WINDUP, i] != 0.0 and (sta[Z, i] - sta[Z_PREV, i]) * excess > 0.0:
                 sta[Z, i] = sta[Z_PREV, i]
         tau[i] = x
 
@@ -190,10 +193,14 @@ class MultiModalController:
             raise ValueError(f"absorb must be 'command' or 'feedback', got {absorb!r}")
         self.absorb_feedback = absorb == "feedback"
         self._tau_h_prev = np.zeros(nv)
+        #: what :func:`compose` reads (rows :data:`FRICTION` …); its reset twin has no limit, ϕ or
+        #: anti-windup (the new law's command before ϕ at a switch)
+        self._table, self._plain = np.zeros((4, nv)), np.zeros((4, nv))
+        self._table[LIMIT] = self._plain[LIMIT] = np.inf
         self.friction = None
         if friction is not None and np.any(np.asarray(friction) != 0.0):
             self.friction = np.array(np.broadcast_to(np.asarray(friction, dtype=float), (nv,)))
-        self._friction = np.zeros(nv) if self.friction is None else self.friction
+            self._table[FRICTION] = self._plain[FRICTION] = self.friction
         if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
             raise ValueError(
                 f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
@@ -216,9 +223,10 @@ class MultiModalController:
             if np.all(np.isinf(limit)):
                 limit = None
         self.effort_limit = limit
-        self._no_limit = np.full(nv, np.inf)
-        self._limit = self._no_limit if limit is None else limit
+        if limit is not None:
+            self._table[LIMIT] = limit
         self.anti_windup = bool(anti_windup)
+        self._table[ANTI_WINDUP] = float(self.anti_windup)
         self.saturated = np.zeros(nv, dtype=bool)
         self.model = nominal
         self.data = nominal.createData()
@@ -230,11 +238,13 @@ class MultiModalController:
         self.dt = float(dt)
         self.active = -1
         self.tau = np.zeros(nominal.nv)
-        self.tau_phi = np.zeros(nominal.nv)
+        #: ``M0 ϕ`` [N·m] added at the last step (a row of the torque table, rewritten each tick)
+        self.tau_phi = self._table[PHI]
         self._zero = np.zeros(nominal.nv)
-        self._zero.flags.writeable = False  # shared as tau_phi while ϕ is zero
+        self._zero.flags.writeable = False
         self._requested: int | None = None
         self._trigger = "start"
+        self._phi_on = False  # tau_phi holds a nonzero M0 ϕ
         #: every switch made, in order (:class:`Switch`)
         self.switches: list[Switch] = []
 
@@ -242,7 +252,7 @@ class MultiModalController:
         """Forget the state: the next :meth:`step` starts afresh (no ϕ, no latched stop)."""
         self.active = -1
         self.tau = np.zeros(self.model.nv)
-        self.tau_phi = self._zero
+        self.tau_phi[:] = 0.0
         self.continuity.reset(self._zero)
         self.supervisor.reset()
         self.saturated[:] = False
@@ -326,21 +336,13 @@ class MultiModalController:
             feed_h = feed_v = self._zero  # the feed-through is in tau already
         continuity = self.continuity
         if continuity.active:
-            self.tau_phi = pin.crba(self.model, self.data, q) @ continuity.phi
+            np.matmul(pin.crba(self.model, self.data, q), continuity.phi, out=self.tau_phi)
             continuity.step(self.dt)
-        else:
-            self.tau_phi = self._zero
-        compose(
-            tau,
-            feed_h,
-            feed_v,
-            self._friction,
-            self.tau_phi,
-            self._limit,
-            current.sta_table,
-            self.anti_windup,
-            self.saturated,
-        )
+            self._phi_on = True
+        elif self._phi_on:  # ϕ has settled
+            self.tau_phi[:] = 0.0
+            self._phi_on = False
+        compose(tau, feed_h, feed_v, self._table, current.sta_table, self.saturated)
         self.tau = tau
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
@@ -384,8 +386,7 @@ class MultiModalController:
         """On a switch tick: add the feed-through to ``tau`` (the new law's command before ϕ,
         unclamped) and reset ϕ so the torque continues from the last tick's (module docstring)."""
         law = self.laws[k]
-        compose(tau, tau_h, v, self._friction, self._zero, self._no_limit, law.sta_table, False,
-                self.saturated)  # fmt: skip
+        compose(tau, tau_h, v, self._plain, law.sta_table, self.saturated)
         if self.active >= 0:
             jump = self.tau - tau
             if self.absorb_feedback:  # the feed-through −τ_h follows the force at once
