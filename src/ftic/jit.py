@@ -47,4 +47,4 @@ def bound(fn: F, *example: Any) -> F:
     """
     if not isinstance(fn, numba.core.registry.CPUDispatcher):
         return fn
-    return fn.compile(tuple(numba.typeof(a) for a in example))  # type: ignore[no-any-return]
+    return fn.compile(tuple(numba.typeof(a) for a in example))  # type: ignore[return-value]
