@@ -195,3 +195,24 @@ def test_admittance_sign_convention_at_steady_state(convention, sign):
     expected = np.array([0.5, 0.4]) + sign * result.tau_h[-1] / 16.0
     np.testing.assert_allclose(result.q[-1], expected, atol=1e-4)
     assert np.abs(result.tau_h[-1]).max() > 0.5  # the displacement is not trivially zero
+
+
+@pytest.mark.parametrize("config", ["paper_two_link", "force_triggered_stop", "panda_compliant"])
+def test_the_fused_tick_is_the_components_calls_to_the_bit(config):
+    # simulate() writes the steady ticks out (simulation._fused) when the controller and the
+    # plant allow it; the same run through the components' own calls (controller.step's
+    # choose + command, plant.step) must give the same log to the last bit, switches, ϕ and
+    # effort clamping included.
+    from ftic.resources import shipped_configs
+
+    logs = []
+    for fused in (True, False):
+        experiment = build(load_scenario(shipped_configs()[config]))
+        assert experiment.controller.fusable and experiment.plant.fusable
+        if not fused:
+            experiment.plant.fusable = False
+        logs.append(experiment.run())
+    fast, slow = logs
+    assert len(fast.segments) >= 2
+    for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref", "law", "saturated"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)

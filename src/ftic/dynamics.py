@@ -15,6 +15,7 @@ past its bound.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Literal
@@ -141,6 +142,8 @@ class Plant:
     ) -> None:
         self.model = robot.model
         self.data = self.model.createData()
+        #: ``(q, v, τ) ↦ aba(q, v, τ)`` on the plant's model and data (one Pinocchio call)
+        self.aba = functools.partial(pin.aba, self.model, self.data)
         self.substeps = int(substeps)
         self.integrator = integrator
         self._Q = np.zeros((3, self.model.nq))
@@ -174,7 +177,12 @@ class Plant:
         if integrator == "rk4" and vector_space:  # compiled stages (rk4_stage)
             self._advance, self._rest = self._rk4_compiled, self._rk4_compiled_substep
             # its own tables and ABA's results: always of these types
-            self._stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
+            self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
+        #: one compiled RK4 step per control tick: a loop may run :meth:`step`'s calls itself,
+        #: on :attr:`tables` with :attr:`stage` and :attr:`aba` (:mod:`ftic.simulation`)
+        self.fusable = integrator == "rk4" and vector_space and self.substeps == 1
+        #: the configuration and velocity tables (rows :data:`Q` …, :data:`V` …)
+        self.tables = (self._Q, self._X)
 
     @property
     def q(self) -> np.ndarray:
@@ -239,21 +247,20 @@ class Plant:
     def _rk4_compiled(self, h: float) -> np.ndarray:
         """:meth:`_rk4` with the arithmetic in :func:`rk4_stage`: the same numbers. The first
         ABA call's torque is the tick's (:func:`hold`)."""
-        model, data, aba, stage = self.model, self.data, pin.aba, self._stage
-        Qt, X = self._Q, self._X
+        aba, stage, (Qt, X) = self.aba, self.stage, self.tables
         qs, vs, us = Qt[QS], X[VS], X[US]
-        a1 = aba(model, data, Qt[Q], X[V], us)
+        a1 = aba(Qt[Q], X[V], us)
         stage(1, h, Qt, X, a1)
-        a = aba(model, data, qs, vs, us)
+        a = aba(qs, vs, us)
         stage(2, h, Qt, X, a)
-        a = aba(model, data, qs, vs, us)
+        a = aba(qs, vs, us)
         stage(3, h, Qt, X, a)
-        a = aba(model, data, qs, vs, us)
+        a = aba(qs, vs, us)
         stage(4, h, Qt, X, a)
         return a1
 
     def _rk4_compiled_substep(self, h: float) -> np.ndarray:
-        self._stage(0, h, self._Q, self._X, self._zero)
+        self.stage(0, h, self._Q, self._X, self._zero)
         return self._rk4_compiled(h)
 
     def _implicit_step(self, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -428,6 +435,13 @@ class InteractionJacobian:
         self.data = model.createData()
         self.frame_id = frame_id
         self.dim = dim
+        data = self.data
+
+        def frame_jacobian(q: np.ndarray) -> np.ndarray:
+            return pin.computeFrameJacobian(model, data, q, frame_id, _WORLD_ALIGNED)
+
+        #: ``q ↦`` the frame's whole ``(6, nv)`` Jacobian (one Pinocchio call)
+        self.frame_jacobian = frame_jacobian
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The frame Jacobian rows that ``f_h`` acts through, shape ``(dim, nv)``."""
@@ -446,9 +460,8 @@ class InteractionJacobian:
         f_h = np.asarray(f_h, dtype=float)
         if f_h.shape != (self.dim,):
             raise ValueError(f"f_h must have shape ({self.dim},), got {f_h.shape}")
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _WORLD_ALIGNED)
         out = np.empty(self.model.nv) if out is None else out
-        transpose_times(J, f_h, out)
+        transpose_times(self.frame_jacobian(q), f_h, out)
         return out
 
 

@@ -23,10 +23,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .control import ActiveInteraction, Mode, MultiModalController, PassiveTracking
-from .dynamics import InteractionJacobian, Plant
+from .control.multimodal import compose
+from .dynamics import QS, US, VS, InteractionJacobian, Plant, Q, V, hold, rk4_stage, transpose_times
 from .errors import RunInterrupted, SimulationDiverged
 from .files import write_atomic  # noqa: F401 - re-exported (viz)
-from .jit import kernel
+from .jit import bound, kernel
 from .logfile import write_log
 from .signals import Signal
 
@@ -200,6 +201,106 @@ def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray
     return s
 
 
+@kernel
+def torque_and_hold(tau: np.ndarray, tau_h: np.ndarray, v: np.ndarray, table: np.ndarray,
+                    sta: np.ndarray, saturated: np.ndarray, Qt: np.ndarray,
+                    X: np.ndarray) -> None:  # fmt: skip
+    """:func:`~ftic.control.multimodal.compose` (the controller's torque), then
+    :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call."""
+    compose(tau, tau_h, v, table, sta, saturated)
+    hold(Qt, X, tau, tau_h)
+
+
+@kernel
+def record_and_finish(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray, a1: np.ndarray,
+                      tau: np.ndarray, tau_h: np.ndarray, r: np.ndarray, phi: np.ndarray,
+                      q_ref: np.ndarray, h: float, a4: np.ndarray) -> float:  # fmt: skip
+    """:func:`record` of the tick (its state is still the plant's), then the plant's last RK4
+    stage (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
+    record(rows, j, Qt[Q], X[V], a1, tau, tau_h, r, phi, q_ref, X[V])
+    rk4_stage(4, h, Qt, X, a4)
+    s = 0.0
+    for i in range(X.shape[1]):
+        s += X[V, i] * X[V, i]
+    return s
+
+
+class _Tick:
+    """One tick of the loop, through the components' own calls: ``τ_h`` (interaction),
+    :meth:`~ftic.control.multimodal.MultiModalController.choose` and ``command``,
+    :meth:`~ftic.dynamics.Plant.step`, then :func:`record` of row ``j``; returns the new
+    ``‖q̇‖²``."""
+
+    def __init__(self, controller: MultiModalController, plant: Plant,
+                 interaction: InteractionJacobian, rows: np.ndarray) -> None:  # fmt: skip
+        self.controller, self.plant, self.interaction, self.rows = (
+            controller,
+            plant,
+            interaction,
+            rows,
+        )
+        self.dt = controller.dt
+        self.q, self.v = plant.q, plant.v  # rows of the plant's tables, updated in place
+        self.tau_h = np.zeros(plant.model.nv)
+
+    def __call__(self, t: float, j: int, f: np.ndarray, fn: float) -> float:
+        self.interaction.torque(self.q, f, self.tau_h)
+        return self.modular(self.controller.choose(t, fn), t, j, f)
+
+    def modular(self, k: int, t: float, j: int, f: np.ndarray) -> float:
+        controller, plant, tau_h = self.controller, self.plant, self.tau_h
+        tau = controller.command(k, t, self.q, self.v, tau_h, f)
+        plant.step(tau, self.dt, tau_h)
+        law = controller.law
+        return record(self.rows, j, plant.q_start, plant.v_start, plant.a, tau, tau_h, law.r,
+                      controller.tau_phi, law.q_ref, self.v)  # fmt: skip
+
+
+def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
+    """:class:`_Tick` with the calls of a steady tick written out, for a controller that is
+    :attr:`~ftic.control.multimodal.MultiModalController.fusable` on a
+    :attr:`~ftic.dynamics.Plant.fusable` plant: the six Pinocchio calls (frame Jacobian, RNEA,
+    four ABA) with six compiled calls between them and little else, where the components' own
+    calls make about twice as many. A switch tick and a tick with ϕ go through
+    :meth:`_Tick.modular`. The numbers are the same to the bit (``tests/test_simulation.py``).
+    """
+    controller, plant, interaction = modular.controller, modular.plant, modular.interaction
+    rows, q, v, tau_h, h = modular.rows, modular.q, modular.v, modular.tau_h, modular.dt
+    Qt, X = plant.tables
+    qs, vs, us = Qt[QS], X[VS], X[US]
+    table, saturated, tau_phi = controller.torque_table, controller.saturated, controller.tau_phi
+    laws, choose = controller.laws, controller.choose
+    # the bound Pinocchio calls, unwrapped (a partial costs a call)
+    rnea, (nominal, ndata) = controller.rnea.func, controller.rnea.args
+    aba, (model, data) = plant.aba.func, plant.aba.args
+    jacobian, stage = interaction.frame_jacobian, plant.stage
+    # compiled for the types these buffers always have (their own, and Pinocchio's results)
+    tau = np.zeros(plant.model.nv)
+    times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
+    start = bound(torque_and_hold, tau, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
+    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, tau, tau, tau, 0.0, tau)
+    # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
+    plans = [(law.on(q, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
+
+    def tick(t: float, j: int, f: np.ndarray, fn: float) -> float:
+        times(jacobian(q), f, tau_h)
+        k = choose(t, fn)
+        if k != controller.active or not controller.steady:
+            return modular.modular(k, t, j, f)
+        acceleration, sta, r, q_ref = plans[k]
+        tau = rnea(nominal, ndata, q, v, acceleration(t))
+        start(tau, tau_h, v, table, sta, saturated, Qt, X)
+        a1 = aba(model, data, q, v, us)
+        stage(1, h, Qt, X, a1)
+        stage(2, h, Qt, X, aba(model, data, qs, vs, us))
+        stage(3, h, Qt, X, aba(model, data, qs, vs, us))
+        controller.tau, plant.a = tau, a1
+        return finish(rows, j, Qt, X, a1, tau, tau_h, r, tau_phi, q_ref, h,
+                      aba(model, data, qs, vs, us))  # fmt: skip
+
+    return tick
+
+
 #: Bins of ticks of the envelope a long run keeps for its figures (:class:`_Store`).
 ENVELOPE_BINS = 10_000
 #: Frames per simulated second a long run keeps for its replay page (as the page draws).
@@ -307,9 +408,12 @@ def simulate(
     k = 0
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
-            q, v = plant.q, plant.v  # the state, updated in place by plant.step
-            q0, v0 = plant.q_start, plant.v_start  # the state at the start of the last step
-            tau_h = np.zeros(nv)  # the human torque of the tick, rewritten every tick
+            modular = _Tick(controller, plant, interaction, state)
+            fused = controller.fusable and plant.fusable
+            tick: Callable[[float, int, np.ndarray, float], float] = (
+                _fused(modular) if fused else modular
+            )
+            v = plant.v  # the state's row, updated in place by plant.step
             vv = float(v @ v)  # ‖q̇‖² of the state at the tick about to run
             for k in range(N):
                 j = k - base
@@ -322,12 +426,7 @@ def simulate(
                     break
                 tk = k * dt
                 f = f_chunk[j]
-                tau_h = interaction.torque(q, f, tau_h)
-                tau = controller.step(tk, q, v, tau_h, force_norm=float(fn_chunk[j]), force=f)
-                plant.step(tau, dt, tau_h)
-                current = controller.law
-                vv = record(state, j, q0, v0, plant.a, tau, tau_h, current.r, controller.tau_phi,
-                            current.q_ref, v)  # fmt: skip
+                vv = tick(tk, j, f, float(fn_chunk[j]))
                 law[j] = controller.active
                 if clamps:
                     saturated[j] = controller.saturated
@@ -335,7 +434,7 @@ def simulate(
                 if progress is not None and k % every == 0:
                     progress(k / N)
                 if on_frame is not None and k % frame_every == 0:
-                    on_frame(tk, lq[j], f, int(current.mode), lref[j])
+                    on_frame(tk, lq[j], f, int(controller.law.mode), lref[j])
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
         interrupt, n_done = exc, base + pending  # a half-written row is dropped
     if pending:

@@ -137,20 +137,22 @@ class BaselineController(MultiModalController):
         super().reset()
         self.theta = self.theta0.copy()
 
-    def step(
+    @property
+    def fusable(self) -> bool:
+        return False  # its own command, not the paper's law + RNEA
+
+    def command(
         self,
+        k: int,
         t: float,
         q: np.ndarray,
         v: np.ndarray,
         tau_h: np.ndarray,
-        *,
-        force_norm: float | None = None,
-        law: int | None = None,
         force: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Joint torque [N·m] over ``[t, t + dt)``, as
-        :meth:`MultiModalController.step` but with the baseline law and no ϕ."""
-        k, current, theta, _ = self._select(t, q, v, force_norm, law)
+        """The torque of law ``k``, as :meth:`MultiModalController.command` but with the
+        baseline law and no ϕ (:meth:`~MultiModalController.step` calls it)."""
+        current, theta, _ = self._enter(k, t, q, v)
         self.active = k
         drive = tau_h if self.admittance_components is None else self._drive(force)
         current.acceleration(t, theta, v, drive)  # the reference, e and r of the mode

@@ -28,12 +28,14 @@ arithmetic is the paper's vector-space one.
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from enum import IntEnum
 
 import numpy as np
 
-from ..jit import kernel
+from ..jit import bound, kernel
 from ..signals import Signal
 from .admittance import AdmittanceModel, zero_order_hold
 from .angles import AngleMap, wrap_angle
@@ -181,6 +183,11 @@ class Reference:
             self.table[0] = self.signal.stacked(t)
         return self.table
 
+    @property
+    def refresh(self) -> Callable[[float], np.ndarray] | None:
+        """:meth:`at`, or ``None`` where the table is valid at all times (a compiled signal)."""
+        return None if self.compiled else self.at
+
 
 class Mode(IntEnum):
     """Interaction modes, with the integer codes used in logs."""
@@ -221,6 +228,13 @@ class ModeLaw(ABC):
     @abstractmethod
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         """Commanded acceleration at this tick, then advance the law's state by ``dt``."""
+
+    def on(self, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> Callable[[float], np.ndarray]:
+        """``t ↦`` :meth:`acceleration` ``(t, q, v, tau_h)`` on these three arrays, which the
+        caller rewrites in place every tick: its kernel called without numba's type dispatch
+        (:func:`ftic.jit.bound`). They must be float64, C-contiguous, ``(n,)``, always the same
+        arrays (a loop's own buffers); anything else is undefined behaviour."""
+        return functools.partial(self.acceleration, q=q, v=v, tau_h=tau_h)
 
 
 class _Tracking(ModeLaw):
@@ -321,6 +335,20 @@ class ActiveInteraction(_Tracking):
         admit(t, table, adm._W, adm._buffer, tau_h, q, v, self.table, self.sta_table, self._work)
         return self._a
 
+    def on(self, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> Callable[[float], np.ndarray]:
+        desired, W, buffer = self._desired, self.admittance._W, self.admittance._buffer
+        law, sta, work, a = self.table, self.sta_table, self._work, self._a
+        table, refresh = desired.table, desired.refresh
+        kernel = bound(admit, 0.0, table, W, buffer, tau_h, q, v, law, sta, work)
+
+        def acceleration(t: float) -> np.ndarray:
+            if refresh is not None:
+                refresh(t)
+            kernel(t, table, W, buffer, tau_h, q, v, law, sta, work)
+            return a
+
+        return acceleration
+
 
 class PassiveTracking(_Tracking):
     """PIM: finite-time tracking of ``q̄_r``, eqs. (9), (14).
@@ -347,6 +375,19 @@ class PassiveTracking(_Tracking):
         tracking(t, self._trajectory.at(t), q, v, self.table, self.sta_table, self._ref, a)
         return a
 
+    def on(self, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> Callable[[float], np.ndarray]:
+        table, refresh = self._trajectory.table, self._trajectory.refresh
+        law, sta, ref, a = self.table, self.sta_table, self._ref, self._a
+        kernel = bound(tracking, 0.0, table, q, v, law, sta, ref, a)
+
+        def acceleration(t: float) -> np.ndarray:
+            if refresh is not None:
+                refresh(t)
+            kernel(t, table, q, v, law, sta, ref, a)
+            return a
+
+        return acceleration
+
 
 class SafetyStop(ModeLaw):
     """SSM: finite-time stop, ``r = q̇``, eq. (15).
@@ -367,6 +408,16 @@ class SafetyStop(ModeLaw):
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> np.ndarray:
         stop(v, self.table, self.sta_table, self._a)
         return self._a
+
+    def on(self, q: np.ndarray, v: np.ndarray, tau_h: np.ndarray) -> Callable[[float], np.ndarray]:
+        law, sta, a = self.table, self.sta_table, self._a
+        kernel = bound(stop, v, law, sta, a)
+
+        def acceleration(t: float) -> np.ndarray:
+            kernel(v, law, sta, a)
+            return a
+
+        return acceleration
 
 
 class PostureStop(_Tracking):

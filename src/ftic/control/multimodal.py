@@ -56,6 +56,7 @@ recorded in :attr:`MultiModalController.switches` (:class:`Switch`: time, laws, 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -230,6 +231,8 @@ class MultiModalController:
         self.saturated = np.zeros(nv, dtype=bool)
         self.model = nominal
         self.data = nominal.createData()
+        #: ``(q, q̇, a) ↦ rnea(q, q̇, a)`` on the nominal model and the controller's data
+        self.rnea = functools.partial(pin.rnea, nominal, self.data)
         self.laws = list(laws)
         for law in self.laws:
             law.angles = angles
@@ -245,6 +248,8 @@ class MultiModalController:
         self._requested: int | None = None
         self._trigger = "start"
         self._phi_on = False  # tau_phi holds a nonzero M0 ϕ
+        #: the next tick of the active law, if it stays active, has no ϕ to add (:attr:`fusable`)
+        self.steady = False
         #: every switch made, in order (:class:`Switch`)
         self.switches: list[Switch] = []
 
@@ -258,6 +263,7 @@ class MultiModalController:
         self.saturated[:] = False
         self._requested = None
         self.switches = []
+        self.steady = False
 
     def request(self, law: int | Mode | None) -> None:
         """Use ``law`` from the next :meth:`step` on, in place of the supervisor's choice.
@@ -326,10 +332,41 @@ class MultiModalController:
             ``τ_joint`` of eq. (11) in torque units, clamped to ``effort_limit`` if there is one,
             shape ``(nv,)`` (a new array).
         """
-        k, current, theta, switched = self._select(t, q, v, force_norm, law)
+        return self.command(self.choose(t, force_norm, law), t, q, v, tau_h, force)
+
+    def choose(self, t: float, force_norm: float | None = None, law: int | None = None) -> int:
+        """The first half of :meth:`step`: the law index for the tick at ``t`` (the supervisor's,
+        a :meth:`request`, or ``law``), the supervisor advanced. Arguments as for :meth:`step`;
+        hand the result to :meth:`command` for the same tick."""
+        if law is None:
+            k = self.supervisor.select(t, force_norm)
+            if self._requested is not None and self.supervisor.latched_at is None:
+                k = self._requested
+                if k != self.active:
+                    self._trigger = "request"
+            elif k != self.active:
+                self._trigger = self.supervisor.trigger
+        else:
+            k = law
+            if k != self.active:
+                self._trigger = "law="
+        return k
+
+    def command(
+        self,
+        k: int,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        tau_h: np.ndarray,
+        force: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The second half of :meth:`step`: the torque of law ``k`` (from :meth:`choose`),
+        entered (a switch, with ϕ's reset) if it is not the active one."""
+        current, theta, switched = self._enter(k, t, q, v)
         drive = tau_h if self.admittance_components is None else self._drive(force)
         a = current.acceleration(t, theta, v, drive)
-        tau = pin.rnea(self.model, self.data, q, v, a)
+        tau = self.rnea(q, v, a)
         feed_h, feed_v = tau_h, v
         if switched:
             self._reset(k, t, q, v, tau, tau_h)
@@ -346,7 +383,25 @@ class MultiModalController:
         self.tau = tau
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
+        self.steady = not (self._phi_on or continuity.active)
         return tau
+
+    @property
+    def fusable(self) -> bool:
+        """Whether a tick of the active law can be no more than its
+        :meth:`~ftic.control.modes.ModeLaw.acceleration`, :attr:`rnea` and :func:`compose` on
+        :attr:`torque_table` (no angle map, force-driven admittance or feedback absorption):
+        a loop may then run those calls itself on the ticks that are :attr:`steady`."""
+        return (
+            self.angles is None
+            and self.admittance_components is None
+            and not (self.absorb_feedback)
+        )
+
+    @property
+    def torque_table(self) -> np.ndarray:
+        """The table :func:`compose` reads (rows :data:`FRICTION` …)."""
+        return self._table
 
     def _drive(self, force: np.ndarray | None) -> np.ndarray:
         """The components of ``f_h`` that drive the admittance model (7) under
@@ -356,29 +411,17 @@ class MultiModalController:
             raise ValueError("admittance_components is set: step() needs force=f_h")
         return np.asarray(force, dtype=float)[self.admittance_components]
 
-    def _select(
-        self, t: float, q: np.ndarray, v: np.ndarray, force_norm: float | None, law: int | None
-    ) -> tuple[int, ModeLaw, np.ndarray, bool]:
-        """The law of this tick (the supervisor's, or ``law``), entered if it is new; returns
-        its index, the law, the joint angles and whether it switched."""
-        if law is None:
-            k = self.supervisor.select(t, force_norm)
-            if self._requested is not None and self.supervisor.latched_at is None:
-                k = self._requested
-                if k != self.active:
-                    self._trigger = "request"
-            elif k != self.active:
-                self._trigger = self.supervisor.trigger
-        else:
-            k = law
-            if k != self.active:
-                self._trigger = "law="
+    def _enter(
+        self, k: int, t: float, q: np.ndarray, v: np.ndarray
+    ) -> tuple[ModeLaw, np.ndarray, bool]:
+        """Law ``k``, entered if it is new; returns the law, the joint angles and whether it
+        switched."""
         current = self.laws[k]
         theta = q if self.angles is None else self.angles.to_angles(q, out=self._theta)
         switched = k != self.active
         if switched:
             current.enter(t, theta, v)
-        return k, current, theta, switched
+        return current, theta, switched
 
     def _reset(
         self, k: int, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
