@@ -214,10 +214,15 @@ def torque_and_hold(tau: np.ndarray, tau_h: np.ndarray, v: np.ndarray, table: np
 @kernel
 def record_and_finish(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray, a1: np.ndarray,
                       tau: np.ndarray, tau_h: np.ndarray, r: np.ndarray, phi: np.ndarray,
-                      q_ref: np.ndarray, h: float, a4: np.ndarray) -> float:  # fmt: skip
-    """:func:`record` of the tick (its state is still the plant's), then the plant's last RK4
-    stage (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
+                      q_ref: np.ndarray, h: float, a4: np.ndarray, k: int, laws: np.ndarray,
+                      saturated: np.ndarray, clamped: np.ndarray) -> float:  # fmt: skip
+    """:func:`record` of the tick (its state is still the plant's) with its law ``k`` and its
+    ``saturated`` joints (into row ``j`` of ``laws`` and ``clamped``), then the plant's last
+    RK4 stage (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
     record(rows, j, Qt[Q], X[V], a1, tau, tau_h, r, phi, q_ref, X[V])
+    laws[j] = k
+    for i in range(saturated.size):
+        clamped[j, i] = saturated[i]
     rk4_stage(4, h, Qt, X, a4)
     s = 0.0
     for i in range(X.shape[1]):
@@ -232,13 +237,16 @@ class _Tick:
     ``‖q̇‖²``."""
 
     def __init__(self, controller: MultiModalController, plant: Plant,
-                 interaction: InteractionJacobian, rows: np.ndarray) -> None:  # fmt: skip
+                 interaction: InteractionJacobian, rows: np.ndarray, laws: np.ndarray,
+                 clamped: np.ndarray) -> None:  # fmt: skip
         self.controller, self.plant, self.interaction, self.rows = (
             controller,
             plant,
             interaction,
             rows,
         )
+        self.laws, self.clamped = laws, clamped  # the log's law and saturated columns
+        self.clamps = controller.effort_limit is not None  # else nothing is ever clamped
         self.dt = controller.dt
         self.q, self.v = plant.q, plant.v  # rows of the plant's tables, updated in place
         self.tau_h = np.zeros(plant.model.nv)
@@ -252,6 +260,9 @@ class _Tick:
         tau = controller.command(k, t, self.q, self.v, tau_h, f)
         plant.step(tau, self.dt, tau_h)
         law = controller.law
+        self.laws[j] = controller.active
+        if self.clamps:
+            self.clamped[j] = controller.saturated
         return record(self.rows, j, plant.q_start, plant.v_start, plant.a, tau, tau_h, law.r,
                       controller.tau_phi, law.q_ref, self.v)  # fmt: skip
 
@@ -266,6 +277,7 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     """
     controller, plant, interaction = modular.controller, modular.plant, modular.interaction
     rows, q, v, tau_h, h = modular.rows, modular.q, modular.v, modular.tau_h, modular.dt
+    law_rows, clamped = modular.laws, modular.clamped
     Qt, X = plant.tables
     qs, vs, us = Qt[QS], X[VS], X[US]
     table, saturated, tau_phi = controller.torque_table, controller.saturated, controller.tau_phi
@@ -278,7 +290,8 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
     start = bound(torque_and_hold, tau, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
-    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, tau, tau, tau, 0.0, tau)
+    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, tau, tau, tau, 0.0, tau, 0,
+                   law_rows, saturated, clamped)  # fmt: skip
     # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
     plans = [(law.on(q, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
 
@@ -296,7 +309,7 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
         stage(3, h, Qt, X, aba(model, data, qs, vs, us))
         controller.tau, plant.a = tau, a1
         return finish(rows, j, Qt, X, a1, tau, tau_h, r, tau_phi, q_ref, h,
-                      aba(model, data, qs, vs, us))  # fmt: skip
+                      aba(model, data, qs, vs, us), k, law_rows, saturated, clamped)  # fmt: skip
 
     return tick
 
@@ -374,18 +387,17 @@ def simulate(
     modes = [lw.mode for lw in controller.laws]
     row_bytes = sum(a[:1].nbytes for a in buf.values()) + 3 * 8 * nv  # + mode, e_im, e_p
     store = _Store(N, dt, modes, keep_bytes is None or N * row_bytes <= keep_bytes)
-    clamps = controller.effort_limit is not None  # else nothing is ever clamped
     every = max(N // 20, 1)
     n_done = N
     interrupt: KeyboardInterrupt | None = None
     base = 0  # tick of the buffer's first row
     pending = 0  # rows of the buffer complete and not yet handed on
 
-    def forces(first: int) -> tuple[np.ndarray, np.ndarray]:
+    def forces(first: int) -> tuple[np.ndarray, list[float]]:
         t = (first + np.arange(min(size, N - first))) * dt
         with np.errstate(all="ignore"):  # a huge force is the run's business (it diverges)
             f = np.asarray(force(t)[0], dtype=float)
-            return f, np.linalg.norm(f[:, :3], axis=1)
+            return f, np.linalg.norm(f[:, :3], axis=1).tolist()  # a list: Python floats
 
     handed = {"chunk": 0, "store": 0}  # ticks handed to on_chunk and to the store so far
 
@@ -408,7 +420,7 @@ def simulate(
     k = 0
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
-            modular = _Tick(controller, plant, interaction, state)
+            modular = _Tick(controller, plant, interaction, state, law, saturated)
             fused = controller.fusable and plant.fusable
             tick: Callable[[float, int, np.ndarray, float], float] = (
                 _fused(modular) if fused else modular
@@ -426,10 +438,7 @@ def simulate(
                     break
                 tk = k * dt
                 f = f_chunk[j]
-                vv = tick(tk, j, f, float(fn_chunk[j]))
-                law[j] = controller.active
-                if clamps:
-                    saturated[j] = controller.saturated
+                vv = tick(tk, j, f, fn_chunk[j])
                 pending = j + 1
                 if progress is not None and k % every == 0:
                     progress(k / N)
