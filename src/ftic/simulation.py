@@ -3,10 +3,14 @@
 For each control tick ``t_k = k·dt``:
 
 1. ``f_h(t_k)`` from the timeline's force signal; ``τ_h = J(q)ᵀ f_h`` on the *true* kinematics;
-2. the supervisor picks the law (timeline, or the latched stop if ``‖f_h‖ ≥ R``);
-3. ``τ = controller.step(…)``;
+2. the supervisor picks the law (timeline, or the latched stop if ``‖f_h‖ ≥ R``):
+   ``controller.choose(…)``;
+3. ``τ = controller.command(…)``, the rest of ``controller.step``;
 4. the plant integrates the true model under ``τ + τ_h``, held over the tick, with substeps;
 5. one row of the log.
+
+Steps 1–5 are the components' own calls (:class:`_Tick`); on the ticks that allow it they run
+written out around their Pinocchio calls (:func:`_fused`), with the same numbers to the bit.
 
 The errors of Figs. 2–3 (``e_im``, ``e_p``) are computed after the loop, vectorised per segment,
 from the logged state and the plant's acceleration at each tick.
