@@ -24,9 +24,9 @@ import contextlib
 import signal
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 from ..errors import FticError, Interrupt
 
@@ -34,6 +34,8 @@ if TYPE_CHECKING:
     from ..outputs import MARKER, OUTPUTS
 
 __all__ = ["MARKER", "OUTPUTS", "main"]
+
+T = TypeVar("T")
 
 
 def __getattr__(name: str) -> Any:
@@ -99,6 +101,24 @@ def _parser() -> argparse.ArgumentParser:
             help="show tracebacks on errors",
         )
     return p
+
+
+def checked(
+    convert: Callable[[str], T], ok: Callable[[T], bool], expected: str
+) -> Callable[[str], T]:
+    """An argparse ``type=``: ``convert(text)`` where it parses and ``ok(value)`` holds, else
+    the usage error ``expected <expected>, got '<text>'``."""
+
+    def parse(text: str) -> T:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    return parse
 
 
 def one_line(text: str) -> str:

@@ -14,18 +14,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from . import held_warnings, release
+from . import checked, held_warnings, release
 from .run import override_option
 
-
-def _dc(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number ≥ 0, got {text!r}") from None
-    if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a number ≥ 0, got {text!r}")
-    return value
+_dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:

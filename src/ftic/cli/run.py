@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
-from . import exit_code, held_warnings, print_error, print_warning, release, signal_name
+from . import checked, exit_code, held_warnings, print_error, print_warning, release, signal_name
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -95,14 +95,7 @@ def show_viewer(viewer: Any, wait: bool | None) -> None:
         viewer.wait_for_browser()
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return value
+_positive = checked(float, lambda x: x > 0, "a number > 0")
 
 
 def config_path(config: str | None) -> Path:

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from . import checked
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -62,14 +63,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
-    return value
+_count = checked(int, lambda n: n >= 1, "a whole number ≥ 1")
 
 
 class _Printer:

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import held_warnings, release
+from . import checked, held_warnings, release
 
 #: Rounds of run → estimate → tune.
 ROUNDS = 5
@@ -26,24 +26,10 @@ ROUNDS = 5
 JUDGED = {"AIM": "e_im", "PIM": "e_p", "SSM": "v"}
 
 
-def _margin(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 1, got {text!r}") from None
-    if not value > 1 or value > 100:
-        raise argparse.ArgumentTypeError(f"expected a number in (1, 100], got {text!r}")
-    return value
+_margin = checked(float, lambda x: 1 < x <= 100, "a number in (1, 100]")
 
 
-def _rounds(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 2, got {text!r}") from None
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 2, got {text!r}")
-    return value
+_rounds = checked(int, lambda n: n >= 2, "an integer ≥ 2")
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
