@@ -117,6 +117,21 @@ def read_bytes(path: Path, limit: int, what: str = "file") -> bytes:
     return data
 
 
+def read_text(path: Path, limit: int, what: str = "file") -> str:
+    """:func:`read_bytes` decoded as UTF-8.
+
+    Raises:
+        FileError: naming ``what`` and the path (also for bytes that are not UTF-8).
+    """
+    data = read_bytes(path, limit, what)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise FileError(
+            f"cannot read {what} {show_path(path)}: not UTF-8 text (byte {exc.start})"
+        ) from None
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

@@ -32,7 +32,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .errors import ConfigError
-from .files import FileError, brief, read_bytes
+from .files import FileError, brief, read_text
 from .signals import (
     Constant,
     Exponential,
@@ -404,15 +404,9 @@ def parse_yaml(text: str, where: str) -> Any:
 def read_yaml(path: Path) -> Any:
     """Parse a YAML scenario file safely: a regular file of at most :data:`MAX_FILE_BYTES`."""
     try:
-        data = read_bytes(path, MAX_FILE_BYTES, "scenario file")
+        text = read_text(path, MAX_FILE_BYTES, "scenario file")
     except FileError as exc:
         raise ConfigError(str(exc)) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(
-            f"cannot read scenario file {brief(str(path))}: not UTF-8 text (byte {exc.start})"
-        ) from None
     return parse_yaml(text, path.name)
 
 

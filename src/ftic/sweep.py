@@ -55,7 +55,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import ConfigError, FticError, OutputExists
-from .files import FileError, FolderLock, brief, read_bytes, show_path, write_atomic
+from .files import FileError, FolderLock, brief, read_text, show_path, write_atomic
 from .scenario import MAX_FILE_BYTES, Seed, load_scenario, parse_yaml
 
 #: Most points a sweep may have.
@@ -213,13 +213,9 @@ def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
     path = sweep_path(path)
     where = str(path)
     try:
-        data = read_bytes(path, MAX_FILE_BYTES, "sweep file")
+        text = read_text(path, MAX_FILE_BYTES, "sweep file")
     except FileError as exc:
         raise ConfigError(str(exc)) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{where}: not UTF-8 text (byte {exc.start})") from None
     raw = parse_yaml(text, where)
     if not isinstance(raw, dict):
         raise ConfigError(f"{where}: a sweep is a mapping of keys, got {type(raw).__name__}")
