@@ -6,6 +6,7 @@ In a source checkout (and an editable install) they are the repository's ``robot
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -27,6 +28,11 @@ def shipped_configs() -> dict[str, Path]:
     return {p.stem: p for p in sorted((data_dir() / "configs").glob("*.yaml"))}
 
 
+def shipped_sweeps() -> dict[str, Path]:
+    """Shipped sweeps by name (file stem)."""
+    return {p.stem: p for p in sorted((data_dir() / "sweeps").glob("*.yaml"))}
+
+
 def default_scenario() -> Path:
     """The paper's Section 4 scenario."""
     return data_dir() / "configs" / f"{DEFAULT_SCENARIO}.yaml"
@@ -44,20 +50,27 @@ def scenario_path(config: str | Path | None) -> Path:
     """
     if config is None:
         return default_scenario()
-    path = Path(config)
-    text = str(config)
-    try:
-        exists = path.exists()
-    except (OSError, ValueError):
-        exists = False
-    if isinstance(config, Path) or exists or path.suffix in (".yaml", ".yml") or "/" in text:
+    return shipped_or_path(config, shipped_configs(), "scenario")
+
+
+def shipped_or_path(name: str | Path, shipped: dict[str, Path], kind: str) -> Path:
+    """The file ``name`` names, a path or one of ``shipped`` (by stem): a :class:`Path`, a
+    string that is an existing file, ends in ``.yaml``/``.yml`` or holds a slash (or a NUL
+    byte, which the reader refuses with its path) is a path; anything else is looked up.
+
+    Raises:
+        FileNotFoundError: a name that is not shipped (the message lists the shipped ones).
+    """
+    path = Path(name)
+    text = str(name)
+    with contextlib.suppress(OSError, ValueError):
+        if path.exists():
+            return path
+    if isinstance(name, Path) or path.suffix in (".yaml", ".yml") or "/" in text or "\0" in text:
         return path
-    if "\0" in text:
-        return path  # refused, with its path, by the reader
-    shipped = shipped_configs()
     if text in shipped:
         return shipped[text]
     raise FileNotFoundError(
-        f"scenario {text!r} not found: expected a YAML file or one of the shipped scenarios: "
+        f"{kind} {text!r} not found: expected a YAML file or one of the shipped {kind}s: "
         + ", ".join(shipped)
     )

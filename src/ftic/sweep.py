@@ -56,6 +56,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import ConfigError, FticError, OutputExists
 from .files import FileError, FolderLock, brief, read_text, show_path, write_atomic
+from .resources import scenario_path, shipped_or_path, shipped_sweeps
 from .scenario import MAX_FILE_BYTES, Seed, load_scenario, parse_yaml
 
 #: Most points a sweep may have.
@@ -176,27 +177,10 @@ def sweep_path(name: str | Path) -> Path:
     Raises:
         ConfigError: a name that is neither a file nor a shipped sweep.
     """
-    path = Path(name)
-    text = str(name)
-    with contextlib.suppress(OSError, ValueError):
-        if path.exists():
-            return path
-    if isinstance(name, Path) or path.suffix in (".yaml", ".yml") or "/" in text or "\0" in text:
-        return path
-    shipped = shipped_sweeps()
-    if text in shipped:
-        return shipped[text]
-    raise ConfigError(
-        f"sweep {text!r} not found: expected a YAML file or one of the shipped sweeps: "
-        + ", ".join(shipped)
-    )
-
-
-def shipped_sweeps() -> dict[str, Path]:
-    """Shipped sweeps by name (file stem)."""
-    from .resources import data_dir
-
-    return {p.stem: p for p in sorted((data_dir() / "sweeps").glob("*.yaml"))}
+    try:
+        return shipped_or_path(name, shipped_sweeps(), "sweep")
+    except FileNotFoundError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
@@ -234,8 +218,6 @@ def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
         if not Path(base).is_file():
             raise ConfigError(f"{where}: base: scenario file {show_path(base)} not found")
     else:
-        from .resources import scenario_path
-
         try:
             scenario_path(base)
         except FileNotFoundError as exc:
