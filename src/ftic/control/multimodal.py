@@ -367,13 +367,14 @@ class MultiModalController:
         drive = tau_h if self.admittance_components is None else self._drive(force)
         a = current.acceleration(t, theta, v, drive)
         tau = self.rnea(q, v, a)
-        feed_h, feed_v = tau_h, v
+        feed_h, feed_v, M0 = tau_h, v, None
         if switched:
-            self._reset(k, t, q, v, tau, tau_h)
+            M0 = self._reset(k, t, q, v, tau, tau_h)
             feed_h = feed_v = self._zero  # the feed-through is in tau already
         continuity = self.continuity
         if continuity.active:
-            np.matmul(pin.crba(self.model, self.data, q), continuity.phi, out=self.tau_phi)
+            M0 = pin.crba(self.model, self.data, q) if M0 is None else M0
+            np.matmul(M0, continuity.phi, out=self.tau_phi)
             continuity.step(self.dt)
             self._phi_on = True
         elif self._phi_on:  # ϕ has settled
@@ -425,21 +426,23 @@ class MultiModalController:
 
     def _reset(
         self, k: int, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
-    ) -> None:
+    ) -> np.ndarray:
         """On a switch tick: add the feed-through to ``tau`` (the new law's command before ϕ,
-        unclamped) and reset ϕ so the torque continues from the last tick's (module docstring)."""
+        unclamped) and reset ϕ so the torque continues from the last tick's (module docstring).
+        Returns ``M0(q)``, which the tick's ϕ term uses too."""
         law = self.laws[k]
         compose(tau, tau_h, v, self._plain, law.sta_table, self.saturated)
+        M0 = pin.crba(self.model, self.data, q)
         if self.active >= 0:
             jump = self.tau - tau
             if self.absorb_feedback:  # the feed-through −τ_h follows the force at once
                 jump += self._tau_h_prev - tau_h
-            M0 = pin.crba(self.model, self.data, q)
             self.continuity.reset(np.linalg.solve(M0, jump))
         previous, self.active = self.active, k
         c = self.continuity
-        jumped = pin.crba(self.model, self.data, q) @ c.phi if c.active else self._zero.copy()
+        jumped = M0 @ c.phi if c.active else self._zero.copy()
         settle = float(np.max(settling_time(c.phi, c.k1, c.k2))) if c.active else 0.0
         self.switches.append(
             Switch(t, previous, k, getattr(law, "mode", None), self._trigger, jumped, settle)
         )
+        return M0
