@@ -433,7 +433,8 @@ def _packed(command: bytes) -> str:
     if len(command) > GZIP_OVER:
         import gzip
 
-        return "z:" + base64.b64encode(gzip.compress(command, 9, mtime=0)).decode("ascii")
+        # level 6: Panda's 10.6 MB of meshes in 0.66 s instead of 1.8 s at 9, 0.5 % larger
+        return "z:" + base64.b64encode(gzip.compress(command, 6, mtime=0)).decode("ascii")
     return base64.b64encode(command).decode("ascii")
 
 

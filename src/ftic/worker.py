@@ -2,11 +2,11 @@
 
 Of a full ``ftic run``, most of the time spent on outputs is not writing: it is importing
 matplotlib and yourdfpy (about a second together) and drawing the four figures. None of it
-needs the simulation's core. So ``ftic run`` starts an :class:`OutputWorker` first: a fresh
-interpreter (``spawn``, so nothing of the parent's state is shared) that imports matplotlib's
-Agg canvas and yourdfpy (not Pinocchio, numba or the scenario models: it needs none of them),
-draws a throwaway figure (matplotlib's first drawing loads its fonts and parsers), then waits.
-When the run ends, what the figures draw and the nominal model, as plain data
+needs the simulation's core. So ``ftic run`` starts an :class:`OutputWorker` first: a second
+process (forked before the parent has loaded anything heavy, :func:`start_method`) that
+imports matplotlib's Agg canvas and yourdfpy (not Pinocchio, numba or the scenario models: it
+needs none of them), draws a throwaway figure (matplotlib's first drawing loads its fonts and
+parsers), then waits. When the run ends, what the figures draw and the nominal model, as plain data
 (:class:`ftic.outputs.Extras`), go to it over a pipe, and it writes ``nominal.urdf`` and the
 figures while the main process writes the log, the metrics and the replay page. On a machine with a
 free core, the imports and most of the drawing leave the user's wall-clock time.
@@ -22,6 +22,8 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import sys
+import threading
 import warnings
 from pathlib import Path
 from typing import Any
@@ -32,9 +34,24 @@ from .files import FileError
 TIMEOUT = 120.0
 
 
-def _serve(conn: Any, figures: bool) -> None:
+def start_method() -> str:
+    """``fork`` on Linux while this process has a single thread, else ``spawn``.
+
+    ``ftic run`` starts the worker first thing, when the parent holds little more than its
+    command line, and a fork is ready at once where a fresh interpreter takes about 0.2 s to
+    start. Forking is safe only without other threads (one could hold a lock the child then
+    waits on forever), and not on macOS.
+    """
+    single = threading.active_count() == 1
+    return "fork" if sys.platform.startswith("linux") and single else "spawn"
+
+
+def _serve(conn: Any, figures: bool, parent_end: Any) -> None:
     """The worker's body: never a line on the user's terminal (the parent reports), and no
-    traceback whatever happens; its answer goes through the pipe."""
+    traceback whatever happens; its answer goes through the pipe. ``parent_end`` is the
+    parent's end of it, which a forked worker holds too: closed, so that the pipe ends when
+    the parent does."""
+    parent_end.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     warnings.simplefilter("ignore")
@@ -112,22 +129,31 @@ class OutputWorker:
     """
 
     def __init__(self, *, figures: bool = True) -> None:
-        ctx = multiprocessing.get_context("spawn")
+        ctx = multiprocessing.get_context(start_method())
         self._conn, child = ctx.Pipe()
         self._process = ctx.Process(
-            target=_serve, args=(child, figures), daemon=True, name="ftic-outputs"
+            target=_serve, args=(child, figures, self._conn), daemon=True, name="ftic-outputs"
         )
         self._process.start()
         child.close()
-        self._submitted = False
+        self._sender: threading.Thread | None = None
+        self._sent = False
+        self._answered = False
 
     def submit(self, folder: Path, extras: Any) -> None:
-        """Hand over the run's :class:`~ftic.outputs.Extras`, to be written into ``folder``."""
-        try:
-            self._conn.send((Path(folder), extras))
-            self._submitted = True
-        except (OSError, ValueError):  # the worker died: wait() says so
-            self._submitted = False
+        """Hand over the run's :class:`~ftic.outputs.Extras`, to be written into ``folder``,
+        without waiting: a thread sends them while the worker is still getting ready (a pipe
+        takes only 64 KB before its reader reads)."""
+
+        def send() -> None:
+            try:
+                self._conn.send((Path(folder), extras))
+                self._sent = True
+            except (OSError, ValueError):  # the worker died: wait() says so
+                self._sent = False
+
+        self._sender = threading.Thread(target=send, name="ftic-outputs-send", daemon=True)
+        self._sender.start()
 
     def wait(self) -> bool:
         """Block until the worker has written its files. Returns ``False`` if it could not do
@@ -136,7 +162,10 @@ class OutputWorker:
         Raises:
             FileError: the worker could not write a file (a full disk…), naming it.
         """
-        if not self._submitted:
+        if self._sender is None:
+            return False
+        self._sender.join(TIMEOUT)
+        if not self._sent:
             return False
         try:
             if not self._conn.poll(TIMEOUT):
@@ -144,13 +173,18 @@ class OutputWorker:
             status, message = self._conn.recv()
         except (EOFError, OSError):
             return False
+        self._answered = True
         if status == "failed":
             raise FileError(message)
         return status == "ok"
 
     def close(self) -> None:
-        """End the worker (it exits when the pipe closes; killed if it lingers)."""
+        """End the worker (it exits when the pipe closes; killed if it lingers, and at once
+        once it has answered: its files are written and closed, and an interpreter holding
+        matplotlib and scipy takes a quarter of a second to tear down)."""
         self._conn.close()
+        if self._answered:
+            self._process.kill()
         self._process.join(timeout=5)
         if self._process.is_alive():
             self._process.kill()
