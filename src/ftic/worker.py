@@ -129,7 +129,7 @@ class OutputWorker:
     """
 
     def __init__(self, *, figures: bool = True) -> None:
-        ctx = multiprocessing.get_context(start_method())
+        ctx: Any = multiprocessing.get_context(start_method())  # a fork or a spawn context
         self._conn, child = ctx.Pipe()
         self._process = ctx.Process(
             target=_serve, args=(child, figures, self._conn), daemon=True, name="ftic-outputs"
