@@ -13,15 +13,8 @@ import yaml
 from ftic.errors import ConfigError, FrameNotFound, RobotError
 from ftic.experiment import build
 from ftic.files import brief
-from ftic.scenario import (
-    SIGNAL_KINDS,
-    apply_override,
-    load_scenario,
-    parse_signal,
-    per_joint,
-    spd_matrix,
-    validate,
-)
+from ftic.scenario import apply_override, load_scenario, validate
+from ftic.signal_specs import SIGNAL_KINDS, parse_signal, per_joint, spd_matrix
 
 JOINTS = ["joint1", "joint2"]
 

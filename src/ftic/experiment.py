@@ -54,16 +54,8 @@ from .robot import (
     check_mass_matrix,
     load_robot,
 )
-from .scenario import (
-    DEFAULT_DWELL_ENGAGE,
-    DEFAULT_DWELL_RELEASE,
-    RobotScale,
-    Scenario,
-    STASpec,
-    parse_signal,
-    per_joint,
-    spd_matrix,
-)
+from .scenario import DEFAULT_DWELL_ENGAGE, DEFAULT_DWELL_RELEASE, Scenario, STASpec
+from .signal_specs import RobotScale, parse_signal, per_joint, spd_matrix
 from .signals import Constant, Piecewise, Signal
 from .simulation import Result, simulate
 from .supervisor import IntentionSupervisor, Supervisor, SupervisorBase

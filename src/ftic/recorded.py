@@ -1,6 +1,6 @@
 """Recorded signals: a force-sensor log or a reference trajectory read from a CSV or NPZ file.
 
-The scenario form (see :func:`ftic.scenario.parse_signal`)::
+The scenario form (see :func:`ftic.signal_specs.parse_signal`)::
 
     force:
       file:
