@@ -1,4 +1,5 @@
-"""The ``ftic`` command line: one module per command, this one for what they share.
+"""The ``ftic`` command line: one module per command, :mod:`.common` for what they share, and
+this one for the parser and the exit codes.
 
 ``ftic run [CONFIG]`` runs a scenario (default: the paper's Section 4) into a folder;
 ``ftic view DIR`` replays a finished run in a live viewer; ``ftic robots`` lists the arms,
@@ -24,18 +25,24 @@ import contextlib
 import signal
 import sys
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from types import FrameType
-from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ..errors import FticError, Interrupt
+from .common import (
+    SIGNAL_EXIT,
+    exit_code,
+    forget_warnings,
+    print_error,
+    print_warning,
+    signal_name,
+)
 
 if TYPE_CHECKING:
     from ..outputs import MARKER, OUTPUTS
 
 __all__ = ["MARKER", "OUTPUTS", "main"]
-
-T = TypeVar("T")
 
 
 def __getattr__(name: str) -> Any:
@@ -48,10 +55,6 @@ def __getattr__(name: str) -> Any:
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-#: Exit codes by the signal that interrupted a command.
-SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,66 +106,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def checked(
-    convert: Callable[[str], T], ok: Callable[[T], bool], expected: str
-) -> Callable[[str], T]:
-    """An argparse ``type=``: ``convert(text)`` where it parses and ``ok(value)`` holds, else
-    the usage error ``expected <expected>, got '<text>'``."""
-
-    def parse(text: str) -> T:
-        try:
-            value = convert(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
-        if not ok(value):
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-        return value
-
-    return parse
-
-
-def one_line(text: str) -> str:
-    """``text`` as one printable line: control characters and line breaks escaped."""
-    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
-
-
-def print_error(message: object) -> None:
-    print(f"error: {one_line(str(message))}", file=sys.stderr, flush=True)
-
-
-_shown: set[str] = set()
-
-
-def print_warning(message: Warning | str, *_: Any, **__: Any) -> None:
-    """``warnings.showwarning`` for the command line: one ``warning: …`` line, each once."""
-    text = one_line(str(message))
-    if text not in _shown:
-        _shown.add(text)
-        print(f"warning: {text}", file=sys.stderr, flush=True)
-
-
-@contextlib.contextmanager
-def held_warnings() -> Iterator[list[warnings.WarningMessage]]:
-    """Collect warnings (to print once the block succeeds); drop them if it raises."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("default")
-        yield caught
-
-
-def release(caught: list[warnings.WarningMessage]) -> None:
-    """Print held warnings (each once)."""
-    for w in caught:
-        print_warning(w.message)
-
-
-def signal_name(signum: int | None) -> str:
-    return signal.Signals(signum).name if signum else "SIGINT"
-
-
-def exit_code(signum: int | None) -> int:
-    return SIGNAL_EXIT.get(signal.Signals(signum), 128 + signum) if signum else 130
-
-
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
     raise Interrupt(signum)
 
@@ -187,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ftic`` console script."""
     args = _parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for the outputs' provenance
-    _shown.clear()
+    forget_warnings()
     old_show = warnings.showwarning
     warnings.showwarning = print_warning
     try:

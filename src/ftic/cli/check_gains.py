@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from . import checked, held_warnings, release
+from .common import checked, held_warnings, release
 from .run import override_option
 
 _dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")

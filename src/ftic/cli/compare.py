@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from . import held_warnings, release
+from .common import held_warnings, release
 from .run import override_option
 
 

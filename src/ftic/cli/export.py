@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import held_warnings
+from .common import held_warnings
 
 FORMATS = ("csv", "hdf5", "parquet")  # ftic.export.FORMATS, without importing numpy for --help
 

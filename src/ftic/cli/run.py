@@ -15,7 +15,15 @@ from typing import Any
 
 from ..errors import ConfigError, OutputExists, RunInterrupted, SimulationDiverged
 from ..files import show_path
-from . import checked, exit_code, held_warnings, print_error, print_warning, release, signal_name
+from .common import (
+    checked,
+    exit_code,
+    held_warnings,
+    print_error,
+    print_warning,
+    release,
+    signal_name,
+)
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from . import checked
+from .common import checked
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -88,7 +88,7 @@ class _Printer:
 
 def main(args: argparse.Namespace) -> int:
     from ..sweep import load_sweep, points, run_sweep
-    from . import held_warnings, release
+    from .common import held_warnings, release
 
     if args.scheduler is not None and args.workers is not None:
         raise ConfigError(
@@ -117,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
             figure=not args.no_figure,
         )
     except KeyboardInterrupt as exc:
-        from . import exit_code, print_error, signal_name
+        from .common import exit_code, print_error, signal_name
 
         signum = getattr(exc, "signum", None)
         print_error(

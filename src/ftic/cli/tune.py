@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import checked, held_warnings, release
+from .common import checked, held_warnings, release
 
 #: Rounds of run → estimate → tune.
 ROUNDS = 5

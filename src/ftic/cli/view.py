@@ -11,7 +11,7 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..files import show_path
-from . import held_warnings, release
+from .common import held_warnings, release
 from .run import _wait_then_close, show_viewer, viewer_options
 
 
