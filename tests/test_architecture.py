@@ -6,15 +6,20 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "src" / "ftic"
-#: The modules that call Pinocchio: the robot's loading, the plant and the interaction
-#: Jacobian, the torque composition (the paper's controller and the baselines), the viewer.
-PINOCCHIO = {
+#: The modules (and packages) that call Pinocchio: the robot's loading (the ftic.robot
+#: package), the plant and the interaction Jacobian, the torque composition (the paper's
+#: controller and the baselines), the viewer.
+PINOCCHIO = (
     "ftic.robot",
     "ftic.dynamics",
     "ftic.control.multimodal",
     "ftic.control.baseline_controller",
     "ftic.viz",
-}
+)
+
+
+def _allowed(name: str) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in PINOCCHIO)
 
 
 def _modules() -> dict[str, Path]:
@@ -86,7 +91,8 @@ def test_no_module_imports_back_into_a_cycle():
 
 def test_only_the_robot_the_dynamics_the_torque_composition_and_the_viewer_call_pinocchio():
     _, users = _graph()
-    assert users == PINOCCHIO
+    assert sorted(u for u in users if not _allowed(u)) == []
+    assert all(any(_allowed(u) and u.startswith(p) for u in users) for p in PINOCCHIO)
 
 
 def test_the_checks_see_a_cycle_and_a_pinocchio_import(tmp_path):

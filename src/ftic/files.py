@@ -32,6 +32,20 @@ def brief(value: object) -> str:
     return _repr.repr(value)
 
 
+def quoted(value: object) -> str:
+    """A user-supplied value quoted for a message, ``repr``-style, shortened to ~80 characters
+    (a path as its text)."""
+    return brief(str(value) if isinstance(value, Path) else value)
+
+
+def abridged(text: str, limit: int = 80) -> str:
+    """``text`` cut in the middle to ``limit`` characters (for names an error quotes itself)."""
+    if len(text) <= limit:
+        return text
+    keep = (limit - 3) // 2
+    return text[:keep] + "..." + text[len(text) - keep :]
+
+
 _path_repr = reprlib.Repr()
 _path_repr.maxstring = 300
 

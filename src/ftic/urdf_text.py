@@ -17,11 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RobotError
-from .files import brief
-
-
-def _q(value: object) -> str:
-    return brief(str(value) if isinstance(value, Path) else value)
+from .files import quoted
 
 
 @dataclass(frozen=True)
@@ -50,7 +46,7 @@ def _mimic_number(joint: str, tag: ET.Element, key: str, default: float) -> floa
         value = float("nan")
     if not np.isfinite(value):  # pragma: no cover - urdfdom refuses these before
         raise RobotError(
-            f"joint {_q(joint)} has a <mimic> {key} of {_q(text)}: expected a finite number"
+            f"joint {quoted(joint)} has a <mimic> {key} of {quoted(text)}: expected a finite number"
         )
     return value
 
