@@ -539,7 +539,9 @@ def test_meshes_in_the_robot_folder_are_drawn(tmp_path: Path, filename: str) -> 
 
 def test_mesh_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     robot_dir, _ = mesh_layout(tmp_path)
-    monkeypatch.setattr(viz, "MESH_MAX_BYTES", 100, raising=False)  # ok.stl has 134
+    from ftic import mesh_files
+
+    monkeypatch.setattr(mesh_files, "MESH_MAX_BYTES", 100)  # ok.stl has 134; the cap it reads
     robot = load_robot(arm_urdf(robot_dir, ["ok.stl"]), frame="arm")
     with pytest.warns(FticWarning, match="larger than 100 bytes"):
         page = viz.write_replay(tmp_path / "r.html", robot, arm_log())

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .control import Mode
-from .simulation import Result, write_atomic
+from .files import write_atomic
+from .simulation import Result
 from .stops import (
     StopFigures,
     joint_stopping_distance,

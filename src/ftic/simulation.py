@@ -30,7 +30,6 @@ from .control import ActiveInteraction, Mode, MultiModalController, PassiveTrack
 from .control.multimodal import compose
 from .dynamics import QS, US, VS, InteractionJacobian, Plant, Q, V, hold, rk4_stage, transpose_times
 from .errors import RunInterrupted, SimulationDiverged
-from .files import write_atomic  # noqa: F401 - re-exported (viz)
 from .jit import bound, kernel
 from .logfile import write_log
 from .signals import Signal

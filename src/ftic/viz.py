@@ -30,7 +30,8 @@ A URDF (and a scenario) is untrusted input, and the page it becomes is opened in
   The URDF itself is read with entity declarations refused, and Pinocchio is given a copy in
   which every mesh is a box, so it never opens a mesh file itself.
 
-These rules hold for the replay page and the live viewer alike (both draw a ``_Scene``).
+These rules hold for the replay page and the live viewer alike (both draw a ``_Scene``); the
+mesh files themselves are read by :mod:`ftic.mesh_files`.
 """
 
 from __future__ import annotations
@@ -48,21 +49,19 @@ import warnings
 import weakref
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
-from xml.parsers import expat
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import FticWarning
-from .files import read_regular
+from .files import read_regular, write_atomic
+from .mesh_files import MESH_MAX_BYTES, Mesh, load_mesh, parse_xml
 from .meshcat_server import SERVER_START_TIMEOUT, SpawnedServer, ViewerError, spawn_server
 from .meshcat_server import stop_server as _stop_server
 from .robot import Robot
-from .simulation import write_atomic
 
 __all__ = [
     "GHOST_MAX_MESH_BYTES",
@@ -82,15 +81,12 @@ MODE_NAMES = ("AIM", "PIM", "SSM")
 MODE_COLORS = (0x2CA02C, 0x1F77B4, 0xD62728)
 #: With more mesh bytes than this, no ghost robot is drawn by default (it doubles the page).
 GHOST_MAX_MESH_BYTES = 2_000_000
-#: A mesh file larger than this is drawn as a placeholder box (it would be inlined in the page).
-MESH_MAX_BYTES = 32_000_000
 #: A URDF larger than this is not read for visual geometry (the robot is then not drawn).
 URDF_MAX_BYTES = 16_000_000
 PLACEHOLDER_COLOR = 0x8C8C8C  # the grey box drawn for a mesh that is not read
 FLOOR_COLOR = 0xC8BFA8  # a warm light grey, unlike any mode's colour or the default grey
 #: Shown under meshcat's "Open Controls" button: where play, pause and the time slider are.
 CONTROLS_HINT = "\u2197 play, pause, time slider: Open Controls (top right)"
-_MESH_FORMATS = (".stl", ".dae", ".obj")
 _FOV = 75.0  # vertical field of view of meshcat's camera [deg]
 _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -120,182 +116,16 @@ def _script_json(value: Any) -> str:
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
-# --- reading untrusted files ------------------------------------------------------------------
-
-
-def _parse_xml(data: bytes, what: str) -> ET.Element:
-    """Parse XML as TinyXML (URDF) sees it: names as written, no namespace processing.
-
-    A DOCTYPE or an entity declaration is refused (no entity expansion, nothing external).
-
-    Raises:
-        ValueError: not well-formed, or it declares a DOCTYPE or entities.
-    """
-    parser = expat.ParserCreate()
-    builder = ET.TreeBuilder()
-
-    def refuse(*_: Any) -> None:
-        raise ValueError(f"{what} declares a DOCTYPE or entities, which ftic does not read")
-
-    parser.StartDoctypeDeclHandler = refuse
-    parser.EntityDeclHandler = refuse
-    parser.StartElementHandler = builder.start
-    parser.EndElementHandler = builder.end
-    parser.CharacterDataHandler = builder.data
-    try:
-        parser.Parse(data, True)
-        return builder.close()
-    except (expat.ExpatError, AssertionError) as exc:  # TreeBuilder asserts on an empty tree
-        raise ValueError(f"{what} is not well-formed XML ({exc})") from None
-
-
-_FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_STL_VERTEX = re.compile(rf"^\s*vertex\s+{_FLOAT}\s+{_FLOAT}\s+{_FLOAT}\s*$", re.M)
-
-
-def _check_stl(data: bytes) -> None:
-    """Raise ``ValueError`` unless ``data`` is an STL that three.js's loader reads."""
-    if len(data) >= 84:  # binary: three.js requires the exact size for the triangle count
-        n = int.from_bytes(data[80:84], "little")
-        if n > 0 and len(data) == 84 + 50 * n:
-            return
-    if 0 <= data[:9].find(b"solid") <= 4:  # ASCII, as three.js detects it
-        try:
-            text = data.decode("ascii")
-        except UnicodeDecodeError:
-            text = ""
-        n = len(_STL_VERTEX.findall(text))
-        if n and n % 3 == 0 and n == len(re.findall(r"\bvertex\b", text)) and "endsolid" in text:
-            return
-    raise ValueError("not a valid STL file")
-
-
-def _check_obj(data: bytes) -> None:
-    """Raise ``ValueError`` unless ``data`` is a Wavefront OBJ with vertices and faces."""
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ValueError("not a valid OBJ file (not UTF-8 text)") from None
-    nv = nf = top = 0
-    for line in text.splitlines():
-        parts = line.split()
-        try:
-            if parts[:1] == ["v"]:
-                if len(parts) < 4 or not all(math.isfinite(float(x)) for x in parts[1:4]):
-                    raise ValueError
-                nv += 1
-            elif parts[:1] == ["f"]:
-                refs = [int(p.split("/")[0]) for p in parts[1:]]
-                if len(refs) < 3 or any(r == 0 or -r > nv for r in refs):
-                    raise ValueError
-                top, nf = max(top, *refs), nf + 1
-        except ValueError:
-            raise ValueError(f"not a valid OBJ file (line {line[:40]!r})") from None
-    if "\0" in text or nv < 3 or nf == 0 or top > nv:
-        raise ValueError("not a valid OBJ file (no faces on its vertices)")
-
-
-def _local(tag: str) -> str:
-    return tag.rsplit(":", 1)[-1]
-
-
-def _clean_dae(data: bytes) -> str:
-    """A COLLADA file's text without its images (which a browser would fetch), if it is one.
-
-    Raises:
-        ValueError: not well-formed XML, a DOCTYPE, not COLLADA, or no geometry.
-    """
-    root = _parse_xml(data, "the COLLADA file")
-    if _local(root.tag) != "COLLADA":
-        raise ValueError(f"not a COLLADA file (its root is <{root.tag[:40]}>)")
-    if not any(_local(e.tag) == "library_geometries" for e in root):
-        raise ValueError("a COLLADA file without geometry")
-    for parent in root.iter():
-        for child in [c for c in parent if _local(c.tag) in ("library_images", "image")]:
-            parent.remove(child)
-    return ET.tostring(root, encoding="unicode")
-
-
-@dataclass(frozen=True)
-class _Mesh:
-    """A mesh of a ``<visual>``: its checked contents, or ``None`` for a placeholder."""
-
-    data: bytes | str | None
-    fmt: str = ""
-    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
-
-    @property
-    def size(self) -> int:
-        return len(self.data) if self.data is not None else 0
-
-
-def _mesh_path(filename: str, search: list[Path], roots: list[Path]) -> Path:
-    """The real path of a URDF mesh ``filename``, found as Pinocchio finds it.
-
-    Raises:
-        ValueError: an unsupported URL, not found, or outside ``roots``.
-    """
-    if filename.startswith("package://"):
-        candidates = [d / filename[len("package://") :] for d in search]
-    else:
-        if filename.startswith("file://"):
-            filename = filename[len("file://") :]
-        elif re.match(r"[A-Za-z][A-Za-z0-9+.-]*://", filename):
-            raise ValueError("a URL, not a file")
-        candidates = [Path(filename)] if Path(filename).is_absolute() else []
-        candidates = candidates or [d / filename for d in search]
-    found = next((c for c in candidates if c.exists()), None)
-    if found is None:
-        raise ValueError("not found")
-    real = Path(os.path.realpath(found))
-    if not any(real.is_relative_to(r) for r in roots):
-        raise ValueError(
-            f"{str(real)!r} is outside the robot's folders ({', '.join(map(str, roots))})"
-        )
-    return real
-
-
-def _scale(text: str | None) -> tuple[float, float, float]:
-    try:
-        x, y, z = (float(v) for v in (text or "1 1 1").split())
-    except ValueError:
-        return (1.0, 1.0, 1.0)
-    return (x, y, z) if all(map(math.isfinite, (x, y, z))) else (1.0, 1.0, 1.0)
-
-
-def _load_mesh(
-    filename: str, scale: str | None, link: str, search: list[Path], roots: list[Path]
-) -> _Mesh:
-    """Read and check one mesh of a URDF; a placeholder (and a warning) if it breaks a rule."""
-    try:
-        path = _mesh_path(filename, search, roots)
-        fmt = Path(filename).suffix.lower()
-        if fmt not in _MESH_FORMATS:
-            raise ValueError(f"not a mesh format ftic draws ({', '.join(_MESH_FORMATS)})")
-        data = read_regular(path, MESH_MAX_BYTES, nofollow=True)
-        if fmt == ".stl":
-            _check_stl(data)
-            return _Mesh(data, "stl", _scale(scale))
-        if fmt == ".obj":
-            _check_obj(data)
-            return _Mesh(data.decode("utf-8"), "obj", _scale(scale))
-        return _Mesh(_clean_dae(data), "dae", _scale(scale))
-    except (OSError, ValueError) as exc:
-        reason = str(exc) if isinstance(exc, ValueError) else (exc.strerror or type(exc).__name__)
-        _warn(f"mesh {filename[:200]!r} of link {link[:100]!r} is drawn as a grey box: {reason}")
-        return _Mesh(None)
-
-
-def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[_Mesh | None]]:
+def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[Mesh | None]]:
     """The robot's visual geometry, and for each object its mesh (``None``: a primitive).
 
     The URDF is read (entities refused), each visual mesh checked and read by
-    :func:`_load_mesh`, and Pinocchio builds the geometry from a copy of the URDF whose meshes are
+    :func:`load_mesh`, and Pinocchio builds the geometry from a copy of the URDF whose meshes are
     boxes and which has no collision elements: it places the objects, never opening a file.
     """
     urdf = Path(robot.urdf)
     try:
-        root = _parse_xml(
+        root = parse_xml(
             read_regular(Path(os.path.realpath(urdf)), URDF_MAX_BYTES, nofollow=True), "the URDF"
         )
     except (OSError, ValueError) as exc:
@@ -303,7 +133,7 @@ def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[_Mesh | None
         return pin.GeometryModel(), []
     search = list(dict.fromkeys([*map(Path, robot.package_dirs), urdf.parent]))
     roots = list(dict.fromkeys(Path(os.path.realpath(d)) for d in search))
-    meshes: dict[str, _Mesh] = {}
+    meshes: dict[str, Mesh] = {}
     for link in root.findall("link"):
         for child in [c for c in link if c.tag == "collision"]:
             link.remove(child)
@@ -314,7 +144,7 @@ def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[_Mesh | None
                 if shape.tag == "mesh" and geometry is not None:
                     if i == 0:  # the shape that URDF parsers read; Pinocchio names it so
                         filename, scale = shape.get("filename", ""), shape.get("scale")
-                        meshes[f"{name}_{k}"] = _load_mesh(filename, scale, name, search, roots)
+                        meshes[f"{name}_{k}"] = load_mesh(filename, scale, name, search, roots)
                     geometry.remove(shape)
                     geometry.insert(i, ET.Element("box", size="1 1 1"))
     try:
@@ -533,7 +363,7 @@ def _placed(geometry: Any, matrix: np.ndarray) -> Any:
     return geometry
 
 
-def _geometry(obj: Any, mesh: _Mesh | None) -> Any | None:
+def _geometry(obj: Any, mesh: Mesh | None) -> Any | None:
     """The meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported.
 
     ``mesh``: the checked mesh of the object (whose Pinocchio geometry is a stand-in box).
