@@ -17,6 +17,8 @@ controller:
   convention: compliant             # the arm yields with the human force
   tuning: robot                     # gains left out fit the robot (k = 4, l3 and l4 by damping)
   friction_compensation: urdf       # the URDF damping is known to the controller where stable
+  phi: {settle: 0.5}                # ϕ's transitions end within 0.5 s: a larger k1 where light
+                                    # links make ϕ0 (M0⁻¹ of the torque jump) large
 
 timeline:
   - mode: aim                       # the human pushes the tool around home

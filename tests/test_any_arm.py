@@ -35,14 +35,10 @@ from urdf_chains import chain_urdf
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
 KNOWN_GAPS = {
-    "allegro_left_hand": "a hand: light fingers with damping rates up to 1.5e6/s, coupled through "
-    "M0⁻¹; PIM now ends at 7.9e-4 rad but the timed stop drifts, ending at 3.6e-3 rad/s",
-    "allegro_right_hand": "as allegro_left_hand: PIM ends at 7.5e-4 rad, the timed stop at "
-    "3.5e-3 rad/s",
     "pr2": "the push is capped to what the 30 N·m shoulders hold at home (weight unit 216 N, "
     "not 761 N; was: limits left by 1.87, forced stop 0.31 rad/s) but AIM's admittance still "
-    "walks the arm to poses gravity saturates: 34 % of AIM ticks and 50 % of the forced stop's "
-    "saturated, the forced stop ends at 0.072 rad/s, position limits left by 0.31",
+    "walks the arm to poses gravity saturates: 34 % of AIM ticks and 49 % of the forced stop's "
+    "saturated, the forced stop ends at 0.061 rad/s, position limits left by 0.31",
 }
 ARMS = [
     pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=True))

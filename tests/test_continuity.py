@@ -82,3 +82,61 @@ def test_tiny_k1_loses_no_precision():
     phi.step(0.1)
     assert phi.phi[0] == pytest.approx(1.5, rel=1e-12)
     assert phi.settling_time()[0] == pytest.approx(0.3, rel=1e-9)
+
+
+@pytest.mark.parametrize("settle", [0.5, 0.05])
+def test_settle_raises_k1_just_enough_to_end_the_transition_in_time(settle):
+    # controller.phi.settle: the smallest k1' ≥ k1 whose closed-form settling time of the
+    # largest component is the bound; the decay is then eq. (17)'s closed form with k1'.
+    from ftic.control.continuity import transition_gain
+
+    k1, k2, dt = 5.0, 5.0, 1e-3
+    phi0 = np.array([6.0e4, -2.0e3, 0.0])
+    assert settling_time(phi0, k1, k2).max() > settle  # the paper's k1 would take longer
+    gain = transition_gain(phi0, k1, k2, settle)
+    assert gain > k1
+    assert settling_time(phi0, gain, k2).max() <= settle
+    assert settling_time(phi0, gain * (1 - 1e-9), k2).max() > settle  # no larger than needed
+    phi = Continuity(k1, k2, n=3, settle=settle)
+    phi.reset(phi0)
+    assert phi.gain == gain
+    np.testing.assert_allclose(phi.settling_time(), settling_time(phi0, gain, k2))
+    c = k2 / gain
+    steps = 0
+    while phi.active:
+        phi.step(dt)
+        steps += 1
+        t = steps * dt
+        expected = np.sign(phi0) * np.maximum((np.abs(phi0) + c) * np.exp(-gain * t) - c, 0.0)
+        np.testing.assert_allclose(phi.phi, expected, rtol=1e-9, atol=1e-9)
+    assert (steps - 1) * dt <= settle
+
+
+def test_settle_leaves_a_transition_that_ends_in_time_to_the_papers_k1():
+    from ftic.control.continuity import transition_gain
+
+    phi0 = np.array([0.3, -0.1])
+    assert settling_time(phi0, 5.0, 5.0).max() < 0.5
+    assert transition_gain(phi0, 5.0, 5.0, 0.5) == 5.0
+    assert transition_gain(phi0, 5.0, 5.0, None) == 5.0
+    assert transition_gain(np.zeros(2), 5.0, 5.0, 1e-3) == 5.0
+    phi = Continuity(5.0, 5.0, n=2, settle=0.5)
+    phi.reset(phi0)
+    assert phi.gain == 5.0
+    with pytest.raises(ValueError, match="settle"):
+        Continuity(5.0, 5.0, n=2, settle=0.0)
+
+
+def test_a_switch_records_the_bounded_transition():
+    # on the allegro hand the PIM → SSM switch of generic_arm took 2.2 s with k1 = 5
+    from ftic.experiment import build
+    from ftic.resources import shipped_configs
+    from ftic.scenario import load_scenario, robot_overrides
+
+    overrides = [*robot_overrides("allegro_left_hand"), "sim.duration=7.2"]
+    experiment = build(load_scenario(shipped_configs()["generic_arm"], overrides))
+    assert experiment.scenario.controller.phi.settle == 0.5
+    experiment.run()
+    switch = next(s for s in experiment.controller.switches if s.t == pytest.approx(7.0))
+    assert 0.0 < switch.settling_time <= 0.5
+    assert experiment.controller.continuity.gain > 5.0

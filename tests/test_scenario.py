@@ -78,7 +78,7 @@ def test_unknown_top_level_key_lists_valid_keys(paper_data: dict) -> None:
     ("dotted", "valid"),
     [
         ("controller.aim.l5", "l1, l2, l3, l4, k, M_d, B_d, K_d"),
-        ("controller.phi.k3", "k1, k2, enabled, absorb"),
+        ("controller.phi.k3", "k1, k2, enabled, absorb, settle"),
         ("timeline.1.speed", "mode, start, end, reference, force"),
         ("sim.steps", "dt, substeps, integrator, duration, max_work"),
     ],

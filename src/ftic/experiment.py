@@ -570,7 +570,7 @@ def build(s: Scenario) -> Experiment:
         controller = MultiModalController(
             robot.nominal,
             laws,
-            Continuity(c.phi.k1, c.phi.k2, n, enabled=c.phi.enabled),
+            Continuity(c.phi.k1, c.phi.k2, n, enabled=c.phi.enabled, settle=c.phi.settle),
             supervisor,
             dt,
             absorb=c.phi.absorb,

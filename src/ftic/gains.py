@@ -327,7 +327,7 @@ def check(
         )
         if seg.first > 0:
             phi0 = inv.acceleration_units(result.q[seg.first], result.phi[seg.first])
-            settle = phi_settling(phi0, k1, k2)
+            settle = phi_settling(phi0, k1, k2, s.controller.phi.settle)
             rep["phi"] = {
                 "phi0": phi0.tolist(),
                 "transition_time": settle,

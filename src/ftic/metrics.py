@@ -165,9 +165,9 @@ class SegmentAccumulator:
         positions: the interaction frame's world positions ``(N, 3)`` at configurations
             ``(N, nq)`` (:meth:`ftic.dynamics.Statics.frame_positions`), for the stops' path
             length; ``None``: no path length.
-        phi: ``(phi_of, k1, k2)``: ϕ [rad/s²] from a configuration and the logged ``M0ϕ``
-            (:meth:`ftic.dynamics.NominalInverse.acceleration_units`) and the gains of (17), for
-            each switch's settling time; ``None``: not reported.
+        phi: ``(phi_of, k1, k2, settle)``: ϕ [rad/s²] from a configuration and the logged ``M0ϕ``
+            (:meth:`ftic.dynamics.NominalInverse.acceleration_units`), the gains of (17) and
+            ``controller.phi.settle``, for each switch's settling time; ``None``: not reported.
 
     Attributes:
         warnings: one message per switch whose ϕ settles after its segment has ended.
@@ -181,7 +181,8 @@ class SegmentAccumulator:
         tol: float = R_TOL,
         limits: Limits | None = None,
         positions: Callable[[np.ndarray], np.ndarray] | None = None,
-        phi: tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], float, float] | None = None,
+        phi: tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], float, float, float | None]
+        | None = None,
     ) -> None:
         self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
         self.positions, self.phi = positions, phi
@@ -289,9 +290,9 @@ class SegmentAccumulator:
             ).to_dict()
         settling = None
         if seg.phi0 is not None and self.phi is not None:
-            _, k1, k2 = self.phi
-            settling = phi_settling(seg.phi0, k1, k2)
-            self.warnings += phi_warnings([(seg.start, seg.phi0, end)], k1, k2)
+            _, k1, k2, settle = self.phi
+            settling = phi_settling(seg.phi0, k1, k2, settle)
+            self.warnings += phi_warnings([(seg.start, seg.phi0, end)], k1, k2, settle)
         self.done.append(
             SegmentMetrics(
                 mode=self.modes[seg.law].name,

@@ -319,6 +319,7 @@ def metrics_accumulator(experiment: Any) -> Any:
         NominalInverse(experiment.robot).acceleration_units,
         s.controller.phi.k1,
         s.controller.phi.k2,
+        s.controller.phi.settle,
     )
     return SegmentAccumulator(
         [law.mode for law in ctrl.laws],

@@ -148,6 +148,9 @@ class PhiSpec(_Strict):
     k2: float = Field(5.0, gt=0, allow_inf_nan=False)
     enabled: bool = True
     absorb: Literal["command", "feedback"] = "command"
+    #: the longest transition [s]: a larger k1 for a switch whose ϕ would take longer
+    #: (:mod:`ftic.control.continuity`); ``None``: k1 always, the paper's law
+    settle: float | None = Field(None, gt=0, allow_inf_nan=False)
 
 
 class BaselineSpec(_Strict):

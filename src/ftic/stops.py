@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .control.continuity import settling_time
+from .control.continuity import settling_time, transition_gain
 
 #: ``‖q̇‖∞`` [rad/s] below which the arm counts as stopped.
 STOP_TOLERANCE = 1e-3
@@ -133,34 +133,39 @@ def stop_figures(
     )
 
 
-def phi_settling(phi0: np.ndarray, k1: float, k2: float) -> float:
+def phi_settling(phi0: np.ndarray, k1: float, k2: float, settle: float | None = None) -> float:
     """Time [s] for every component of ϕ to reach zero from ``phi0`` (eq. (17)):
-    ``max_i ln(1 + k1|ϕ0,i|/k2)/k1`` (0 for ϕ0 = 0)."""
-    times = settling_time(phi0, k1, k2)
+    ``max_i ln(1 + k1|ϕ0,i|/k2)/k1`` (0 for ϕ0 = 0), with the transition's ``k1``
+    (:func:`~ftic.control.continuity.transition_gain`, ``settle`` as ``controller.phi.settle``)."""
+    times = settling_time(phi0, transition_gain(phi0, k1, k2, settle), k2)
     return float(np.max(times)) if times.size else 0.0
 
 
 def phi_warnings(
-    switches: Sequence[tuple[float, np.ndarray, float]], k1: float, k2: float
+    switches: Sequence[tuple[float, np.ndarray, float]],
+    k1: float,
+    k2: float,
+    settle: float | None = None,
 ) -> list[str]:
     """Warnings for the switches where ϕ is still non-zero when the segment it starts ends.
 
     Args:
         switches: per switch ``(t_k, ϕ(t_k), end)``: its time, ϕ's value there (acceleration
             units, ``M0⁻¹`` of the logged ``M0ϕ``) and the end of the segment it starts.
-        k1, k2: the gains of eq. (17).
+        k1, k2: the gains of eq. (17); settle: ``controller.phi.settle`` (:func:`phi_settling`).
 
     Returns:
         One message per offending switch (empty if ϕ settles in time everywhere).
     """
     out = []
     for t_k, phi0, end in switches:
-        settle = phi_settling(phi0, k1, k2)
+        needs = phi_settling(phi0, k1, k2, settle)
         left = end - t_k
-        if settle > left:
+        if needs > left:
+            gain = transition_gain(phi0, k1, k2, settle)
             out.append(
-                f"ϕ of the switch at t = {t_k:g} s needs {settle:.3g} s to settle "
-                f"(k1 = {k1:g}, k2 = {k2:g}), longer than the {left:.3g} s left in its segment: "
+                f"ϕ of the switch at t = {t_k:g} s needs {needs:.3g} s to settle "
+                f"(k1 = {gain:g}, k2 = {k2:g}), longer than the {left:.3g} s left in its segment: "
                 "the next mode runs with ϕ still acting"
             )
     return out

@@ -9,6 +9,13 @@
 and it stays at zero afterwards. :meth:`Continuity.step` applies this solution exactly over a
 step (clamped at zero), so ϕ does not chatter around zero as explicit Euler would
 (amplitude ≈ k2·h). The transition time after a switch is therefore known in advance.
+
+**Bounded transitions** (``controller.phi.settle``, an extension; the paper's ``k1`` is fixed).
+``T`` grows with ``|ϕ0|``, and ``ϕ0`` is in acceleration units (``M0⁻¹`` of the torque jump), so
+on light links it is large and the transition can outlast the next segment. With ``settle = T_s``
+a transition whose ``ϕ0`` would need longer than ``T_s`` with ``k1`` runs with the smallest
+``k1' ≥ k1`` that ends it within ``T_s`` (:func:`transition_gain`); ``k1' ≥ k1`` keeps the
+paper's condition on ``k1`` (a lower bound). Without it, every transition uses ``k1``.
 """
 
 from __future__ import annotations
@@ -39,6 +46,26 @@ def settling_time(phi0: ArrayLike, k1: float, k2: float) -> np.ndarray:
     return np.log1p(k1 * np.abs(np.asarray(phi0, dtype=float)) / k2) / k1
 
 
+def transition_gain(phi0: ArrayLike, k1: float, k2: float, settle: float | None = None) -> float:
+    """The ``k1`` of the transition from ``phi0`` (module docstring): ``k1``, or with ``settle``
+    the smallest ``k1' ≥ k1`` (to about 1e-12 relative, rounded up) with every component's
+    :func:`settling_time` at most ``settle`` [s]."""
+    top = float(np.max(np.abs(np.asarray(phi0, dtype=float)), initial=0.0))
+
+    def time(k: float) -> float:
+        return float(np.log1p(k * top / k2) / k)
+
+    if settle is None or top == 0.0 or time(k1) <= settle:
+        return float(k1)
+    lo, hi = float(k1), 2.0 * float(k1)
+    while time(hi) > settle:  # time() decreases with k, to 0
+        lo, hi = hi, 2.0 * hi
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if time(mid) > settle else (lo, mid)
+    return hi
+
+
 class Continuity:
     """ϕ of eq. (17) with exact integration.
 
@@ -48,37 +75,50 @@ class Continuity:
         n: number of components.
         enabled: ``False``: ϕ stays zero (the ablation ``controller.phi: off``, and the
             baselines): :meth:`reset` is ignored.
+        settle: the longest transition [s] (module docstring), or ``None``: ``k1`` always.
 
     Attributes:
         phi: the current value, shape ``(n,)``, in the units of the commanded acceleration
             [rad/s²] (the paper's ``τ`` is an acceleration, see ``docs/paper-notes.md`` §1).
+        gain: the ``k1`` of the current transition (:func:`transition_gain`).
+
+    Raises:
+        ValueError: ``settle`` not ``> 0``.
     """
 
-    def __init__(self, k1: float, k2: float, n: int, *, enabled: bool = True) -> None:
+    def __init__(
+        self, k1: float, k2: float, n: int, *, enabled: bool = True, settle: float | None = None
+    ) -> None:
+        if settle is not None and not settle > 0:
+            raise ValueError(f"settle must be > 0 s, got {settle}")
         self.enabled = bool(enabled)
         self.k1 = float(k1)
         self.k2 = float(k2)
+        self.settle = None if settle is None else float(settle)
+        self.gain = self.k1
         self.phi = np.zeros(n)
         self.active = False
-        self._dt = 0.0  # the step the two cached factors below are for
+        self._step = (0.0, 0.0)  # the (step, gain) the two cached factors below are for
         self._decay = 1.0
         self._drop = 0.0
 
     def reset(self, phi0: np.ndarray) -> None:
-        """Set ``ϕ(t_k) = phi0`` at a switch."""
+        """Set ``ϕ(t_k) = phi0`` at a switch, and the transition's ``k1``."""
         self.phi[:] = phi0 if self.enabled else 0.0
         self.active = bool(np.any(self.phi != 0.0))
+        self.gain = transition_gain(self.phi, self.k1, self.k2, self.settle)
 
     def step(self, dt: float) -> None:
         """Advance ϕ exactly by ``dt`` [s]."""
         if not self.active:
             return
-        if dt != self._dt:
+        k1 = self.gain
+        if (dt, k1) != self._step:
             # |ϕ|e^(−k1 h) − (k2/k1)(1 − e^(−k1 h)), with expm1 so small k1·h loses no digits
-            self._dt, self._decay = dt, float(np.exp(-self.k1 * dt))
-            self._drop = float(self.k2 * -np.expm1(-self.k1 * dt) / self.k1)
+            self._step, self._decay = (dt, k1), float(np.exp(-k1 * dt))
+            self._drop = float(self.k2 * -np.expm1(-k1 * dt) / k1)
         self.active = settle(self.phi, self._decay, self._drop)
 
     def settling_time(self) -> np.ndarray:
         """Time [s] until each component reaches zero, from now."""
-        return settling_time(self.phi, self.k1, self.k2)
+        return settling_time(self.phi, self.gain, self.k2)

@@ -67,7 +67,7 @@ from numpy.typing import ArrayLike
 from ..jit import kernel
 from ..supervisor import SupervisorBase
 from .angles import AngleMap
-from .continuity import Continuity, settling_time
+from .continuity import Continuity
 from .modes import Mode, ModeLaw
 from .super_twisting import Z_PREV, Z
 
@@ -441,7 +441,7 @@ class MultiModalController:
         previous, self.active = self.active, k
         c = self.continuity
         jumped = M0 @ c.phi if c.active else self._zero.copy()
-        settle = float(np.max(settling_time(c.phi, c.k1, c.k2))) if c.active else 0.0
+        settle = float(np.max(c.settling_time())) if c.active else 0.0
         self.switches.append(
             Switch(t, previous, k, getattr(law, "mode", None), self._trigger, jumped, settle)
         )
