@@ -34,12 +34,7 @@ from urdf_chains import chain_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
-KNOWN_GAPS = {
-    "pr2": "the push is capped to what the 30 N·m shoulders hold at home (weight unit 216 N, "
-    "not 761 N; was: limits left by 1.87, forced stop 0.31 rad/s) but AIM's admittance still "
-    "walks the arm to poses gravity saturates: 34 % of AIM ticks and 49 % of the forced stop's "
-    "saturated, the forced stop ends at 0.061 rad/s, position limits left by 0.31",
-}
+KNOWN_GAPS: dict[str, str] = {}
 ARMS = [
     pytest.param(name, marks=pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=True))
     if name in KNOWN_GAPS
@@ -151,3 +146,77 @@ def test_the_weight_unit_is_capped_by_the_effort_margin(tmp_path: Path) -> None:
         assert scale.weight == pytest.approx(min(weight, bound), rel=1e-12)
         tau_h = reach * PUSH_HELD * scale.weight  # the push's worst torque per joint
         assert np.all(tau_h <= margin * (1 + 1e-9))
+
+
+def _reach_by_finite_differences(robot, q: np.ndarray) -> np.ndarray:
+    """‖∂p/∂q_j‖ of the interaction frame's origin, by central differences (an independent
+    Jacobian: positions only)."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+
+    def position(x: np.ndarray) -> np.ndarray:
+        pin.framesForwardKinematics(robot.model, data, x)
+        return data.oMf[robot.frame_id].translation.copy()
+
+    eps = 1e-6
+    cols = []
+    for j in range(robot.nv):
+        dq = np.zeros(robot.nv)
+        dq[j] = eps
+        plus = pin.integrate(robot.model, q, dq)
+        minus = pin.integrate(robot.model, q, -dq)
+        cols.append((position(plus) - position(minus)) / (2 * eps))
+    return np.linalg.norm(np.array(cols), axis=1)
+
+
+@pytest.mark.parametrize("name", ["pr2", "ur10", "panda", "kinova"])
+def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
+    """``tuning: robot`` with the impedance left out: per joint, ``M_d, B_d, K_d`` are the
+    paper's times ``s_j = max(1, δ_j)``, ``δ_j = 0.15·w·‖J_j‖ / (16·span_j)`` the paper's static
+    deflection under a push of 0.15 weight units at home, in spans. The natural frequency and
+    damping ratio stay the paper's, and the push deflects no joint more than one span."""
+    from ftic.experiment import PUSH_HELD, robot_scale
+    from ftic.scenario import robot_overrides
+
+    exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides(name)))
+    scale = robot_scale(exp.robot)
+    reach = _reach_by_finite_differences(exp.robot, exp.robot.to_configuration(scale.home))
+    expected = np.maximum(1.0, PUSH_HELD * scale.weight * reach / (16.0 * scale.span))
+    gains = exp.gains["aim"]
+    np.testing.assert_allclose(gains["K_d"], 16.0 * expected, rtol=1e-5)
+    np.testing.assert_allclose(gains["M_d"], expected, rtol=1e-5)
+    np.testing.assert_allclose(gains["B_d"], 8.0 * expected, rtol=1e-5)
+    adm = exp.controller.laws[0].admittance
+    M, B, K = np.diag(adm.M_d), np.diag(adm.B_d), np.diag(adm.K_d)
+    np.testing.assert_allclose(np.sqrt(K / M), 4.0, rtol=1e-12)  # the paper's √(16/1)
+    np.testing.assert_allclose(B / (2 * np.sqrt(K * M)), 1.0, rtol=1e-12)  # 8/(2·4)
+    deflection = PUSH_HELD * scale.weight * reach / K / scale.span
+    assert np.all(deflection <= 1.0 + 1e-5)
+    if name in ("pr2", "ur10"):
+        assert expected.max() > 2.0  # the paper's impedance would yield several spans
+
+
+def test_an_impedance_the_scenario_gives_is_kept(tmp_path: Path) -> None:
+    from ftic.scenario import robot_overrides
+
+    overrides = [*robot_overrides("pr2"), "controller.aim.K_d=16.0"]
+    exp = build(load_scenario(scenario_path("generic_arm"), overrides))
+    adm = exp.controller.laws[0].admittance
+    np.testing.assert_array_equal(np.diag(adm.K_d), 16.0)
+    np.testing.assert_array_equal(np.diag(adm.M_d), 1.0)
+    assert "K_d" not in exp.gains.get("aim", {})
+
+
+def test_the_robots_impedance_is_written_and_reruns(tmp_path: Path) -> None:
+    from ftic.outputs import resolved
+    from ftic.scenario import robot_overrides, validate
+
+    exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides("ur10")))
+    again = build(validate(resolved(exp)))
+    for law, other in zip(exp.controller.laws, again.controller.laws, strict=True):
+        if hasattr(law, "admittance"):
+            for x in ("M_d", "B_d", "K_d"):
+                np.testing.assert_array_equal(
+                    getattr(law.admittance, x), getattr(other.admittance, x)
+                )

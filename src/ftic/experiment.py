@@ -172,6 +172,26 @@ def robot_weight(robot: Robot, q: np.ndarray | None = None) -> float:
     return weight
 
 
+#: AIM's impedance of eq. (6), in the scenario's order.
+IMPEDANCE = ("M_d", "B_d", "K_d")
+#: ``controller.tuning: robot``: the largest static deflection of AIM's admittance (7), in
+#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units at home. Where the
+#: scenario leaves the impedance out and the paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a
+#: joint yield more, its ``M_d, B_d, K_d`` are multiplied by one factor (:func:`impedance_scale`):
+#: the deflection shrinks by it while the joint's natural frequency and damping ratio stay the
+#: paper's. On PR2 the paper's impedance let the torso lift yield 26 spans (2 m) to the push.
+MAX_DEFLECTION = 1.0
+
+
+def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray) -> np.ndarray:
+    """Per joint, ``max(1, δ / MAX_DEFLECTION)`` with ``δ = PUSH_HELD·weight·‖J_j‖ / K_d,jj``
+    in spans: the factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
+    q = robot.to_configuration(scale.home)
+    reach = np.linalg.norm(Statics(robot).linear_jacobian(q), axis=0)
+    deflection = PUSH_HELD * scale.weight * reach / np.diag(K_d) / scale.span
+    return np.maximum(1.0, deflection / MAX_DEFLECTION)
+
+
 #: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's
 #: integral gains suffice, and the sliding-surface gain ``k`` of AIM and PIM.
 DAMPING_RATE_REF = 10.0
@@ -459,16 +479,19 @@ def build(s: Scenario) -> Experiment:
             return SafetyStop(_stop_sta(), dt)
         return PostureStop(posture, gains["ssm"]["k"], _stop_sta(), dt)
 
-    def active(q_d: Signal, k: np.ndarray, sta: SuperTwisting) -> ModeLaw:
-        """An AIM law, eqs. (7), (13), with the scenario's impedance."""
-        aim = c.aim
-        adm = AdmittanceModel(
-            spd_matrix(aim.M_d, names, "controller.aim.M_d"),
-            spd_matrix(aim.B_d, names, "controller.aim.B_d"),
-            spd_matrix(aim.K_d, names, "controller.aim.K_d"),
-            dt,
-            c.convention,
+    aim = c.aim
+    impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
+    if robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:  # left out: fit the robot
+        root = np.sqrt(impedance_scale(robot, scale, impedance[2]))
+        impedance = [root[:, None] * m * root[None, :] for m in impedance]
+        gains.setdefault("aim", {}).update(
+            {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
         )
+
+    def active(q_d: Signal, k: np.ndarray, sta: SuperTwisting) -> ModeLaw:
+        """An AIM law, eqs. (7), (13), with the scenario's impedance (or the robot's)."""
+        M_d, B_d, K_d = impedance
+        adm = AdmittanceModel(M_d, B_d, K_d, dt, c.convention)
         return ActiveInteraction(q_d, adm, k, sta, dt, bounds=walls, bend=0.15 * scale.span)
 
     for i, seg in enumerate(s.timeline):

@@ -63,8 +63,8 @@ class RobotScale:
 
     Attributes:
         home: the home configuration, in angle coordinates ``(n,)``.
-        span: per joint, the unit of ``around_home`` signals: half the joint's finite range,
-            at most 1 rad (revolute) or 0.1 m (prismatic) ``(n,)``.
+        span: per joint, the unit of ``around_home`` signals: a quarter of the joint's finite
+            range, at most 1 rad (revolute) or 0.1 m (prismatic) ``(n,)``.
         weight: the robot's weight ``m·g`` [N], the unit of ``weight`` signals.
     """
 
