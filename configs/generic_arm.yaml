@@ -15,8 +15,8 @@ robot:
 controller:
   R: {weight: 0.12}                 # the stop is forced when ‖f_h‖ ≥ 0.12 m·g
   convention: compliant             # the arm yields with the human force
-  tuning: robot                     # gains left out fit the robot (k = 4, l3 and l4 by damping)
-  friction_compensation: urdf       # the URDF damping is known to the controller where stable
+  tuning: robot                     # gains left out fit the robot (k = 4, AIM's impedance by weight)
+  friction_compensation: implicit   # the URDF damping is known to the controller, on every joint
   phi: {settle: 0.5}                # ϕ's transitions end within 0.5 s: a larger k1 where light
                                     # links make ϕ0 (M0⁻¹ of the torque jump) large
 

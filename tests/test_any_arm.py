@@ -74,11 +74,14 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
 
 
 def test_the_stop_integral_scales_with_the_damping_rate(tmp_path: Path) -> None:
-    """``tuning: robot``: the SSM's ``l4`` is ``4·max(1, λ_j / 1 s⁻¹)`` with ``λ_j`` the joint's
-    damping rate ``D_j·(M0⁻¹)_jj``; its ``l1, l2, l3`` stay the paper's."""
+    """``tuning: robot``, damping not compensated implicitly: the SSM's ``l4`` is
+    ``4·max(1, λ_j / 1 s⁻¹)`` with ``λ_j`` the joint's damping rate ``D_j·(M0⁻¹)_jj``; its
+    ``l1, l2, l3`` stay the paper's."""
     path = tmp_path / "damped.urdf"
     path.write_text(chain_urdf(["revolute"] * 3, mass=[2.0, 1.0, 0.1], damping=[0.0, 0.5, 2.0]))
-    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    # the damping scale fits damping the controller leaves to the disturbance (urdf, none)
+    overrides = [f"robot.urdf={path}", "controller.friction_compensation=urdf"]
+    exp = build(load_scenario(scenario_path("generic_arm"), overrides))
     rate = damping_rate(exp.robot, exp.plant.q)
     assert rate[0] == 0.0 and rate[2] > 100.0  # an undamped and a damping-dominated joint
     ssm = exp.gains["ssm"]
@@ -99,7 +102,9 @@ def test_the_tracking_relays_are_scaled_down_by_their_coupling(tmp_path: Path) -
             ["revolute"] * 3, mass=[2.0, 0.1, 0.1], inertia=[0.02, 1e-4, 1e-4], damping=[0, 2, 2]
         )
     )
-    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    # the damping scale fits damping the controller leaves to the disturbance (urdf, none)
+    overrides = [f"robot.urdf={path}", "controller.friction_compensation=urdf"]
+    exp = build(load_scenario(scenario_path("generic_arm"), overrides))
     q = exp.plant.q
     np.testing.assert_allclose(
         np.diag(inverse_inertia(exp.robot, q)),
@@ -220,3 +225,17 @@ def test_the_robots_impedance_is_written_and_reruns(tmp_path: Path) -> None:
                 np.testing.assert_array_equal(
                     getattr(law.admittance, x), getattr(other.admittance, x)
                 )
+
+
+def test_implicitly_compensated_damping_leaves_the_papers_sta_gains(tmp_path: Path) -> None:
+    """``friction_compensation: implicit`` (generic_arm's): the controller cancels the damping,
+    so ``tuning: robot`` fits none: every mode keeps the paper's ``l1..l4`` (and ``k = 4``)."""
+    path = tmp_path / "damped.urdf"
+    path.write_text(chain_urdf(["revolute"] * 3, mass=[2.0, 1.0, 0.1], damping=[0.0, 0.5, 2.0]))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    assert exp.scenario.controller.friction_compensation == "implicit"
+    assert damping_rate(exp.robot, exp.plant.q)[2] > 100.0
+    paper = {"l1": 3.0, "l2": 5.0, "l3": 8.0, "l4": 4.0}
+    for mode in ("aim", "pim", "ssm"):
+        for gain, value in paper.items():
+            np.testing.assert_array_equal(exp.gains[mode][gain], value, err_msg=f"{mode}.{gain}")

@@ -180,3 +180,55 @@ def test_friction_compensation_adds_exactly_d_qdot(arm) -> None:
     np.testing.assert_allclose(torque(None), expected, atol=1e-12)
     np.testing.assert_allclose(torque(D), expected + D * v, atol=1e-12)
     np.testing.assert_allclose(torque(np.zeros(2)), expected, atol=1e-12)
+
+
+def test_implicit_friction_compensation_adds_d_at_the_velocity_the_tick_reaches(arm) -> None:
+    # implicit_friction: D_c (q̇ + h·a), on the first tick (a switch) and on a steady one
+    D = np.array([0.3, 700.0])
+    q, v, tau_h = np.array([0.3, -0.2]), np.array([0.5, -1.1]), np.array([0.2, 0.1])
+    a, h = np.array([1.5, -2.0]), 1e-3
+    ctrl = MultiModalController(
+        arm.nominal,
+        [FixedAcceleration(a, 2)],
+        Continuity(5.0, 5.0, 2),
+        Supervisor([0.0], np.inf, stop=0),
+        h,
+        friction=D,
+        implicit_friction=True,
+    )
+    expected = pin.rnea(arm.nominal, arm.nominal.createData(), q, v, a) - tau_h + D * (v + h * a)
+    for k in range(2):
+        np.testing.assert_allclose(ctrl.step(k * h, q, v, tau_h), expected, atol=1e-10)
+
+
+def test_implicit_compensation_realises_the_commanded_acceleration_on_a_stiff_joint(tmp_path):
+    # One joint with h·λ = 50 (λ = D/M): compensating D q̇ leaves the damping to cut the
+    # commanded velocity change by (1 + h·λ); D (q̇ + h·a) realises it exactly on the implicit
+    # plant, v⁺ = v + h (M + hD)⁻¹ (τ − G − D v), when the controller's model is the plant's.
+    from ftic.dynamics import Plant
+    from urdf_chains import chain_urdf
+
+    path = tmp_path / "stiff.urdf"
+    path.write_text(chain_urdf(["revolute"], mass=0.5, damping=0.0))
+    light = load_robot(path)
+    m = float(pin.crba(light.model, light.model.createData(), light.neutral())[0, 0])
+    h, lam = 1e-3, 5e4
+    damped = tmp_path / "stiff_damped.urdf"
+    damped.write_text(chain_urdf(["revolute"], mass=0.5, damping=lam * m))
+    robot = load_robot(damped)
+    a = np.array([3.0])
+    for implicit, gain in ((True, 1.0), (False, 1.0 / (1.0 + h * lam))):
+        ctrl = MultiModalController(
+            robot.nominal,
+            [FixedAcceleration(a, 1)],
+            Continuity(5.0, 5.0, 1),
+            Supervisor([0.0], np.inf, stop=0),
+            h,
+            friction=robot.friction,
+            implicit_friction=implicit,
+        )
+        plant = Plant(robot, "implicit", q0=robot.neutral(), v0=np.array([0.2]))
+        v0 = plant.v.copy()
+        tau = ctrl.step(0.0, plant.q, plant.v, np.zeros(1))
+        plant.step(tau, h)
+        np.testing.assert_allclose((plant.v - v0) / h, gain * a, rtol=1e-6)

@@ -98,14 +98,7 @@ def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
 
 
 #: Random chains on which generic_arm does not yet meet every check (measured; strict).
-CHAIN_GAPS = {
-    (12, 0): "PIM ends at 0.206 rad on j3 (λ = 10/s, the paper's l3 = 8): the URDF damping of "
-    "the light joints beyond it (λ up to 946/s, too stiff to compensate in one tick) drags it "
-    "through the off-diagonal of M0⁻¹, a disturbance its own damping rate does not predict",
-    (24, 4): "light tips, damping rates up to 3.5e3/s (cond M0 = 1.5e5): PIM ends at 0.54 rad; "
-    "seeds 0-3 ended PIM at 0.46-0.86 rad before phi.settle and the robot's impedance. "
-    "Uncompensated friction coupled through M0⁻¹, as for (12, 0)",
-}
+CHAIN_GAPS: dict[tuple[int, int], str] = {}
 
 
 @pytest.mark.parametrize(
@@ -126,6 +119,8 @@ CHAIN_GAPS = {
             (12, 3),
             (12, 4),
             (12, 0),
+            (24, 0),
+            (24, 1),
             (24, 4),
         ]
     ],
@@ -141,11 +136,10 @@ def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="diverges in PIM at 6.86 s with the robot-fitted gains",
-)
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:
     segments = run_on(random_chain(48, 5), tmp_path, "chain48")["segments"]
     assert len(segments) == 5
     assert all(np.isfinite(s["final_error"]) for s in segments)
+    # and converges: with its damping compensated implicitly the paper's gains hold it
+    assert segments[1]["final_error"] < 1e-3
+    assert segments[2]["final_error"] < 1e-3 and segments[4]["final_error"] < 1e-3

@@ -428,12 +428,15 @@ def build(s: Scenario) -> Experiment:
     gains: dict[str, dict[str, np.ndarray]] = {}
     robot_tuned = s.controller.tuning == "robot"
     home_q = robot.to_configuration(scale.home)
-    scale_j = damping_scale(robot, home_q) if robot_tuned else None
+    compensated = s.controller.friction_compensation == "implicit"  # no damping left to fit
+    scale_j = damping_scale(robot, home_q) if robot_tuned and not compensated else None
     relay_j = None  # AIM's and PIM's l3 scale: the damping scale over the relays' coupling
     if scale_j is not None:
         kappa = relay_coupling(robot, home_q, s.sim.dt, 8.0 * scale_j)
         relay_j = np.maximum(1.0, damping_rate(robot, home_q) / (DAMPING_RATE_REF * kappa**2))
-    stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if robot_tuned else None
+    stop_l4 = (
+        damping_scale(robot, home_q, STOP_RATE_REF) if robot_tuned and not compensated else None
+    )
     k_default = ROBOT_K if robot_tuned else None
     walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
     if s.limits.position != "ignore":
@@ -566,6 +569,8 @@ def build(s: Scenario) -> Experiment:
     if c.friction_compensation == "urdf":
         rate = damping_rate(robot, home_q)
         friction = np.where(rate * dt <= FRICTION_TICK_LIMIT, robot.friction, 0.0)
+    elif c.friction_compensation == "implicit":
+        friction = robot.friction
     controller: MultiModalController
     common: dict[str, Any] = {
         "angles": None if angles.is_identity else angles,
@@ -597,6 +602,7 @@ def build(s: Scenario) -> Experiment:
             supervisor,
             dt,
             absorb=c.phi.absorb,
+            implicit_friction=c.friction_compensation == "implicit",
             **common,
         )
     q0 = (

@@ -182,8 +182,9 @@ class ControllerSpec(_Strict):
     tuning: Literal["paper", "robot"] = "paper"
     # none: friction is part of the disturbance (the paper). urdf: the controller compensates
     # the URDF damping D_j q̇_j on the joints where one tick of it is stable
-    # (dt·D_j·(M0⁻¹)_jj ≤ 0.5); elsewhere it stays unknown.
-    friction_compensation: Literal["none", "urdf"] = "none"
+    # (dt·D_j·(M0⁻¹)_jj ≤ 0.5); elsewhere it stays unknown. implicit: it compensates
+    # D_j (q̇_j + dt·a_j) on every joint, a the law's acceleration (stable at any damping).
+    friction_compensation: Literal["none", "urdf", "implicit"] = "none"
     # What drives the admittance model (7). joint_torque (ours): τ_h = Jᵀ f_h, right for any arm.
     # force: the paper's literal (7), f_h itself; the components of f_h it takes
     # (admittance_components, indices into the force; default all) must number n.

@@ -205,12 +205,12 @@ def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray
 
 
 @kernel
-def torque_and_hold(tau: np.ndarray, tau_h: np.ndarray, v: np.ndarray, table: np.ndarray,
-                    sta: np.ndarray, saturated: np.ndarray, Qt: np.ndarray,
+def torque_and_hold(tau: np.ndarray, tau_h: np.ndarray, v: np.ndarray, a: np.ndarray,
+                    table: np.ndarray, sta: np.ndarray, saturated: np.ndarray, Qt: np.ndarray,
                     X: np.ndarray) -> None:  # fmt: skip
     """:func:`~ftic.control.multimodal.compose` (the controller's torque), then
     :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call."""
-    compose(tau, tau_h, v, table, sta, saturated)
+    compose(tau, tau_h, v, a, table, sta, saturated)
     hold(Qt, X, tau, tau_h)
 
 
@@ -292,7 +292,7 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     # compiled for the types these buffers always have (their own, and Pinocchio's results)
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
-    start = bound(torque_and_hold, tau, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
+    start = bound(torque_and_hold, tau, tau, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
     finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, tau, tau, tau, 0.0, tau, 0,
                    law_rows, saturated, clamped)  # fmt: skip
     # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
@@ -304,8 +304,9 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
         if k != controller.active or not controller.steady:
             return modular.modular(k, t, j, f)
         acceleration, sta, r, q_ref = plans[k]
-        tau = rnea(nominal, ndata, q, v, acceleration(t))
-        start(tau, tau_h, v, table, sta, saturated, Qt, X)
+        a = acceleration(t)
+        tau = rnea(nominal, ndata, q, v, a)
+        start(tau, tau_h, v, a, table, sta, saturated, Qt, X)
         a1 = aba(model, data, q, v, us)
         stage(1, h, Qt, X, a1)
         stage(2, h, Qt, X, aba(model, data, qs, vs, us))

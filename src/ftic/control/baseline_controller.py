@@ -184,6 +184,6 @@ class BaselineController(MultiModalController):
             else:
                 tau = pin.rnea(model, data, q, v, self._a)
         # ϕ is disabled and anti-windup off, so the table's PHI and ANTI_WINDUP rows are zero
-        compose(tau, tau_h, v, self._table, current.sta_table, self.saturated)
+        compose(tau, tau_h, v, self._a, self._table, current.sta_table, self.saturated)
         self.tau = tau
         return tau

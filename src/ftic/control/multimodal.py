@@ -71,10 +71,11 @@ from .continuity import Continuity
 from .modes import Mode, ModeLaw
 from .super_twisting import Z_PREV, Z
 
-#: Rows of the controller's torque table (``(4, nv)``, :func:`compose`): the friction ``D_c`` it
+#: Rows of the controller's torque table (``(5, nv)``, :func:`compose`): the friction ``D_c`` it
 #: compensates (zero where none), the effort limit ``τ_max`` (``inf`` where none), the continuity
-#: torque ``M0 ϕ`` (zero while ϕ is), and 1.0 where the STA integral is held while clamped.
-FRICTION, LIMIT, PHI, ANTI_WINDUP = range(4)
+#: torque ``M0 ϕ`` (zero while ϕ is), 1.0 where the STA integral is held while clamped, and
+#: ``h·D_c`` where the compensation is implicit (zero otherwise).
+FRICTION, LIMIT, PHI, ANTI_WINDUP, IMPLICIT = range(5)
 
 
 @kernel
@@ -82,22 +83,27 @@ def compose(
     tau: np.ndarray,
     tau_h: np.ndarray,
     v: np.ndarray,
+    a: np.ndarray,
     table: np.ndarray,
     sta: np.ndarray,
     saturated: np.ndarray,
 ) -> None:
-    """The joint torque from the nominal RNEA of the law's acceleration, in place (eq. (11),
-    module docstring), per joint::
+    """The joint torque from the nominal RNEA of the law's acceleration ``a``, in place
+    (eq. (11), module docstring), per joint::
 
-        τ = rnea(q, q̇, a) − τ_h + D_c q̇ + M0 ϕ ,   then clamped to ±τ_max
+        τ = rnea(q, q̇, a) − τ_h + D_c (q̇ + c·h·a) + M0 ϕ ,   then clamped to ±τ_max
 
-    with ``D_c``, ``τ_max`` and ``M0 ϕ`` from the controller's ``table`` (rows :data:`FRICTION`
-    …). On a clamped joint (``saturated``) with excess ``x = τ − clip(τ)``, the tick's increment
+    with ``D_c``, ``τ_max``, ``M0 ϕ`` and ``c·h·D_c`` (``c`` = 1 for implicit friction
+    compensation, else 0) from the controller's ``table`` (rows :data:`FRICTION` …). On a
+    clamped joint (``saturated``) with excess ``x = τ − clip(τ)``, the tick's increment
     of the STA integral (rows ``Z``, ``Z_PREV`` of the active law's term ``sta``) is undone where
     :data:`ANTI_WINDUP` is set and it has the sign of ``x``.
     """
     for i in range(tau.size):
-        x = tau[i] - tau_h[i] + table[FRICTION, i] * v[i] + table[PHI, i]
+        x = tau[i] - tau_h[i] + table[FRICTION, i] * v[i]
+        if table[IMPLICIT, i] != 0.0:
+            x += table[IMPLICIT, i] * a[i]
+        x += table[PHI, i]
         limit = table[LIMIT, i]
         saturated[i] = abs(x) > limit
         if saturated[i]:
@@ -156,6 +162,11 @@ class MultiModalController:
         friction: viscous friction the controller compensates, ``D_c q̇`` added to the torque
             (``(nv,)`` [N·m·s/rad], zero where it is not known), or ``None``: the paper's
             controller, for which friction is part of the disturbance. Not in the paper.
+        implicit_friction: on these joints (``True``: all; or a per-joint mask) compensate
+            ``D_c (q̇ + h·a)`` instead of ``D_c q̇`` (``h = dt``, ``a`` the law's acceleration):
+            the damping at the velocity the tick is to reach, which is what a tick of
+            ``(M + hD) v̇ = τ − … − D q̇`` needs to realise ``a``, and stays right on joints whose
+            damping acts within a tick (``h·λ ≫ 1``), where ``D_c q̇`` does not.
 
     Attributes:
         saturated: ``(nv,)`` bool, the joints clamped at the last :meth:`step` (a buffer
@@ -184,6 +195,7 @@ class MultiModalController:
         friction: ArrayLike | None = None,
         absorb: str = "command",
         admittance_components: Sequence[int] | None = None,
+        implicit_friction: bool | ArrayLike = False,
     ) -> None:
         nv = nominal.nv
         #: the components of ``f_h`` that drive AIM's admittance model (7) instead of ``τ_h``
@@ -196,12 +208,16 @@ class MultiModalController:
         self._tau_h_prev = np.zeros(nv)
         #: what :func:`compose` reads (rows :data:`FRICTION` …); its reset twin has no limit, ϕ or
         #: anti-windup (the new law's command before ϕ at a switch)
-        self._table, self._plain = np.zeros((4, nv)), np.zeros((4, nv))
+        self._table, self._plain = np.zeros((5, nv)), np.zeros((5, nv))
         self._table[LIMIT] = self._plain[LIMIT] = np.inf
         self.friction = None
         if friction is not None and np.any(np.asarray(friction) != 0.0):
             self.friction = np.array(np.broadcast_to(np.asarray(friction, dtype=float), (nv,)))
             self._table[FRICTION] = self._plain[FRICTION] = self.friction
+            implicit = np.broadcast_to(np.asarray(implicit_friction, dtype=bool), (nv,))
+            self._table[IMPLICIT] = self._plain[IMPLICIT] = np.where(
+                implicit, float(dt) * self.friction, 0.0
+            )
         if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
             raise ValueError(
                 f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
@@ -367,10 +383,10 @@ class MultiModalController:
         drive = tau_h if self.admittance_components is None else self._drive(force)
         a = current.acceleration(t, theta, v, drive)
         tau = self.rnea(q, v, a)
-        feed_h, feed_v, M0 = tau_h, v, None
+        feed_h, feed_v, feed_a, M0 = tau_h, v, a, None
         if switched:
-            M0 = self._reset(k, t, q, v, tau, tau_h)
-            feed_h = feed_v = self._zero  # the feed-through is in tau already
+            M0 = self._reset(k, t, q, v, a, tau, tau_h)
+            feed_h = feed_v = feed_a = self._zero  # the feed-through is in tau already
         continuity = self.continuity
         if continuity.active:
             M0 = pin.crba(self.model, self.data, q) if M0 is None else M0
@@ -380,7 +396,7 @@ class MultiModalController:
         elif self._phi_on:  # ϕ has settled
             self.tau_phi[:] = 0.0
             self._phi_on = False
-        compose(tau, feed_h, feed_v, self._table, current.sta_table, self.saturated)
+        compose(tau, feed_h, feed_v, feed_a, self._table, current.sta_table, self.saturated)
         self.tau = tau
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
@@ -425,13 +441,20 @@ class MultiModalController:
         return current, theta, switched
 
     def _reset(
-        self, k: int, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
+        self,
+        k: int,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        a: np.ndarray,
+        tau: np.ndarray,
+        tau_h: np.ndarray,
     ) -> np.ndarray:
         """On a switch tick: add the feed-through to ``tau`` (the new law's command before ϕ,
         unclamped) and reset ϕ so the torque continues from the last tick's (module docstring).
         Returns ``M0(q)``, which the tick's ϕ term uses too."""
         law = self.laws[k]
-        compose(tau, tau_h, v, self._plain, law.sta_table, self.saturated)
+        compose(tau, tau_h, v, a, self._plain, law.sta_table, self.saturated)
         M0 = pin.crba(self.model, self.data, q)
         if self.active >= 0:
             jump = self.tau - tau
