@@ -128,7 +128,7 @@ def test_settle_leaves_a_transition_that_ends_in_time_to_the_papers_k1():
 
 
 def test_a_switch_records_the_bounded_transition():
-    # on the allegro hand the PIM → SSM switch of generic_arm took 2.2 s with k1 = 5
+    # on the allegro hand the PIM → SSM switch of generic_arm would take 1.4 s with k1 = 5
     from ftic.experiment import build
     from ftic.resources import shipped_configs
     from ftic.scenario import load_scenario, robot_overrides
