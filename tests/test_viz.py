@@ -37,7 +37,7 @@ import pytest
 import umsgpack
 from matplotlib import image
 
-from ftic import viz
+from ftic import live_viewer, viz
 from ftic.cli import main
 from ftic.errors import FticError, FticWarning
 from ftic.robot import Robot, load_robot
@@ -550,7 +550,7 @@ def test_mesh_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_shipped_robots_keep_every_mesh() -> None:
     """The rule lets example-robot-data's meshes (under its share/ folder) through."""
-    scene = viz._Scene(load_robot("panda"), None, None)
+    scene = viz.Scene(load_robot("panda"), None, None)
     assert len(scene.meshes) == 11
     assert all(m is not None and m.fmt == "dae" and m.data for m in scene.meshes)
 
@@ -642,7 +642,7 @@ def test_live_viewer_unreachable_server_raises_quickly(two_link: Robot) -> None:
     url = f"tcp://127.0.0.1:{closed_port()}"
     start = time.perf_counter()
     with pytest.raises(viz.ViewerError, match=re.escape(url)) as err:
-        viz.LiveViewer(two_link, zmq_url=url, timeout=1.0)
+        live_viewer.LiveViewer(two_link, zmq_url=url, timeout=1.0)
     assert (
         time.perf_counter() - start < 15
     )  # no hang (meshcat alone would wait forever); generous for a loaded CI
@@ -656,18 +656,18 @@ def test_live_viewer_silent_server_raises_quickly(two_link: Robot) -> None:
         url = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
         start = time.perf_counter()
         with pytest.raises(viz.ViewerError, match=re.escape(url)):
-            viz.LiveViewer(two_link, zmq_url=url, timeout=0.5)
+            live_viewer.LiveViewer(two_link, zmq_url=url, timeout=0.5)
         assert time.perf_counter() - start < 15  # the 0.5 s timeout, not forever
 
 
 def test_live_viewer_draws_and_paces(two_link: Robot) -> None:
     log = synthetic_log(n=1001)  # 1 s
-    with viz.LiveViewer(two_link, rate=math.inf) as live:
+    with live_viewer.LiveViewer(two_link, rate=math.inf) as live:
         assert live.url().startswith("http://127.0.0.1:")
         assert live.update(0.0, np.zeros(2)) and not live.update(0.01, np.zeros(2))
-        with viz.LiveViewer(two_link, zmq_url=live.zmq_url, rate=4.0) as second:
+        with live_viewer.LiveViewer(two_link, zmq_url=live.zmq_url, rate=4.0) as second:
             start = time.perf_counter()
-            viz.replay_live(two_link, log, viewer=second)
+            live_viewer.replay_live(two_link, log, viewer=second)
             assert 0.2 < time.perf_counter() - start < 20  # paced: 1 s of run at 4x takes ≥ 0.25 s
             assert second.url() == live.url()
 
@@ -677,7 +677,7 @@ def test_live_viewer_draws_placeholders_for_bad_meshes(tmp_path: Path) -> None:
     urdf = arm_urdf(robot_dir, ["ok.stl", f"{outside}/secret.stl", "nothere.stl"])
     robot = load_robot(urdf, frame="arm")
     with pytest.warns(FticWarning) as record:
-        live = viz.LiveViewer(robot, rate=math.inf)
+        live = live_viewer.LiveViewer(robot, rate=math.inf)
     with live:
         assert [re.search("outside|not found", str(w.message)) is not None for w in record] == [
             True,
@@ -735,10 +735,10 @@ def test_viewer_server_dies_with_ftic(sig: signal.Signals) -> None:
     script = textwrap.dedent(
         f"""
         import math, time
-        from ftic import viz
+        from ftic import live_viewer
         from ftic.robot import load_robot
         robot = load_robot({str(ROOT / "robots/two_link.urdf")!r}, frame="tool")
-        live = viz.LiveViewer(robot, rate=math.inf)
+        live = live_viewer.LiveViewer(robot, rate=math.inf)
         print(live.vis.window.server_proc.pid, live.zmq_url, flush=True)
         time.sleep(120)
         """
@@ -773,13 +773,13 @@ def test_viewer_server_dies_with_ftic(sig: signal.Signals) -> None:
 
 
 def test_live_viewer_close_kills_its_server_and_is_idempotent(two_link: Robot) -> None:
-    live = viz.LiveViewer(two_link, rate=math.inf)
+    live = live_viewer.LiveViewer(two_link, rate=math.inf)
     proc = live.vis.window.server_proc
     assert os.getpgid(proc.pid) == proc.pid
     live.close()
     assert proc.returncode is not None and not alive(proc.pid) and refused(live.zmq_url)
     live.close()  # again: nothing to do, nothing raised
-    with viz.LiveViewer(two_link, rate=math.inf) as other:
+    with live_viewer.LiveViewer(two_link, rate=math.inf) as other:
         os.killpg(other.vis.window.server_proc.pid, signal.SIGKILL)  # dies under our feet
         other.vis.window.server_proc.wait(timeout=10)
     other.close()
@@ -790,13 +790,13 @@ def test_replay_live_stops_the_server_it_started_when_interrupted(
 ) -> None:
     servers = []
 
-    def interrupted(self: viz.LiveViewer, *_: Any) -> bool:
+    def interrupted(self: live_viewer.LiveViewer, *_: Any) -> bool:
         servers.append(self.vis.window.server_proc)
         raise KeyboardInterrupt  # as a signal handler's exception would, mid-playback
 
-    monkeypatch.setattr(viz.LiveViewer, "update", interrupted)
+    monkeypatch.setattr(live_viewer.LiveViewer, "update", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        viz.replay_live(two_link, synthetic_log(101), rate=math.inf)
+        live_viewer.replay_live(two_link, synthetic_log(101), rate=math.inf)
     (proc,) = servers
     assert proc.returncode is not None and not alive(proc.pid)
 

@@ -1,4 +1,4 @@
-"""The meshcat server a :class:`~ftic.viz.LiveViewer` starts, tied to this process.
+"""The meshcat server a :class:`~ftic.live_viewer.LiveViewer` starts, tied to this process.
 
 Light to import (no Pinocchio, no meshcat): ``ftic view`` spawns the server first and loads the
 robot while the server starts, so the URL is printed as soon as possible.

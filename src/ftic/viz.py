@@ -9,8 +9,8 @@ a planar arm, else looks from three quarters.
 
 :func:`write_replay` writes one HTML file that plays the run offline (meshcat's JavaScript is
 inlined, nothing is fetched); ``replay.html#t=5`` opens it paused at t = 5 s.
-:class:`LiveViewer` draws states into a meshcat server as they come; :func:`replay_live` plays a
-finished log in one. meshcat is imported late, so ``import ftic.viz`` is cheap.
+:mod:`ftic.live_viewer` draws the same scene into a meshcat server as a run goes. meshcat is
+imported late, so ``import ftic.viz`` is cheap.
 
 A URDF (and a scenario) is untrusted input, and the page it becomes is opened in a browser, so:
 
@@ -30,28 +30,23 @@ A URDF (and a scenario) is untrusted input, and the page it becomes is opened in
   The URDF itself is read with entity declarations refused, and Pinocchio is given a copy in
   which every mesh is a box, so it never opens a mesh file itself.
 
-These rules hold for the replay page and the live viewer alike (both draw a ``_Scene``); the
+These rules hold for the replay page and the live viewer alike (both draw a ``Scene``); the
 mesh files themselves are read by :mod:`ftic.mesh_files`.
 """
 
 from __future__ import annotations
 
 import base64
-import contextlib
 import io
 import json
 import math
 import os
 import re
-import socket
-import time
 import warnings
-import weakref
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-from urllib.parse import urlparse
 
 import numpy as np
 import pinocchio as pin
@@ -59,8 +54,7 @@ import pinocchio as pin
 from .errors import FticWarning
 from .files import read_regular, write_atomic
 from .mesh_files import MESH_MAX_BYTES, Mesh, load_mesh, parse_xml
-from .meshcat_server import SERVER_START_TIMEOUT, SpawnedServer, ViewerError, spawn_server
-from .meshcat_server import stop_server as _stop_server
+from .meshcat_server import ViewerError
 from .robot import Robot
 
 __all__ = [
@@ -68,10 +62,7 @@ __all__ = [
     "MESH_MAX_BYTES",
     "MODE_COLORS",
     "MODE_NAMES",
-    "LiveViewer",
-    "ViewerError",
     "frame_indices",
-    "replay_live",
     "static_visualizer",
     "write_replay",
 ]
@@ -98,7 +89,7 @@ def _warn(message: str) -> None:
     warnings.warn(message, FticWarning, stacklevel=3)
 
 
-def _meshcat() -> Any:
+def meshcat_module() -> Any:
     """Import meshcat (late; it imports a zmq module that warns that it is deprecated)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
@@ -187,7 +178,7 @@ def static_visualizer() -> Any:
     Its ``static_html()`` is one self-contained page: meshcat's JavaScript and the scene inlined,
     the scene decoded synchronously while the page loads (no ``fetch``).
     """
-    return _meshcat().Visualizer(window=_Recorder())
+    return meshcat_module().Visualizer(window=_Recorder())
 
 
 #: msgpack extension code of a ``Float32Array`` in meshcat's decoder.
@@ -214,7 +205,7 @@ class _Recorder:
     """Stand-in for meshcat's ``ViewerWindow``: keeps the scene tree as meshcat's server does."""
 
     def __init__(self) -> None:
-        self.tree = _meshcat().servers.tree.SceneTree()
+        self.tree = meshcat_module().servers.tree.SceneTree()
         self.animation: bytes | None = None
         self.hud: dict[str, Any] | None = None
         self.web_url = ""
@@ -222,7 +213,7 @@ class _Recorder:
     def send(self, command: Any) -> None:
         import umsgpack
 
-        tree = _meshcat().servers.tree
+        tree = meshcat_module().servers.tree
         data = command.lower()
         if data["type"] == "set_animation":
             _typed_tracks(data, umsgpack.Ext)
@@ -246,7 +237,7 @@ class _Recorder:
 
     def get_scene(self) -> str:
         cmds: list[bytes] = []
-        for node in _meshcat().servers.tree.walk(self.tree):
+        for node in meshcat_module().servers.tree.walk(self.tree):
             cmds += [node.object] if node.object is not None else []
             cmds += [*node.properties, *([node.transform] if node.transform is not None else [])]
         cmds += [self.animation] if self.animation is not None else []
@@ -307,7 +298,7 @@ def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
 
     The data is inlined as :func:`_script_json`; a command that fails does not stop the rest.
     """
-    js = (Path(_meshcat().__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
+    js = (Path(meshcat_module().__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
     hud_div = hud_js = ""
     if hud is not None:
         hud_div = (
@@ -368,7 +359,7 @@ def _geometry(obj: Any, mesh: Mesh | None) -> Any | None:
 
     ``mesh``: the checked mesh of the object (whose Pinocchio geometry is a stand-in box).
     """
-    mg = _meshcat().geometry
+    mg = meshcat_module().geometry
     if mesh is not None:
         if mesh.data is None:
             return None
@@ -398,7 +389,7 @@ def _collada_object(text: str, scale: tuple[float, float, float]) -> Any:
     """A COLLADA mesh as meshcat's ``_meshfile_object``: drawn with the file's own materials
     (its colours), through meshcat's Collada loader. Images were removed (:func:`_clean_dae`),
     and no resource is given, so nothing is fetched."""
-    mg = _meshcat().geometry
+    mg = meshcat_module().geometry
 
     class ColladaObject(mg.Object):  # type: ignore[name-defined]
         def lower(self) -> dict[str, Any]:
@@ -432,7 +423,7 @@ def _pose(m: pin.SE3) -> dict[str, list[float]]:
     }
 
 
-class _Scene:
+class Scene:
     """The objects drawn for a robot, and the node properties for one state of a run."""
 
     def __init__(self, robot: Robot, force_scale: float | None, ghost: bool | None) -> None:
@@ -466,7 +457,7 @@ class _Scene:
 
     def load(self, vis: Any) -> None:
         """Send every object."""
-        mg = _meshcat().geometry
+        mg = meshcat_module().geometry
         objs = self.geom.geometryObjects
         for node, obj, mesh in zip(self.nodes, objs, self.meshes, strict=True):
             geometry = _geometry(obj, mesh)
@@ -574,7 +565,7 @@ class _Scene:
         vis["/Cameras/default/rotated/<object>"].set_property("position", [off[0], off[2], -off[1]])
 
 
-def _log_arrays(robot: Robot, log: Mapping[str, Any]) -> dict[str, np.ndarray]:
+def log_arrays(robot: Robot, log: Mapping[str, Any]) -> dict[str, np.ndarray]:
     """The arrays of a log that the viewer uses, checked against the robot."""
     keys = set(log.keys())
     if not {"t", "q"} <= keys:
@@ -596,16 +587,16 @@ def _log_arrays(robot: Robot, log: Mapping[str, Any]) -> dict[str, np.ndarray]:
     }
 
 
-def _fit_force_scale(scene: _Scene, f: np.ndarray) -> None:
+def fit_force_scale(scene: Scene, f: np.ndarray) -> None:
     """Make the largest force in ``f`` half the robot's reach long."""
     top = float(np.linalg.norm(f, axis=1).max())
     if top > 0:
         scene.force_scale = 0.5 * scene.reach / top
 
 
-def _reference_path(scene: _Scene, arrays: Mapping[str, np.ndarray], idx: np.ndarray) -> Any:
+def reference_path(scene: Scene, arrays: Mapping[str, np.ndarray], idx: np.ndarray) -> Any:
     """Line segments along the reference's interaction frame, coloured by mode, or ``None``."""
-    mg = _meshcat().geometry
+    mg = meshcat_module().geometry
     q_ref, mode = arrays["q_ref"], arrays["mode"]
     if q_ref.shape[1:] != (scene.robot.nq,):
         return None
@@ -628,7 +619,7 @@ def _reference_path(scene: _Scene, arrays: Mapping[str, np.ndarray], idx: np.nda
 
 def _animation(vis: Any, states: list[State], frames: list[float], fps: float) -> Any:
     """A meshcat ``Animation`` of per-frame states (boolean tracks keep only their changes)."""
-    ma = _meshcat().animation
+    ma = meshcat_module().animation
     anim = ma.Animation(default_framerate=fps)
     kinds = {"position": "vector3", "scale": "vector3", "quaternion": "quaternion"}
     last = len(states) - 1
@@ -680,12 +671,12 @@ def write_replay(
             (outside the robot's folders, missing, not a regular file, too large, corrupt), or
             the URDF cannot be read for its visual geometry (then the robot is not drawn).
     """
-    arrays = _log_arrays(robot, log)
+    arrays = log_arrays(robot, log)
     t, idx = arrays["t"], frame_indices(arrays["t"], fps)
-    scene = _Scene(robot, force_scale, ghost)
+    scene = Scene(robot, force_scale, ghost)
     f = arrays["f_h"][idx]
     if force_scale is None:
-        _fit_force_scale(scene, f)
+        fit_force_scale(scene, f)
     vis = static_visualizer()
     scene.load(vis)
     states = [
@@ -694,7 +685,7 @@ def write_replay(
     ]
     tips = np.array([scene.positions(arrays["q"][i]) for i in idx])
     scene.camera(vis, np.vstack([*tips, tips[:, -1] + scene.force_scale * f]))
-    trace = _reference_path(scene, arrays, idx)
+    trace = reference_path(scene, arrays, idx)
     if trace is not None:
         vis["reference_path"].set_object(trace)
     vis.set_animation(_animation(vis, states, [float((t[i] - t[0]) * fps) for i in idx], fps))
@@ -711,247 +702,3 @@ def write_replay(
     out = Path(path)
     write_atomic(out, vis.static_html().encode("utf-8"))
     return out
-
-
-def _probe(zmq_url: str, timeout: float) -> str:
-    """The web URL of the meshcat server at ``zmq_url``; :class:`ViewerError` if none answers."""
-    import zmq
-
-    url = urlparse(zmq_url)
-    if url.scheme == "tcp":  # fail fast on a closed port
-        try:
-            socket.create_connection((url.hostname or "", url.port or 0), timeout).close()
-        except (OSError, ValueError) as exc:
-            raise ViewerError(f"no meshcat server at {zmq_url} ({exc})") from None
-    sock: Any = zmq.Context.instance().socket(zmq.REQ)
-    for opt in (zmq.RCVTIMEO, zmq.SNDTIMEO):
-        sock.setsockopt(opt, int(timeout * 1000))
-    try:
-        sock.connect(zmq_url)
-        sock.send(b"url")
-        return str(sock.recv().decode("utf-8"))
-    except zmq.ZMQError as exc:
-        raise ViewerError(f"no meshcat server answers at {zmq_url} ({exc})") from None
-    finally:
-        sock.close(linger=0)
-
-
-class LiveViewer:
-    """Draw states of a robot into a meshcat server, paced to a multiple of real time.
-
-    Args:
-        robot: the robot to draw.
-        zmq_url: a running meshcat server (``tcp://127.0.0.1:6000``); default: start one on
-            localhost (meshcat moves to the next port if one is taken). A server started so
-            is killed by :meth:`close`, at exit, and (Linux) by the kernel when this process
-            dies, even by SIGKILL; it is tied to the thread that creates the viewer, so create
-            it in a thread that lives as long as it.
-        rate: simulated seconds per wall-clock second; ``math.inf``: no pacing.
-        fps: at most this many frames per simulated second; other updates return at once.
-        force_scale: arrow length per newton [m/N]; default: 20 N is half the robot's reach.
-        ghost: draw ``q_ref`` as a ghost robot; default: unless the meshes are large.
-        timeout: seconds to wait for an answer of the server.
-        server: a server started by :func:`~ftic.meshcat_server.spawn_server` (not awaited yet)
-            to use instead of starting one; this viewer owns it then.
-
-    Raises:
-        ViewerError: the server cannot be started, or does not answer within ``timeout``.
-
-    Warns:
-        FticWarning: as :func:`write_replay`, for meshes drawn as grey boxes.
-    """
-
-    def __init__(
-        self,
-        robot: Robot,
-        zmq_url: str | None = None,
-        rate: float = 1.0,
-        *,
-        fps: float = 30.0,
-        force_scale: float | None = None,
-        ghost: bool | None = None,
-        timeout: float = 2.0,
-        server: SpawnedServer | None = None,
-    ) -> None:
-        import zmq
-
-        meshcat = _meshcat()
-        if not rate > 0:
-            raise ValueError(f"rate must be > 0, got {rate}")
-        self._server: weakref.finalize[Any, Any] | None = None
-        window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
-        window.server_proc, self._window = None, window
-        if zmq_url is None or server is not None:
-            spawned = server if server is not None else spawn_server()
-            window.server_proc = proc = spawned.proc
-            self._server = weakref.finalize(self, _stop_server, proc)  # at exit, if not closed
-            window.zmq_url, window.web_url = spawned.urls(SERVER_START_TIMEOUT)
-        else:  # meshcat's own connection blocks forever on a silent URL (and leaks a socket)
-            window.zmq_url = zmq_url
-            window.web_url = _probe(zmq_url, timeout)
-        try:
-            window.connect_zmq()
-            self.vis = meshcat.Visualizer(window=window)
-            self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(max(timeout, 5.0) * 1000))
-            self.zmq_url: str = self.vis.window.zmq_url
-            self.rate, self.fps = float(rate), float(fps)
-            self.scene = _Scene(robot, force_scale, ghost)
-            self._sent: State = {}
-            self._start: tuple[float, float] | None = None
-            self._slot = -1
-            self._send(self.vis.delete)
-            self._send(lambda: self.scene.load(self.vis))
-            self._send(lambda: self.scene.camera(self.vis, self.scene.samples()))
-        except BaseException as exc:
-            self.close()
-            if isinstance(exc, zmq.ZMQError):
-                raise ViewerError(f"cannot connect to the meshcat server: {exc}") from None
-            raise
-
-    def _send(self, action: Callable[[], Any]) -> None:
-        import zmq
-
-        try:
-            action()
-        except zmq.ZMQError as exc:
-            raise ViewerError(
-                f"the meshcat server at {self.zmq_url} stopped answering ({exc})"
-            ) from None
-
-    def url(self) -> str:
-        """The browser URL of the viewer."""
-        return str(self.vis.url())
-
-    def wait_for_browser(self, poll: float = 0.2) -> None:
-        """Block until a browser has connected to the server (meshcat's ``wait`` command).
-
-        The server answers once a websocket is open; it sends the scene drawn so far to each
-        browser that connects, so a scene loaded before the wait is shown. Polled every
-        ``poll`` seconds, so Ctrl-C interrupts it at once.
-
-        Raises:
-            ViewerError: the server stopped while we waited.
-        """
-        import zmq
-
-        # a socket of its own: after meshcat's late "ok" the viewer's socket stops answering
-        sock: Any = zmq.Context.instance().socket(zmq.REQ)
-        try:
-            sock.connect(self.zmq_url)
-            self._send(lambda: sock.send(b"wait"))
-            while not sock.poll(int(poll * 1000), zmq.POLLIN):
-                proc = getattr(self._window, "server_proc", None)
-                if proc is not None and proc.poll() is not None:
-                    raise ViewerError(f"the meshcat server at {self.zmq_url} stopped")
-            self._send(sock.recv)
-        finally:
-            sock.close(linger=0)
-
-    def update(
-        self,
-        t: float,
-        q: np.ndarray,
-        f_h: np.ndarray | None = None,
-        mode: int = 0,
-        q_ref: np.ndarray | None = None,
-    ) -> bool:
-        """Draw the state at time ``t`` [s], once its time (at ``rate``) has come.
-
-        Returns:
-            ``True`` if drawn; ``False`` if skipped (same ``1/fps`` slot as the last frame).
-        """
-        now = time.perf_counter()
-        wall0, t0 = self._start = self._start or (now, float(t))
-        slot = math.floor((float(t) - t0) * self.fps + 1e-9)
-        if slot <= self._slot:
-            return False
-        self._slot = slot
-        wait = wall0 + (float(t) - t0) / self.rate - now
-        if wait > 0:
-            time.sleep(wait)
-        state = self.scene.state(
-            np.asarray(q, dtype=float),
-            f_h,
-            mode,
-            None if q_ref is None else np.asarray(q_ref, dtype=float),
-        )
-        self._send(lambda: self._draw(state))
-        return True
-
-    def _draw(self, state: State) -> None:
-        for path, props in state.items():
-            sent = self._sent.setdefault(path, {})
-            for prop, value in props.items():
-                if sent.get(prop) != value:
-                    self.vis[path].set_property(prop, value)
-                    sent[prop] = value
-
-    def close(self) -> None:
-        """Close the connection, and stop the server (its process group) if this viewer started it.
-
-        Idempotent, and safe in a ``finally`` that runs after a signal: the server is killed
-        first (killing it again is harmless until it is reaped), and nothing here raises.
-        """
-        window = getattr(self, "_window", None)
-        proc = getattr(window, "server_proc", None)
-        if proc is not None:  # again on a second call, in case a signal cut the first one short
-            _stop_server(proc)
-        server = getattr(self, "_server", None)
-        if server is not None:
-            server.detach()  # the safety net (at exit, or when garbage-collected) is not needed
-        sock = getattr(window, "zmq_socket", None)
-        if sock is not None:
-            with contextlib.suppress(Exception):
-                sock.close(linger=0)
-
-    def __enter__(self) -> LiveViewer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-
-def replay_live(
-    robot: Robot,
-    log: Mapping[str, Any],
-    zmq_url: str | None = None,
-    rate: float = 1.0,
-    *,
-    fps: float = 30.0,
-    viewer: LiveViewer | None = None,
-    on_ready: Callable[[LiveViewer], None] | None = None,
-    server: SpawnedServer | None = None,
-) -> LiveViewer:
-    """Play a finished log in a :class:`LiveViewer` (a new one unless ``viewer`` is given).
-
-    ``on_ready(viewer)`` is called once the scene is loaded, before the first frame: to print
-    the viewer's URL, or to wait for a browser (:meth:`LiveViewer.wait_for_browser`).
-    ``server``: as for :class:`LiveViewer`.
-
-    Returns:
-        The viewer, still open: close it when done. A viewer this function started is closed
-        (its server stopped) if the playback raises, a signal's exception included.
-
-    Raises:
-        ViewerError: as :class:`LiveViewer`, or the log does not fit the robot.
-    """
-    arrays = _log_arrays(robot, log)
-    idx = frame_indices(arrays["t"], fps)
-    ours = viewer is None
-    live = LiveViewer(robot, zmq_url, rate, fps=fps, server=server) if viewer is None else viewer
-    try:
-        if ours:
-            _fit_force_scale(live.scene, arrays["f_h"][idx])
-        trace = _reference_path(live.scene, arrays, idx)
-        if trace is not None:
-            live._send(lambda: live.vis["reference_path"].set_object(trace))
-        if on_ready is not None:
-            on_ready(live)
-        for i in idx:
-            a = arrays
-            live.update(a["t"][i], a["q"][i], a["f_h"][i], int(a["mode"][i]), a["q_ref"][i])
-    except BaseException:
-        if ours:
-            live.close()
-        raise
-    return live

@@ -189,7 +189,7 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
         )
     viewer = None
     if args.view:  # before touching any file: a viewer that cannot start costs nothing
-        from ..viz import LiveViewer
+        from ..live_viewer import LiveViewer
 
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
     status, written = "unfinished", False

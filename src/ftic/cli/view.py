@@ -48,9 +48,9 @@ def _check_folder(folder: Path) -> None:
 
 def _view(args: argparse.Namespace, server: Any) -> int:
     from ..experiment import scenario_robot
+    from ..live_viewer import replay_live
     from ..logfile import read_log
     from ..scenario import load_scenario
-    from ..viz import replay_live
 
     log_path, scenario_path = args.folder / "log.npz", args.folder / "scenario.yaml"
     with held_warnings() as caught:
