@@ -576,6 +576,7 @@ def build(s: Scenario) -> Experiment:
         "angles": None if angles.is_identity else angles,
         "effort_limit": robot.effort_limit if s.limits.effort == "clamp" else None,
         "friction": friction,
+        "implicit_friction": c.friction_compensation == "implicit",
         "admittance_components": _admittance_components(c, n, fdim),
     }
     if c.type in BASELINE_LAWS:
@@ -602,7 +603,6 @@ def build(s: Scenario) -> Experiment:
             supervisor,
             dt,
             absorb=c.phi.absorb,
-            implicit_friction=c.friction_compensation == "implicit",
             **common,
         )
     q0 = (

@@ -64,9 +64,10 @@ class BaselineController(MultiModalController):
 
     Args:
         law: one of :data:`LAWS`.
-        nominal, laws, supervisor, dt, angles, effort_limit, friction, admittance_components:
-            as for :class:`~ftic.control.multimodal.MultiModalController` (the laws give the
-            references).
+        nominal, laws, supervisor, dt, angles, effort_limit, friction, admittance_components,
+        implicit_friction: as for :class:`~ftic.control.multimodal.MultiModalController` (the
+            laws give the references; the adaptive law, which commands no acceleration, gets
+            the explicit ``D_c q̇`` only).
         kp, kd, ks, width: the baseline's gains (:mod:`ftic.control.baselines`), scalars or
             ``(n,)``; ``lam`` its sliding-surface gain Λ per law (``None``: each tracking law's
             own ``k``, the paper's surface ``r = ė + k e``).
@@ -95,6 +96,7 @@ class BaselineController(MultiModalController):
         effort_limit: ArrayLike | None = None,
         friction: ArrayLike | None = None,
         admittance_components: Sequence[int] | None = None,
+        implicit_friction: bool | ArrayLike = False,
     ) -> None:
         if law not in LAWS:
             raise ValueError(f"unknown baseline {law!r}; expected one of {', '.join(LAWS)}")
@@ -110,6 +112,7 @@ class BaselineController(MultiModalController):
             anti_windup=False,
             friction=friction,
             admittance_components=admittance_components,
+            implicit_friction=implicit_friction,
         )
         self.kind = law
         self._kernel = {"ctc": computed_torque, "pd_gravity": pd_gravity, "smc": sliding_mode}.get(
