@@ -48,22 +48,26 @@ AUTO_MARGIN = 0.5
 #: Rows of the plant's configuration table ``(3, nq)``: the state, the state at the start of
 #: the last control tick, and an RK4 stage's configuration.
 Q, Q0, QS = range(3)
-#: Rows of the plant's velocity table ``(11, nv)``: the state, the state at the start of the
+#: Rows of the plant's velocity table ``(13, nv)``: the state, the state at the start of the
 #: last control tick, the joint friction ``F``, the total torque ``τ + τ_h`` held over the tick,
-#: an RK4 stage's velocity and the torque handed to ABA, and the RK4 stages' accelerations and
-#: velocities kept for the final combination.
-V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3 = range(11)
+#: an RK4 stage's velocity and the torque handed to ABA, the RK4 stages' accelerations and
+#: velocities kept for the final combination, and the two torques held, ``τ`` (the actuators')
+#: and ``τ_h`` (the human's).
+V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3, TAU, TAU_H = range(13)
 
 
 @kernel
 def hold(Qt: np.ndarray, X: np.ndarray, tau: np.ndarray, tau_h: np.ndarray) -> None:
-    """Start a control tick: keep the state as ``(Q0, V0)``, hold ``τ + τ_h`` in
-    :data:`TOTAL`, and write the first ABA call's torque ``τ + τ_h − F q̇`` into :data:`US`."""
+    """Start a control tick: keep the state as ``(Q0, V0)``, hold ``τ``, ``τ_h`` and
+    ``τ + τ_h`` in :data:`TAU`, :data:`TAU_H`, :data:`TOTAL`, and write the first ABA call's
+    torque ``τ + τ_h − F q̇`` into :data:`US`. ``tau_h`` may be row :data:`TAU_H` itself."""
     for i in range(Qt.shape[1]):
         Qt[Q0, i] = Qt[Q, i]
     for i in range(X.shape[1]):
         X[V0, i] = X[V, i]
         X[TOTAL, i] = tau[i] + tau_h[i]
+        X[TAU, i] = tau[i]
+        X[TAU_H, i] = tau_h[i]
         X[US, i] = X[TOTAL, i] - X[FRICTION, i] * X[V, i]
 
 
@@ -147,10 +151,13 @@ class Plant:
         self.substeps = int(substeps)
         self.integrator = integrator
         self._Q = np.zeros((3, self.model.nq))
-        self._X = np.zeros((11, robot.nv))
+        self._X = np.zeros((13, robot.nv))
         self.friction = self._X[FRICTION]
         self.friction[:] = np.asarray(robot.friction, dtype=float)
         self.q_start, self.v_start = self._Q[Q0], self._X[V0]
+        #: the human torque ``τ_h`` held over the last step (row :data:`TAU_H`): a loop may
+        #: write the next one here, and hand it to :meth:`step` (:mod:`ftic.simulation`)
+        self.tau_h = self._X[TAU_H]
         self.q = robot.neutral() if q0 is None else q0
         self.v = np.zeros(robot.nv) if v0 is None else v0
         self.a = np.zeros(robot.nv)

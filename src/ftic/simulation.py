@@ -28,7 +28,21 @@ import numpy as np
 
 from .control import ActiveInteraction, Mode, MultiModalController, PassiveTracking
 from .control.multimodal import compose
-from .dynamics import QS, US, VS, InteractionJacobian, Plant, Q, V, hold, rk4_stage, transpose_times
+from .dynamics import (
+    A1,
+    QS,
+    TAU,
+    TAU_H,
+    US,
+    VS,
+    InteractionJacobian,
+    Plant,
+    Q,
+    V,
+    hold,
+    rk4_stage,
+    transpose_times,
+)
 from .errors import RunInterrupted, SimulationDiverged
 from .jit import bound, kernel
 from .logfile import write_log
@@ -205,24 +219,26 @@ def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray
 
 
 @kernel
-def torque_and_hold(tau: np.ndarray, tau_h: np.ndarray, v: np.ndarray, a: np.ndarray,
-                    table: np.ndarray, sta: np.ndarray, saturated: np.ndarray, Qt: np.ndarray,
-                    X: np.ndarray) -> None:  # fmt: skip
+def torque_and_hold(tau: np.ndarray, a: np.ndarray, table: np.ndarray, sta: np.ndarray,
+                    saturated: np.ndarray, Qt: np.ndarray, X: np.ndarray) -> None:  # fmt: skip
     """:func:`~ftic.control.multimodal.compose` (the controller's torque), then
-    :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call."""
-    compose(tau, tau_h, v, a, table, sta, saturated)
-    hold(Qt, X, tau, tau_h)
+    :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call.
+    ``q̇`` and ``τ_h`` are the plant's rows :data:`~ftic.dynamics.V` and
+    :data:`~ftic.dynamics.TAU_H` (the loop writes ``τ_h`` there)."""
+    compose(tau, X[TAU_H], X[V], a, table, sta, saturated)
+    hold(Qt, X, tau, X[TAU_H])
 
 
 @kernel
-def record_and_finish(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray, a1: np.ndarray,
-                      tau: np.ndarray, tau_h: np.ndarray, r: np.ndarray, phi: np.ndarray,
-                      q_ref: np.ndarray, h: float, a4: np.ndarray, k: int, laws: np.ndarray,
-                      saturated: np.ndarray, clamped: np.ndarray) -> float:  # fmt: skip
-    """:func:`record` of the tick (its state is still the plant's) with its law ``k`` and its
-    ``saturated`` joints (into row ``j`` of ``laws`` and ``clamped``), then the plant's last
-    RK4 stage (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
-    record(rows, j, Qt[Q], X[V], a1, tau, tau_h, r, phi, q_ref, X[V])
+def record_and_finish(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray, r: np.ndarray,
+                      phi: np.ndarray, q_ref: np.ndarray, h: float, a4: np.ndarray, k: int,
+                      laws: np.ndarray, saturated: np.ndarray,
+                      clamped: np.ndarray) -> float:  # fmt: skip
+    """:func:`record` of the tick (its state, first acceleration and torques still the
+    plant's rows) with its law ``k`` and its ``saturated`` joints (into row ``j`` of ``laws``
+    and ``clamped``), then the plant's last RK4 stage (:func:`~ftic.dynamics.rk4_stage` 4): one
+    call; returns the new ``‖q̇‖²``."""
+    record(rows, j, Qt[Q], X[V], X[A1], X[TAU], X[TAU_H], r, phi, q_ref, X[V])
     laws[j] = k
     for i in range(saturated.size):
         clamped[j, i] = saturated[i]
@@ -252,7 +268,7 @@ class _Tick:
         self.clamps = controller.effort_limit is not None  # else nothing is ever clamped
         self.dt = controller.dt
         self.q, self.v = plant.q, plant.v  # rows of the plant's tables, updated in place
-        self.tau_h = np.zeros(plant.model.nv)
+        self.tau_h = plant.tau_h  # written here each tick, then held by the plant
 
     def __call__(self, t: float, j: int, f: np.ndarray, fn: float) -> float:
         self.interaction.torque(self.q, f, self.tau_h)
@@ -284,7 +300,7 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     Qt, X = plant.tables
     qs, vs, us = Qt[QS], X[VS], X[US]
     table, saturated, tau_phi = controller.torque_table, controller.saturated, controller.tau_phi
-    laws, choose = controller.laws, controller.choose
+    laws = controller.laws
     # the bound Pinocchio calls, unwrapped (a partial costs a call)
     rnea, (nominal, ndata) = controller.rnea.func, controller.rnea.args
     aba, (model, data) = plant.aba.func, plant.aba.args
@@ -292,28 +308,29 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     # compiled for the types these buffers always have (their own, and Pinocchio's results)
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
-    start = bound(torque_and_hold, tau, tau, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
-    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, tau, tau, tau, 0.0, tau, 0,
-                   law_rows, saturated, clamped)  # fmt: skip
+    start = bound(torque_and_hold, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
+    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, 0.0, tau, 0, law_rows,
+                   saturated, clamped)  # fmt: skip
     # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
     plans = [(law.on(q, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
+    select, resolve = controller.supervisor.select, controller.resolve
 
     def tick(t: float, j: int, f: np.ndarray, fn: float) -> float:
         times(jacobian(q), f, tau_h)
-        k = choose(t, fn)
-        if k != controller.active or not controller.steady:
-            return modular.modular(k, t, j, f)
+        k = select(t, fn)
+        if k != controller.steady_law:  # a switch, ϕ, a request: the components' calls
+            return modular.modular(resolve(k), t, j, f)
         acceleration, sta, r, q_ref = plans[k]
         a = acceleration(t)
         tau = rnea(nominal, ndata, q, v, a)
-        start(tau, tau_h, v, a, table, sta, saturated, Qt, X)
+        start(tau, a, table, sta, saturated, Qt, X)
         a1 = aba(model, data, q, v, us)
         stage(1, h, Qt, X, a1)
         stage(2, h, Qt, X, aba(model, data, qs, vs, us))
         stage(3, h, Qt, X, aba(model, data, qs, vs, us))
         controller.tau, plant.a = tau, a1
-        return finish(rows, j, Qt, X, a1, tau, tau_h, r, tau_phi, q_ref, h,
-                      aba(model, data, qs, vs, us), k, law_rows, saturated, clamped)  # fmt: skip
+        return finish(rows, j, Qt, X, r, tau_phi, q_ref, h, aba(model, data, qs, vs, us), k,
+                      law_rows, saturated, clamped)  # fmt: skip
 
     return tick
 

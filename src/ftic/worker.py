@@ -69,8 +69,7 @@ def _answer(conn: Any, figures: bool) -> None:
     try:
         if figures:
             _warm_up()
-        import lxml.etree  # noqa: F401 - yourdfpy's, for nominal.urdf: the imports are the point
-        import yourdfpy  # noqa: F401
+        _import_yourdfpy()
 
         job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
@@ -90,6 +89,31 @@ def _answer(conn: Any, figures: bool) -> None:
         conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
         return
     conn.send(("ok", ""))
+
+
+#: What trimesh (which yourdfpy imports whole) imports only if it can, and nominal.urdf never
+#: uses: scipy alone is two thirds of yourdfpy's import time.
+OPTIONAL = ("scipy", "networkx")
+
+
+def _import_yourdfpy() -> None:
+    """Import yourdfpy (and its lxml) for nominal.urdf, without trimesh's optional modules.
+
+    trimesh works without scipy and networkx (it catches their ImportError), and yourdfpy's
+    URDF writer calls neither. A ``None`` in :data:`sys.modules` makes an import raise
+    ImportError, so the worker blocks them for the duration of the import, then unblocks
+    them: about 0.2 s instead of 0.65 s of CPU, for the same file (checked in the tests).
+    """
+    blocked = [name for name in OPTIONAL if name not in sys.modules]
+    for name in blocked:
+        sys.modules[name] = None  # type: ignore[assignment]
+    try:
+        import lxml.etree  # noqa: F401 - yourdfpy's, for nominal.urdf: the imports are the point
+        import yourdfpy  # noqa: F401
+    finally:
+        for name in blocked:
+            if sys.modules.get(name) is None:
+                del sys.modules[name]
 
 
 def _warm_up() -> None:

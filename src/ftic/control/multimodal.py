@@ -266,6 +266,9 @@ class MultiModalController:
         self._phi_on = False  # tau_phi holds a nonzero M0 ϕ
         #: the next tick of the active law, if it stays active, has no ϕ to add (:attr:`fusable`)
         self.steady = False
+        #: the active law if it is :attr:`steady` and no :meth:`request` is pending, else -1: a
+        #: supervisor's choice equal to it makes a tick a loop may run itself
+        self.steady_law = -1
         #: every switch made, in order (:class:`Switch`)
         self.switches: list[Switch] = []
 
@@ -280,6 +283,7 @@ class MultiModalController:
         self._requested = None
         self.switches = []
         self.steady = False
+        self.steady_law = -1
 
     def request(self, law: int | Mode | None) -> None:
         """Use ``law`` from the next :meth:`step` on, in place of the supervisor's choice.
@@ -297,6 +301,7 @@ class MultiModalController:
         """
         if law is None:
             self._requested = None
+            self.steady_law = self.active if self.steady else -1
             return
         if isinstance(law, Mode):
             if law == Mode.SSM:
@@ -311,6 +316,7 @@ class MultiModalController:
             if not 0 <= index < len(self.laws):
                 raise ValueError(f"law {law} out of range: the controller has {len(self.laws)}")
         self._requested = index
+        self.steady_law = -1
 
     @property
     def mode(self) -> Mode:
@@ -355,17 +361,21 @@ class MultiModalController:
         a :meth:`request`, or ``law``), the supervisor advanced. Arguments as for :meth:`step`;
         hand the result to :meth:`command` for the same tick."""
         if law is None:
-            k = self.supervisor.select(t, force_norm)
-            if self._requested is not None and self.supervisor.latched_at is None:
-                k = self._requested
-                if k != self.active:
-                    self._trigger = "request"
-            elif k != self.active:
-                self._trigger = self.supervisor.trigger
-        else:
-            k = law
+            return self.resolve(self.supervisor.select(t, force_norm))
+        if law != self.active:
+            self._trigger = "law="
+        return law
+
+    def resolve(self, k: int) -> int:
+        """The law index for the tick whose supervisor chose ``k`` (its ``select`` already
+        called): a pending :meth:`request`'s unless a stop is latched, with the trigger of a
+        switch noted. :meth:`choose` without ``law``."""
+        if self._requested is not None and self.supervisor.latched_at is None:
+            k = self._requested
             if k != self.active:
-                self._trigger = "law="
+                self._trigger = "request"
+        elif k != self.active:
+            self._trigger = self.supervisor.trigger
         return k
 
     def command(
@@ -401,6 +411,7 @@ class MultiModalController:
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
         self.steady = not (self._phi_on or continuity.active)
+        self.steady_law = self.active if self.steady and self._requested is None else -1
         return tau
 
     @property
