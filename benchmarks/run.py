@@ -131,19 +131,22 @@ print(t1 - ended[0], t1 - t0, cpu.user + cpu.system + cpu.children_user + cpu.ch
 """
 
 
-def output_share() -> None:
+def output_share(runs: int = 5) -> None:
     """Share of a full ``ftic run`` of the paper scenario (wall clock from the interpreter's
     start, fresh processes) spent on its outputs after the simulation, with and without the
-    replay page, and with and without the output worker (``FTIC_WORKER=0``)."""
+    replay page, and with and without the output worker (``FTIC_WORKER=0``): ``runs`` runs of
+    each, interleaved, and the min and median of the share (and of the run's seconds)."""
     import os
     import subprocess
     import sys
     import tempfile
 
+    configs = [(w, extra) for w in ("1", "0") for extra in ([], ["--no-replay"])]
+    shares: dict[int, list[tuple[float, float, float]]] = {i: [] for i in range(len(configs))}
     with tempfile.TemporaryDirectory() as tmp:
-        for worker in ("1", "0"):
-            for extra in (["--no-replay"], []):
-                args = ["run", "paper_two_link", "--out", f"{tmp}/run", *extra]
+        for _ in range(runs):
+            for i, (worker, extra) in enumerate(configs):
+                args = ["run", "paper_two_link", "--out", f"{tmp}/run", "--overwrite", *extra]
                 env = {**os.environ, "FTIC_WORKER": worker}
                 proc = subprocess.run(
                     [sys.executable, "-c", _SHARE, *args],
@@ -153,12 +156,19 @@ def output_share() -> None:
                     env=env,
                 )
                 spent, total, cpu = map(float, proc.stdout.split()[-3:])
-                print(
-                    f"paper run {' '.join(extra) or 'with replay':<12} "
-                    f"{'(output worker)' if worker == '1' else '(no worker)   '}: "
-                    f"{total:.2f} s in all ({cpu:.2f} s CPU), outputs {spent:.2f} s = "
-                    f"{100 * spent / total:.0f} %"
-                )
+                shares[i].append((spent / total, total, cpu))
+    print(f"output share of a full paper run, {runs} fresh runs each: min / median")
+    for i, (worker, extra) in enumerate(configs):
+        share = [s for s, _, _ in shares[i]]
+        total = [t for _, t, _ in shares[i]]
+        cpu = [c for _, _, c in shares[i]]
+        print(
+            f"  {' '.join(extra) or 'with replay':<12} "
+            f"{'(output worker)' if worker == '1' else '(no worker)   '}: "
+            f"{100 * min(share):3.0f} % / {100 * statistics.median(share):3.0f} %   "
+            f"of {min(total):.2f} / {statistics.median(total):.2f} s in all "
+            f"({statistics.median(cpu):.2f} s CPU)"
+        )
 
 
 def peak_rss(durations: tuple[float, ...] = (60.0, 600.0)) -> None:
@@ -221,6 +231,9 @@ def main() -> None:
         "--arms", action="store_true", help="only the per-arm tick cost (benchmarks/arms.py)"
     )
     parser.add_argument("--no-rss", action="store_true", help="skip the 60 s / 600 s runs")
+    parser.add_argument(
+        "--share-runs", type=int, default=5, help="fresh paper runs per output-share figure"
+    )
     arms.add_arguments(parser)
     args = parser.parse_args()
     if not args.arms:
@@ -240,7 +253,7 @@ def main() -> None:
         arms.measure(ticks, args.arm_rounds, max(args.arm_ticks, 2))
         arms.report(ticks, args.arm_rounds, max(args.arm_ticks, 2))
         print()
-        output_share()
+        output_share(args.share_runs)
         if not args.no_rss:
             peak_rss()
         print()

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ftic.control import (
     ActiveInteraction,
@@ -122,6 +125,57 @@ def test_supervisor_counts_a_tick_a_hair_below_a_start_as_past_it():
     sup = Supervisor([0.0, 15.0], R=np.inf, stop=2)
     assert sup.select(25000 * 0.0006) == 1  # = 14.999999999999998
     assert sup.select(15.0 - 1e-6) == 0
+
+
+class _BisectOnly(Supervisor):
+    """The timeline supervisor with its shortcut for the common tick disabled: every select
+    goes through the latch, the bisection and the threshold, as it did before the shortcut."""
+
+    def _enter_segment(self, i: int) -> None:
+        super()._enter_segment(i)
+        self._lo, self._hi = math.inf, -math.inf
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    gaps=st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.5]), min_size=1, max_size=4),
+    steps=st.lists(
+        st.tuples(
+            # a time step, or (an integer) the time of that stored start exactly
+            st.one_of(st.sampled_from([0.0, 0.001, 0.25, 0.5, 1.0]), st.integers(0, 4)),
+            st.one_of(st.none(), st.sampled_from([0.0, 4.9, 5.0, 7.0, math.inf])),  # ‖f_h‖
+            st.sampled_from(["", "", "", "release", "reset"]),
+        ),
+        max_size=40,
+    ),
+    release_after=st.sampled_from([None, 0.5, 2.0]),
+    first_is_stop=st.booleans(),
+)
+def test_the_supervisors_shortcut_chooses_as_the_bisection(
+    gaps: list[float],
+    steps: list[tuple[float | int, float | None, str]],
+    release_after: float | None,
+    first_is_stop: bool,
+) -> None:
+    # Supervisor.select answers a tick in the current segment, with no latch and the force
+    # below R, from the segment's [lo, hi) alone; the full path must agree on every choice and
+    # trigger, across starts, latches, timed and manual releases and resets.
+    starts = list(np.cumsum([0.0, *gaps]))
+    is_stop = [first_is_stop] + [False] * len(gaps)
+    fast, slow = (
+        cls(starts, R=5.0, stop=len(starts) - 1, is_stop=is_stop, release_after=release_after)
+        for cls in (Supervisor, _BisectOnly)
+    )
+    t = -0.5
+    for dt, fn, action in steps:
+        t = fast.starts[dt % len(starts)] if isinstance(dt, int) else t + dt
+        for sup in (fast, slow):
+            if action == "release":
+                sup.release()
+            elif action == "reset":
+                sup.reset()
+        assert fast.select(t, fn) == slow.select(t, fn), (t, fn)
+        assert (fast.trigger, fast.latched_at) == (slow.trigger, slow.latched_at)
 
 
 def test_mode_entry_is_bumpless_and_restarts_z(arm):

@@ -130,3 +130,21 @@ def test_a_refused_scenario_is_one_line_with_the_worker_too(tmp_path: Path) -> N
     assert proc.returncode == 2
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: controller.admittance_input: "), lines
+
+
+def test_the_worker_imports_yourdfpy_without_scipy_and_unblocks_it() -> None:
+    # trimesh (under yourdfpy) imports scipy and networkx only if it can; the worker blocks
+    # them for the import (two thirds of its time), then lets them be imported again. The file
+    # it then writes is the run's own (test_the_worker_writes_the_same_files).
+    code = (
+        "import sys\n"
+        "from ftic.worker import OPTIONAL, _import_yourdfpy\n"
+        "_import_yourdfpy()\n"
+        "assert 'yourdfpy' in sys.modules\n"
+        "assert not any(name in sys.modules for name in OPTIONAL), 'blocked modules loaded'\n"
+        "import scipy, networkx\n"
+        "print('ok')\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ok"

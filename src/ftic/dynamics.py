@@ -54,6 +54,9 @@ Q, Q0, QS = range(3)
 #: velocities kept for the final combination, and the two torques held, ``τ`` (the actuators')
 #: and ``τ_h`` (the human's).
 V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3, TAU, TAU_H = range(13)
+#: In a vector space (``nq = nv``) both tables are one ``(16, nv)`` array, :attr:`Plant.table`:
+#: the velocity table is its rows ``[:QT]``, the configuration table its rows ``[QT:]``.
+QT = 13
 
 
 @kernel
@@ -150,8 +153,16 @@ class Plant:
         self.aba = functools.partial(pin.aba, self.model, self.data)
         self.substeps = int(substeps)
         self.integrator = integrator
-        self._Q = np.zeros((3, self.model.nq))
-        self._X = np.zeros((13, robot.nv))
+        vector_space = self.model.nq == self.model.nv
+        #: both tables as one array (rows :data:`V` … then, from :data:`QT`, :data:`Q` …) in a
+        #: vector space, where a compiled loop takes them as one argument; else ``None``
+        self.table: np.ndarray | None = None
+        if vector_space:
+            self.table = np.zeros((QT + 3, robot.nv))
+            self._X, self._Q = self.table[:QT], self.table[QT:]
+        else:
+            self._Q = np.zeros((3, self.model.nq))
+            self._X = np.zeros((QT, robot.nv))
         self.friction = self._X[FRICTION]
         self.friction[:] = np.asarray(robot.friction, dtype=float)
         self.q_start, self.v_start = self._Q[Q0], self._X[V0]
@@ -177,7 +188,6 @@ class Plant:
         self._rest = self._implicit if integrator == "implicit" else self._advance
         self._h = math.nan  # the step the cached h·D is for
         self._hD = np.zeros((robot.nv, robot.nv))
-        vector_space = self.model.nq == self.model.nv
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
         )

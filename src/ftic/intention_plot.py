@@ -53,7 +53,7 @@ def intention_figure(
     for value, name, style in ((engage, "engage", "--"), (release, "release", ":"), (R, "R", "-")):
         if value is not None and np.isfinite(value):
             ax_f.axhline(value, color="0.35", ls=style, lw=0.9, label=f"{name} {value:g} N")
-    ax_f.set_ylabel("‖f_h‖ [N]")
+    ax_f.set_ylabel("‖fₕ‖ [N]")
     ax_f.set_title("Human force, thresholds and modes (background: AIM green, PIM blue, SSM red)")
     ax_f.legend(loc="upper left", fontsize=7, ncols=4)
     ax_m.step(t, result.mode, where="post", color="black", lw=1.0)
@@ -64,7 +64,7 @@ def intention_figure(
     for seg in result.segments[1:]:
         for ax in (ax_m, ax_tau):
             ax.axvline(seg.start, color="0.6", lw=0.6, ls="--")
-    ax_tau.set_ylabel(r"joint torque $\tau$ [N·m]")
+    ax_tau.set_ylabel("joint torque τ [N·m]")
     ax_tau.set_xlabel("time [s]")
     for ax in (ax_f, ax_m, ax_tau):
         ax.grid(True, lw=0.3)

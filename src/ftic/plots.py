@@ -16,7 +16,9 @@ Kept cheap, since every ``ftic run`` draws them: matplotlib is imported only by
 :class:`matplotlib.figure.Figure` objects on their own Agg canvas, so pyplot's backend, its
 figure registry and the user's interactive state are never touched; the layout is fixed (no
 ``tight_layout`` pass); and a long run is drawn from at most :data:`MAX_POINTS` points per line,
-keeping each bucket's minimum and maximum so that a one-tick torque spike still shows.
+keeping each bucket's minimum and maximum so that a one-tick torque spike still shows. The
+labels are plain Unicode (``eᵢₘ``, ``q̇``, ``M₀ϕ``), never mathtext: matplotlib's TeX-like parser
+costs more than all the drawing of a figure's text.
 """
 
 from __future__ import annotations
@@ -47,11 +49,11 @@ _MARGINS = {"left": 0.125, "right": 0.975, "bottom": 0.09, "top": 0.925, "hspace
 #: By mode code of the log (``ftic.control.Mode``: 0 AIM, 1 PIM, 2 SSM; not imported, since
 #: :mod:`ftic.control` loads Pinocchio): file stem, array, axis label, title.
 _TITLES = {
-    0: ("aim", "e_im", "impedance error $e_{im}$ [N·m]", "Active interaction mode (cf. Fig. 2)"),
-    1: ("pim", "e_p", "tracking error $e_p$ [rad]", "Passive interaction mode (cf. Fig. 3)"),
-    2: ("ssm", "v", r"joint velocity $\dot q$ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
+    0: ("aim", "e_im", "impedance error eᵢₘ [N·m]", "Active interaction mode (cf. Fig. 2)"),
+    1: ("pim", "e_p", "tracking error eₚ [rad]", "Passive interaction mode (cf. Fig. 3)"),
+    2: ("ssm", "v", "joint velocity q̇ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
 }
-_TORQUE = r"joint torque $\tau$ [N·m]"
+_TORQUE = "joint torque τ [N·m]"
 #: Figure formats :func:`save_figures` writes.
 FORMATS = ("png", "svg", "pdf")
 #: PNGs at zlib level 1: a third of the encoding time of the default level 6, for files about
@@ -295,7 +297,7 @@ def figures(
     for seg in result.segments:
         ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
     ax1.set_ylabel(_TORQUE)
-    ax2.set_ylabel(r"continuity term $M_0\phi$ [N·m]")
+    ax2.set_ylabel("continuity term M₀ϕ [N·m]")
     _legend(ax1, names)
     fig.suptitle("Control inputs over the run, switches dashed (cf. Fig. 5)")
     yield "torque", fig
@@ -312,7 +314,7 @@ def _force(
     f = np.asarray(result.f_h)
     if stop is None:
         stop = next((seg.start for seg in result.segments if seg.forced), None)
-    lines = ["$‖f_h‖$"]
+    lines = ["‖fₕ‖"]
     _plot(ax1, *decimate(t, np.linalg.norm(f[:, :3], axis=1), max_points), lines)
     if R is not None:
         ax1.axhline(R, color="C3", lw=1, ls="--", label=f"R = {R:g} N")
@@ -324,10 +326,10 @@ def _force(
         ax2.axvline(seg.start, color="0.5", lw=0.8, ls="--")
     for seg in result.segments:
         ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
-    parts = ["$f_x$", "$f_y$", "$f_z$", "$m_x$", "$m_y$", "$m_z$"][: f.shape[1]]
+    parts = ["fx", "fy", "fz", "mx", "my", "mz"][: f.shape[1]]
     _plot(ax2, *decimate(t, f, max_points), parts)
-    ax1.set_ylabel("human force $‖f_h‖$ [N]")
-    ax2.set_ylabel("components of $f_h$ [N" + (", N·m]" if f.shape[1] == 6 else "]"))
+    ax1.set_ylabel("human force ‖fₕ‖ [N]")
+    ax2.set_ylabel("components of fₕ [N" + (", N·m]" if f.shape[1] == 6 else "]"))
     _legend(ax1, lines)
     _legend(ax2, parts)
     fig.suptitle("Human force and the stop threshold R")

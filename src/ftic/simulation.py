@@ -31,6 +31,7 @@ from .control.multimodal import compose
 from .dynamics import (
     A1,
     QS,
+    QT,
     TAU,
     TAU_H,
     US,
@@ -220,24 +221,31 @@ def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray
 
 @kernel
 def torque_and_hold(tau: np.ndarray, a: np.ndarray, table: np.ndarray, sta: np.ndarray,
-                    saturated: np.ndarray, Qt: np.ndarray, X: np.ndarray) -> None:  # fmt: skip
+                    saturated: np.ndarray, T: np.ndarray) -> None:  # fmt: skip
     """:func:`~ftic.control.multimodal.compose` (the controller's torque), then
-    :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call.
-    ``q̇`` and ``τ_h`` are the plant's rows :data:`~ftic.dynamics.V` and
-    :data:`~ftic.dynamics.TAU_H` (the loop writes ``τ_h`` there)."""
+    :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call on
+    the plant's :attr:`~ftic.dynamics.Plant.table` ``T``, whose rows :data:`~ftic.dynamics.V`
+    and :data:`~ftic.dynamics.TAU_H` hold ``q̇`` and ``τ_h`` (the loop writes ``τ_h`` there)."""
+    X = T[:QT]
     compose(tau, X[TAU_H], X[V], a, table, sta, saturated)
-    hold(Qt, X, tau, X[TAU_H])
+    hold(T[QT:], X, tau, X[TAU_H])
 
 
 @kernel
-def record_and_finish(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray, r: np.ndarray,
-                      phi: np.ndarray, q_ref: np.ndarray, h: float, a4: np.ndarray, k: int,
-                      laws: np.ndarray, saturated: np.ndarray,
-                      clamped: np.ndarray) -> float:  # fmt: skip
-    """:func:`record` of the tick (its state, first acceleration and torques still the
-    plant's rows) with its law ``k`` and its ``saturated`` joints (into row ``j`` of ``laws``
-    and ``clamped``), then the plant's last RK4 stage (:func:`~ftic.dynamics.rk4_stage` 4): one
-    call; returns the new ``‖q̇‖²``."""
+def stage_on(stage: int, h: float, T: np.ndarray, a: np.ndarray) -> None:
+    """:func:`~ftic.dynamics.rk4_stage` on the plant's :attr:`~ftic.dynamics.Plant.table`."""
+    rk4_stage(stage, h, T[QT:], T[:QT], a)
+
+
+@kernel
+def record_and_finish(rows: np.ndarray, j: int, T: np.ndarray, r: np.ndarray, phi: np.ndarray,
+                      q_ref: np.ndarray, h: float, a4: np.ndarray, k: int, laws: np.ndarray,
+                      saturated: np.ndarray, clamped: np.ndarray) -> float:  # fmt: skip
+    """:func:`record` of the tick (its state, first acceleration and torques still rows of the
+    plant's :attr:`~ftic.dynamics.Plant.table` ``T``) with its law ``k`` and its ``saturated``
+    joints (into row ``j`` of ``laws`` and ``clamped``), then the plant's last RK4 stage
+    (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
+    Qt, X = T[QT:], T[:QT]
     record(rows, j, Qt[Q], X[V], X[A1], X[TAU], X[TAU_H], r, phi, q_ref, X[V])
     laws[j] = k
     for i in range(saturated.size):
@@ -304,12 +312,14 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     # the bound Pinocchio calls, unwrapped (a partial costs a call)
     rnea, (nominal, ndata) = controller.rnea.func, controller.rnea.args
     aba, (model, data) = plant.aba.func, plant.aba.args
-    jacobian, stage = interaction.frame_jacobian, plant.stage
+    jacobian = interaction.frame_jacobian
     # compiled for the types these buffers always have (their own, and Pinocchio's results)
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
-    start = bound(torque_and_hold, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
-    finish = bound(record_and_finish, rows, 0, Qt, X, tau, tau, tau, 0.0, tau, 0, law_rows,
+    T = plant.table
+    start = bound(torque_and_hold, tau, tau, table, laws[0].sta_table, saturated, T)
+    stage = bound(stage_on, 0, 0.0, T, tau)
+    finish = bound(record_and_finish, rows, 0, T, tau, tau, tau, 0.0, tau, 0, law_rows,
                    saturated, clamped)  # fmt: skip
     # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
     plans = [(law.on(q, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
@@ -323,13 +333,13 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
         acceleration, sta, r, q_ref = plans[k]
         a = acceleration(t)
         tau = rnea(nominal, ndata, q, v, a)
-        start(tau, a, table, sta, saturated, Qt, X)
+        start(tau, a, table, sta, saturated, T)
         a1 = aba(model, data, q, v, us)
-        stage(1, h, Qt, X, a1)
-        stage(2, h, Qt, X, aba(model, data, qs, vs, us))
-        stage(3, h, Qt, X, aba(model, data, qs, vs, us))
+        stage(1, h, T, a1)
+        stage(2, h, T, aba(model, data, qs, vs, us))
+        stage(3, h, T, aba(model, data, qs, vs, us))
         controller.tau, plant.a = tau, a1
-        return finish(rows, j, Qt, X, r, tau_phi, q_ref, h, aba(model, data, qs, vs, us), k,
+        return finish(rows, j, T, r, tau_phi, q_ref, h, aba(model, data, qs, vs, us), k,
                       law_rows, saturated, clamped)  # fmt: skip
 
     return tick
@@ -391,6 +401,7 @@ def simulate(
     """
     dt = controller.dt
     N = tick_count(duration, dt)
+    frame_every = max(int(frame_every), 1)
     nv, nq = plant.model.nv, plant.model.nq
     size = max(1, min(int(chunk_every), N))
     kf = force.dim
@@ -414,11 +425,13 @@ def simulate(
     base = 0  # tick of the buffer's first row
     pending = 0  # rows of the buffer complete and not yet handed on
 
-    def forces(first: int) -> tuple[np.ndarray, list[float]]:
+    def forces(first: int) -> tuple[np.ndarray, list[np.ndarray], list[float], list[float]]:
+        """A block's ``f_h`` rows, as an array and as a list of its rows, ``‖f_h‖`` and the
+        tick times (lists of Python floats: ``(first + i)·dt`` as the loop would compute it)."""
         t = (first + np.arange(min(size, N - first))) * dt
         with np.errstate(all="ignore"):  # a huge force is the run's business (it diverges)
             f = np.asarray(force(t)[0], dtype=float)
-            return f, np.linalg.norm(f[:, :3], axis=1).tolist()  # a list: Python floats
+            return f, list(f), np.linalg.norm(f[:, :3], axis=1).tolist(), t.tolist()
 
     handed = {"chunk": 0, "store": 0}  # ticks handed to on_chunk and to the store so far
 
@@ -437,8 +450,12 @@ def simulate(
             store.add(base, rows)
             handed["store"] = base + n
 
-    f_chunk, fn_chunk = forces(0)
+    f_chunk, f_rows, fn_chunk, t_chunk = forces(0)
     k = 0
+    # the next tick that reports progress or a frame (past the end: none)
+    report = 0 if progress is not None else N
+    frame = 0 if on_frame is not None else N
+    mark = min(report, frame)
     try:
         with np.errstate(all="ignore"):  # a diverging state is caught below, not warned about
             modular = _Tick(controller, plant, interaction, state, law, saturated)
@@ -453,18 +470,21 @@ def simulate(
                 if j == size:
                     emit(size)
                     base, j, pending = k, 0, 0
-                    f_chunk, fn_chunk = forces(k)
+                    f_chunk, f_rows, fn_chunk, t_chunk = forces(k)
                 if not vv < V_LIMIT:
                     n_done = k
                     break
-                tk = k * dt
-                f = f_chunk[j]
-                vv = tick(tk, j, f, fn_chunk[j])
+                vv = tick(t_chunk[j], j, f_rows[j], fn_chunk[j])
                 pending = j + 1
-                if progress is not None and k % every == 0:
-                    progress(k / N)
-                if on_frame is not None and k % frame_every == 0:
-                    on_frame(tk, lq[j], f, int(controller.law.mode), lref[j])
+                if k == mark:
+                    if k == report:
+                        progress(k / N)  # type: ignore[misc]
+                        report += every
+                    if k == frame:
+                        law_mode = int(controller.law.mode)
+                        on_frame(t_chunk[j], lq[j], f_rows[j], law_mode, lref[j])  # type: ignore[misc]
+                        frame += frame_every
+                    mark = min(report, frame)
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
         interrupt, n_done = exc, base + pending  # a half-written row is dropped
     if pending:

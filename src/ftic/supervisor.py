@@ -23,6 +23,7 @@ controller records it with each switch.
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Sequence
 
 from .signals import TIME_TOLERANCE
@@ -116,11 +117,21 @@ class Supervisor(SupervisorBase):
         super().__init__(R, stop, release_after)
         self.starts = [float(s) - tolerance for s in starts]
         self.is_stop = list(is_stop) if is_stop is not None else [False] * len(self.starts)
-        self._segment = -1
+        self._enter_segment(-1)
 
     def reset(self) -> None:
         super().reset()
-        self._segment = -1
+        self._enter_segment(-1)
+
+    def _enter_segment(self, i: int) -> None:
+        """Make ``i`` the current segment (``-1``: none), with the times ``[lo, hi)`` over which
+        the timeline keeps choosing it."""
+        self._segment = i
+        if i < 0:
+            self._lo, self._hi = math.inf, -math.inf  # no time is in it
+        else:
+            self._lo = self.starts[i] if i > 0 else -math.inf
+            self._hi = self.starts[i + 1] if i + 1 < len(self.starts) else math.inf
 
     def select(self, t: float, force_norm: float | None = None) -> int:
         """Index of the law to apply at ``t``, given the measured ``‖f_h‖`` [N].
@@ -128,16 +139,19 @@ class Supervisor(SupervisorBase):
         ``force_norm=None`` means no force measurement this tick: only the timeline (and an
         earlier latch) decide.
         """
+        below = force_norm is None or force_norm < self.R
+        if self.latched_at is None and below and self._lo <= t < self._hi:
+            return self._segment  # the common tick: the same segment, no stop
         if self.latched_at is not None and self._still_latched(t):
             return self._latched
         i = max(bisect.bisect_right(self.starts, t) - 1, 0)
-        if force_norm is not None and force_norm >= self.R:
-            self._segment = -1  # after a release, the segment then current is entered afresh
+        if not below:
+            self._enter_segment(-1)  # after a release, the segment then current is entered afresh
             return self._latch(t, i if self.is_stop[i] else self.stop)
         if i != self._segment:
             if self._segment >= 0:
                 self.trigger = "timeline"
-            self._segment = i
+            self._enter_segment(i)
         return i
 
 
