@@ -317,6 +317,7 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
     T = plant.table
+    assert T is not None  # a fusable plant is a vector space: its tables are one array
     start = bound(torque_and_hold, tau, tau, table, laws[0].sta_table, saturated, T)
     stage = bound(stage_on, 0, 0.0, T, tau)
     finish = bound(record_and_finish, rows, 0, T, tau, tau, tau, 0.0, tau, 0, law_rows,
