@@ -32,7 +32,6 @@ import signal
 import sys
 import threading
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -72,48 +71,32 @@ def _serve(answer: Any, conn: Any, parent_end: Any, *args: Any) -> None:
         answer(conn, *args)
 
 
-def _answer_job(conn: Any, prepare: Callable[[], Any], write: Callable[..., Any]) -> None:
-    """A worker's one job: ``state = prepare()``, then, for the job ``(target, data)`` that
-    comes through the pipe (none if it closes), ``write(state, target, data)``, answered as
-    ``("ok", what write returned)``; ``("failed", line)`` for a file it cannot write, and
-    ``("unprepared", line)`` for anything else (the parent then does the work itself)."""
+def _answer(conn: Any, figures: bool) -> None:
+    """Prepare (import, warm up), then answer one job (or none, if the pipe closes)."""
+    from .outputs import write_extras
+
     try:
-        state = prepare()
+        if figures:
+            _warm_up()
+        _import_yourdfpy()
         job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
         return
-    except Exception as exc:
+    except Exception as exc:  # not prepared: the parent does the work itself
         conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
         return
     if job is None:
         return
-    target, data = job
+    folder, extras = job
     try:
-        payload = write(state, target, data)
+        write_extras(extras, folder)
     except FileError as exc:
         conn.send(("failed", str(exc)))
         return
     except Exception as exc:
         conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
         return
-    conn.send(("ok", payload))
-
-
-def _answer(conn: Any, figures: bool) -> None:
-    """The output worker: import and warm up, then write ``nominal.urdf`` and the figures of
-    the :class:`~ftic.outputs.Extras` sent into the folder sent."""
-    from .outputs import write_extras
-
-    def prepare() -> None:
-        if figures:
-            _warm_up()
-        _import_yourdfpy()
-
-    def write(_: None, folder: Path, extras: Any) -> str:
-        write_extras(extras, folder)
-        return ""
-
-    _answer_job(conn, prepare, write)
+    conn.send(("ok", ""))
 
 
 #: What trimesh (which yourdfpy imports whole) imports only if it can, and nominal.urdf never
@@ -142,8 +125,8 @@ def _import_yourdfpy() -> None:
 
 
 def _answer_replay(conn: Any, robot: Any) -> None:
-    """The replay worker: prepare the page's scene, then write the page of the frames sent to
-    the path sent; its answer lists the FticWarnings met, as text."""
+    """Prepare the page's scene, then write the page of the frames sent (or of none, if the
+    pipe closes); answer with the FticWarnings met, as text."""
     from .errors import FticWarning
     from .viz import Replay
 
@@ -154,12 +137,26 @@ def _answer_replay(conn: Any, robot: Any) -> None:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-
-        def write(replay: Replay, path: Path, frames: Any) -> list[str]:
+        try:
+            replay = Replay(robot)
+            job = conn.recv()
+        except EOFError:
+            return
+        except Exception as exc:
+            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
+            return
+        if job is None:
+            return
+        path, frames = job
+        try:
             replay.write(path, frames)
-            return [str(w.message) for w in caught if issubclass(w.category, FticWarning)]
-
-        _answer_job(conn, lambda: Replay(robot), write)
+        except OSError as exc:  # the parent, writing it itself, names the file
+            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
+            return
+        except Exception as exc:
+            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
+            return
+    conn.send(("ok", [str(w.message) for w in caught if issubclass(w.category, FticWarning)]))
 
 
 def _warm_up() -> None:
