@@ -4,7 +4,6 @@ nothing but time."""
 
 from __future__ import annotations
 
-import ast
 import os
 import signal
 import subprocess
@@ -149,87 +148,3 @@ def test_the_worker_imports_yourdfpy_without_scipy_and_unblocks_it() -> None:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
-
-
-#: ``ftic run`` in a fresh interpreter, with meshcat's object ids fixed (they are uuid1s, new
-#: on every run) so that two pages of the same run are the same bytes; it says on stderr
-#: whether it forked a replay worker, and ``KILL=1`` kills that worker before it gets the
-#: frames (the run then writes the page itself).
-_FIXED_IDS = """
-import os, sys, uuid
-uuid.uuid1 = lambda *a, **k: uuid.UUID(int=0)
-from ftic import worker
-init, submit = worker.ReplayWorker.__init__, worker.ReplayWorker.submit
-def spy(self, *a, **k):
-    init(self, *a, **k)
-    print("replay worker started", file=sys.stderr)
-def kill_first(self, *a, **k):
-    self._process.kill()
-    self._process.join()
-    submit(self, *a, **k)
-worker.ReplayWorker.__init__ = spy
-if os.environ.get("KILL") == "1":
-    worker.ReplayWorker.submit = kill_first
-from ftic.cli import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
-def _page(tmp_path: Path, name: str, **env: str) -> tuple[bytes, str]:
-    out = tmp_path / name
-    proc = subprocess.run(
-        [sys.executable, "-c", _FIXED_IDS, "run", "paper_two_link", "--no-figures",
-         "--set", "timeline.2.end=16", "--out", str(out)],
-        env={**os.environ, **env},
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    return (out / "replay.html").read_bytes(), proc.stderr
-
-
-def test_the_replay_worker_writes_the_run_s_own_page(tmp_path: Path) -> None:
-    alone, said = _page(tmp_path, "alone", FTIC_WORKER="0")
-    assert "replay worker started" not in said
-    paged, said = _page(tmp_path, "worker", FTIC_WORKER="1")
-    assert "replay worker started" in said  # a fresh `ftic run` on Linux forks one
-    assert paged == alone
-    killed, said = _page(tmp_path, "killed", FTIC_WORKER="1", KILL="1")
-    assert "replay worker started" in said
-    assert killed == alone  # the run wrote it itself
-
-
-def test_the_replay_worker_sends_back_the_page_s_warnings(tmp_path: Path) -> None:
-    # A robot with a mesh drawn as a grey box: the worker's page is the page written here, and
-    # the warning comes back to the parent as text (which ftic run shows). In a fresh
-    # interpreter: one with other threads running (a test session's) may not fork.
-    from test_viz import arm_urdf, mesh_layout
-
-    robot_dir, _ = mesh_layout(tmp_path)
-    (robot_dir / "bad.obj").write_text("hello world")
-    urdf = arm_urdf(robot_dir, ["ok.stl", "bad.obj"])
-    code = f"""
-import sys, uuid, warnings
-uuid.uuid1 = lambda *a, **k: uuid.UUID(int=0)
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_viz import arm_log
-from ftic import viz, worker
-from ftic.robot import load_robot
-robot = load_robot({str(urdf)!r}, frame="arm")
-replayer = worker.ReplayWorker(robot)
-replayer.submit({str(tmp_path / "worker.html")!r}, viz.frames_of(arm_log()))
-assert replayer.wait()
-replayer.close()
-with warnings.catch_warnings(record=True) as here:
-    warnings.simplefilter("always")
-    viz.write_replay({str(tmp_path / "here.html")!r}, robot, arm_log())
-print(repr(replayer.payload))
-print(repr([str(w.message) for w in here]))
-"""
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    sent, here = (ast.literal_eval(line) for line in proc.stdout.splitlines()[-2:])
-    assert len(sent) == 1 and "grey box" in sent[0]
-    assert sent == here
-    assert (tmp_path / "worker.html").read_bytes() == (tmp_path / "here.html").read_bytes()

@@ -407,31 +407,6 @@ def write_extras(job: Extras, folder: Path) -> None:
         raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
 
 
-def replay_frames(result: Any) -> dict[str, np.ndarray]:
-    """The rows of a run that its replay page draws (:func:`ftic.viz.frames_of`): a few hundred,
-    what a :class:`ftic.worker.ReplayWorker` is sent."""
-    from .viz import frames_of
-
-    return frames_of(result.frames if result.frames is not None else result.arrays())
-
-
-def write_replay_page(result: Any, experiment: Any, folder: Path) -> None:
-    """Write ``replay.html`` of a run into ``folder`` (:func:`ftic.viz.write_replay`).
-
-    Raises:
-        FileError: the page cannot be written, naming it.
-    """
-    from .viz import write_replay
-
-    target = folder / "replay.html"
-    try:
-        write_replay(target, experiment.robot, replay_frames(result))
-    except OSError as exc:
-        if isinstance(exc, FticError):
-            raise
-        raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
-
-
 def run_limits(experiment: Any) -> Any:
     """The joint limits a run's metrics measure excursions against."""
     from .metrics import Limits
@@ -531,8 +506,11 @@ def _write_outputs(
         if figures or urdf:
             write_extras(extras(result, experiment, figures=figures, urdf=urdf, fmt=fmt), folder)
         if replay and len(result.t) > 0:
+            from .viz import write_replay
+
             target = folder / "replay.html"
-            write_replay_page(result, experiment, folder)
+            frames = result.frames if result.frames is not None else result.arrays()
+            write_replay(target, experiment.robot, frames)
     except OSError as exc:
         if isinstance(exc, FticError):
             raise

@@ -62,9 +62,7 @@ __all__ = [
     "MESH_MAX_BYTES",
     "MODE_COLORS",
     "MODE_NAMES",
-    "Replay",
     "frame_indices",
-    "frames_of",
     "static_visualizer",
     "write_replay",
 ]
@@ -640,70 +638,6 @@ def _animation(vis: Any, states: list[State], frames: list[float], fps: float) -
     return anim
 
 
-class Replay:
-    """:func:`write_replay` in two steps: the scene first (the robot's objects, read and sent to
-    an in-memory visualizer), then, given a run's arrays, the page. A second process prepares
-    it while the run goes on (:class:`ftic.worker.ReplayWorker`).
-
-    Args:
-        robot: the robot of the run.
-        force_scale, ghost: as for :func:`write_replay`.
-
-    Warns:
-        FticWarning: as :func:`write_replay`, about the robot's meshes.
-    """
-
-    def __init__(
-        self, robot: Robot, *, force_scale: float | None = None, ghost: bool | None = None
-    ) -> None:
-        self.robot, self.fixed_scale = robot, force_scale
-        self.scene = Scene(robot, force_scale, ghost)
-        self.vis = static_visualizer()
-        self.scene.load(self.vis)  # the objects: their size is the reach's, not the force's
-
-    def write(
-        self, path: str | Path, log: Mapping[str, Any], fps: float = 30, title: str | None = None
-    ) -> Path:
-        """Write the page of ``log`` (arguments as for :func:`write_replay`), once."""
-        robot, scene, vis = self.robot, self.scene, self.vis
-        arrays = log_arrays(robot, log)
-        t, idx = arrays["t"], frame_indices(arrays["t"], fps)
-        f = arrays["f_h"][idx]
-        if self.fixed_scale is None:
-            fit_force_scale(scene, f)
-        states = [
-            scene.state(arrays["q"][i], arrays["f_h"][i], arrays["mode"][i], arrays["q_ref"][i])
-            for i in idx
-        ]
-        tips = np.array([scene.positions(arrays["q"][i]) for i in idx])
-        scene.camera(vis, np.vstack([*tips, tips[:, -1] + scene.force_scale * f]))
-        trace = reference_path(scene, arrays, idx)
-        if trace is not None:
-            vis["reference_path"].set_object(trace)
-        vis.set_animation(_animation(vis, states, [float((t[i] - t[0]) * fps) for i in idx], fps))
-        mode = arrays["mode"][idx]
-        vis.window.hud = {
-            "title": title or robot.name,
-            "t0": float(t[0]),
-            "names": MODE_NAMES,
-            "colors": MODE_COLORS,
-            "switches": [
-                [float(t[idx[k]]), int(mode[k])] for k in [0, *(np.flatnonzero(np.diff(mode)) + 1)]
-            ],
-        }
-        out = Path(path)
-        write_atomic(out, vis.static_html().encode("utf-8"))
-        return out
-
-
-def frames_of(log: Mapping[str, Any], fps: float = 30) -> dict[str, np.ndarray]:
-    """The rows of a run's arrays that a page at ``fps`` draws (and only the arrays it reads):
-    its :meth:`Replay.write` gives the page of the whole log."""
-    t = np.asarray(log["t"], dtype=float)
-    rows = frame_indices(t, fps)
-    return {k: np.asarray(log[k])[rows] for k in ("t", "q", "f_h", "mode", "q_ref") if k in log}
-
-
 def write_replay(
     path: str | Path,
     robot: Robot,
@@ -737,6 +671,34 @@ def write_replay(
             (outside the robot's folders, missing, not a regular file, too large, corrupt), or
             the URDF cannot be read for its visual geometry (then the robot is not drawn).
     """
-    log_arrays(robot, log)  # a bad log is refused before the robot's meshes are read
-    replay = Replay(robot, force_scale=force_scale, ghost=ghost)
-    return replay.write(path, log, fps, title)
+    arrays = log_arrays(robot, log)
+    t, idx = arrays["t"], frame_indices(arrays["t"], fps)
+    scene = Scene(robot, force_scale, ghost)
+    f = arrays["f_h"][idx]
+    if force_scale is None:
+        fit_force_scale(scene, f)
+    vis = static_visualizer()
+    scene.load(vis)
+    states = [
+        scene.state(arrays["q"][i], arrays["f_h"][i], arrays["mode"][i], arrays["q_ref"][i])
+        for i in idx
+    ]
+    tips = np.array([scene.positions(arrays["q"][i]) for i in idx])
+    scene.camera(vis, np.vstack([*tips, tips[:, -1] + scene.force_scale * f]))
+    trace = reference_path(scene, arrays, idx)
+    if trace is not None:
+        vis["reference_path"].set_object(trace)
+    vis.set_animation(_animation(vis, states, [float((t[i] - t[0]) * fps) for i in idx], fps))
+    mode = arrays["mode"][idx]
+    vis.window.hud = {
+        "title": title or robot.name,
+        "t0": float(t[0]),
+        "names": MODE_NAMES,
+        "colors": MODE_COLORS,
+        "switches": [
+            [float(t[idx[k]]), int(mode[k])] for k in [0, *(np.flatnonzero(np.diff(mode)) + 1)]
+        ],
+    }
+    out = Path(path)
+    write_atomic(out, vis.static_html().encode("utf-8"))
+    return out

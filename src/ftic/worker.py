@@ -11,14 +11,7 @@ parsers), then waits. When the run ends, what the figures draw and the nominal m
 figures while the main process writes the log, the metrics and the replay page. On a machine with a
 free core, the imports and most of the drawing leave the user's wall-clock time.
 
-The replay page has the same shape of cost: importing meshcat (and the zmq, tornado and IPython
-it imports) and reading the robot's meshes, before any frame is drawn. So, once the run's
-experiment is built, ``ftic run`` forks a :class:`ReplayWorker` too: it inherits the robot as
-the run holds it, imports meshcat and prepares the scene (:class:`ftic.viz.Replay`) while the
-simulation runs, then writes ``replay.html`` from the frames the run sends (a few hundred rows).
-Its warnings (a mesh drawn as a grey box…) travel back to the parent, which shows them.
-
-A worker writes only into the folder it is given (the run's staging folder), ignores
+The worker writes only into the folder it is given (the run's staging folder), ignores
 SIGINT/SIGTERM (the parent decides; a worker whose parent dies exits at the pipe's end), and
 reports a failure as one line that the parent raises as :class:`~ftic.files.FileError`.
 """
@@ -39,8 +32,6 @@ from .files import FileError
 
 #: Seconds the parent waits for the worker's answer before drawing the figures itself.
 TIMEOUT = 120.0
-#: The replay worker's niceness (``os.nice``): the scheduler runs it when a core is free.
-NICE = 10
 
 
 def start_method() -> str:
@@ -55,11 +46,11 @@ def start_method() -> str:
     return "fork" if sys.platform.startswith("linux") and single else "spawn"
 
 
-def _serve(answer: Any, conn: Any, parent_end: Any, *args: Any) -> None:
-    """A worker's body, around ``answer(conn, *args)``: never a line on the user's terminal
-    (the parent reports), and no traceback whatever happens; its answer goes through the pipe.
-    ``parent_end`` is the parent's end of it, which a forked worker holds too: closed, so that
-    the pipe ends when the parent does."""
+def _serve(conn: Any, figures: bool, parent_end: Any) -> None:
+    """The worker's body: never a line on the user's terminal (the parent reports), and no
+    traceback whatever happens; its answer goes through the pipe. ``parent_end`` is the
+    parent's end of it, which a forked worker holds too: closed, so that the pipe ends when
+    the parent does."""
     parent_end.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -68,7 +59,7 @@ def _serve(answer: Any, conn: Any, parent_end: Any, *args: Any) -> None:
     os.dup2(devnull, 1)
     os.dup2(devnull, 2)
     with contextlib.suppress(BaseException):  # a closed pipe, a dying parent: just end
-        answer(conn, *args)
+        _answer(conn, figures)
 
 
 def _answer(conn: Any, figures: bool) -> None:
@@ -79,6 +70,7 @@ def _answer(conn: Any, figures: bool) -> None:
         if figures:
             _warm_up()
         _import_yourdfpy()
+
         job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
         return
@@ -124,45 +116,10 @@ def _import_yourdfpy() -> None:
                 del sys.modules[name]
 
 
-def _answer_replay(conn: Any, robot: Any) -> None:
-    """Prepare the page's scene, then write the page of the frames sent (or of none, if the
-    pipe closes); answer with the FticWarnings met, as text."""
-    from .errors import FticWarning
-    from .viz import Replay
-
-    # The page is the shortest of a run's outputs: it yields to the simulation before and to
-    # the figures after, where the cores are fewer than the processes.
-    with contextlib.suppress(OSError):
-        os.nice(NICE)
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            replay = Replay(robot)
-            job = conn.recv()
-        except EOFError:
-            return
-        except Exception as exc:
-            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
-            return
-        if job is None:
-            return
-        path, frames = job
-        try:
-            replay.write(path, frames)
-        except OSError as exc:  # the parent, writing it itself, names the file
-            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
-            return
-        except Exception as exc:
-            conn.send(("unprepared", f"{type(exc).__name__}: {exc}"))
-            return
-    conn.send(("ok", [str(w.message) for w in caught if issubclass(w.category, FticWarning)]))
-
-
 def _warm_up() -> None:
     """Draw the figures of a two-tick stand-in run into a scratch folder: matplotlib's first
-    drawing loads its fonts and sets up its renderer, which the real figures then find ready
-    (a stand-in with every mode and the figures' own labels costs more than it saves)."""
+    drawing loads its fonts and builds its mathtext parser, which the real figures then find
+    ready."""
     import tempfile
 
     import numpy as np
@@ -186,39 +143,35 @@ def _warm_up() -> None:
         save_figures(tiny, Path(tmp), R=1.0)
 
 
-class _Worker:
-    """A second process answering one job through a pipe (:class:`OutputWorker`,
-    :class:`ReplayWorker`): :meth:`submit` once, then :meth:`wait`; :meth:`close` in any case.
+class OutputWorker:
+    """``nominal.urdf`` and the figures of one run, written by a second process.
 
     Args:
-        answer: the worker's body, ``answer(conn, *args)`` (run under :func:`_serve`).
-        method: the start method (``fork`` or ``spawn``).
+        figures: the run will draw figures (the worker warms matplotlib up for them).
+
+    Use :meth:`submit` once the run has ended, then :meth:`wait`; :meth:`close` in any case.
     """
 
-    def __init__(self, answer: Any, args: tuple[Any, ...], method: str) -> None:
-        ctx: Any = multiprocessing.get_context(method)  # a fork or a spawn context
+    def __init__(self, *, figures: bool = True) -> None:
+        ctx: Any = multiprocessing.get_context(start_method())  # a fork or a spawn context
         self._conn, child = ctx.Pipe()
         self._process = ctx.Process(
-            target=_serve,
-            args=(answer, child, self._conn, *args),
-            daemon=True,
-            name="ftic-outputs",
+            target=_serve, args=(child, figures, self._conn), daemon=True, name="ftic-outputs"
         )
         self._process.start()
         child.close()
         self._sender: threading.Thread | None = None
         self._sent = False
         self._answered = False
-        #: what the worker answered with its ``ok`` (the replay's warnings)
-        self.payload: Any = None
 
-    def submit(self, folder: Path, job: Any) -> None:
-        """Hand over the job, for ``folder``, without waiting: a thread sends it while the
-        worker is still getting ready (a pipe takes only 64 KB before its reader reads)."""
+    def submit(self, folder: Path, extras: Any) -> None:
+        """Hand over the run's :class:`~ftic.outputs.Extras`, to be written into ``folder``,
+        without waiting: a thread sends them while the worker is still getting ready (a pipe
+        takes only 64 KB before its reader reads)."""
 
         def send() -> None:
             try:
-                self._conn.send((Path(folder), job))
+                self._conn.send((Path(folder), extras))
                 self._sent = True
             except (OSError, ValueError):  # the worker died: wait() says so
                 self._sent = False
@@ -247,7 +200,6 @@ class _Worker:
         self._answered = True
         if status == "failed":
             raise FileError(message)
-        self.payload = message
         return status == "ok"
 
     def close(self) -> None:
@@ -261,35 +213,3 @@ class _Worker:
         if self._process.is_alive():
             self._process.kill()
             self._process.join()
-
-
-class OutputWorker(_Worker):
-    """``nominal.urdf`` and the figures of one run, written by a second process.
-
-    Args:
-        figures: the run will draw figures (the worker warms matplotlib up for them).
-
-    :meth:`submit` takes the run's staging folder and its :class:`~ftic.outputs.Extras`.
-    """
-
-    def __init__(self, *, figures: bool = True) -> None:
-        super().__init__(_answer, (figures,), start_method())
-
-
-class ReplayWorker(_Worker):
-    """``replay.html`` of one run, prepared and written by a process forked from the run.
-
-    Args:
-        robot: the run's robot (a forked child holds it as the parent does: nothing pickled).
-
-    :meth:`submit` takes the page's path and the frames it draws (:func:`ftic.viz.frames_of`);
-    after :meth:`wait`, :attr:`payload` lists the warnings the page gave.
-
-    Raises:
-        RuntimeError: this process cannot fork (not Linux, or other threads running).
-    """
-
-    def __init__(self, robot: Any) -> None:
-        if start_method() != "fork":
-            raise RuntimeError("a replay worker is forked, and this process cannot fork")
-        super().__init__(_answer_replay, (robot,), "fork")

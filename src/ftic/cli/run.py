@@ -171,55 +171,16 @@ def _worker(args: argparse.Namespace) -> Any:
         return None
 
 
-def _replay_worker(args: argparse.Namespace, worker: Any, experiment: Any) -> Any:
-    """A :class:`~ftic.worker.ReplayWorker` for replay.html, forked once the experiment is
-    built (it inherits the robot) so that its imports overlap the run; ``None`` where there is
-    no output worker (one core, ``FTIC_WORKER=0``), no page to write, or no fork."""
-    if worker is None or args.no_replay:
-        return None
-    from ..worker import ReplayWorker
-
-    try:
-        return ReplayWorker(experiment.robot)
-    except (OSError, RuntimeError):  # the run writes the page itself
-        return None
-
-
 def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
     from ..experiment import build
+    from ..metrics import summary_table
+    from ..outputs import OUTPUTS, RunFolder, extras, stream_run, write_extras, write_outputs
     from ..scenario import load_scenario
 
     with held_warnings() as caught:
         scenario = load_scenario(path, overrides)
         experiment = build(scenario)
     release(caught)
-    replayer = _replay_worker(args, worker, experiment)  # before any thread (a viewer's)
-    try:
-        return _run_built(args, path, scenario, experiment, worker, replayer)
-    finally:
-        if replayer is not None:
-            replayer.close()
-
-
-def _run_built(
-    args: argparse.Namespace, path: Path, scenario: Any, experiment: Any, worker: Any,
-    replayer: Any,
-) -> int:  # fmt: skip
-    import warnings
-
-    from ..errors import FticWarning
-    from ..metrics import summary_table
-    from ..outputs import (
-        OUTPUTS,
-        RunFolder,
-        extras,
-        replay_frames,
-        stream_run,
-        write_extras,
-        write_outputs,
-        write_replay_page,
-    )
-
     out: Path = args.out if args.out is not None else Path("results") / scenario.name
     if path.name in OUTPUTS and _same_file(path.parent, out):
         raise OutputExists(
@@ -249,22 +210,17 @@ def _run_built(
             quick = status == "interrupted"  # the user wants out: no figures, no replay
             figures = not (args.no_figures or quick)
             fmt = args.figure_format
-            replay = not (args.no_replay or quick)
-            # the replay worker's page, if it can: it has its scene ready
-            paged = replayer is not None and replay and len(result.t) > 0
             try:
                 job = None
-                if worker is not None:  # it draws while we write the log and the metrics
+                if worker is not None:  # it draws while we write the log, metrics and replay
                     job = extras(result, experiment, figures=figures, urdf=True, fmt=fmt)
                     worker.submit(folder.staging, job)
-                if paged:
-                    replayer.submit(folder.staging / "replay.html", replay_frames(result))
                 metrics = write_outputs(
                     result,
                     experiment,
                     folder.staging,
                     figures=figures and worker is None,
-                    replay=replay and not paged,
+                    replay=not (args.no_replay or quick),
                     metrics=run.metrics,
                     chunks=run.chunks.folder,
                     warnings=run.warnings,
@@ -274,12 +230,6 @@ def _run_built(
                 )
                 if job is not None and not worker.wait():  # it could not: here, then
                     write_extras(job, folder.staging)
-                if paged:
-                    if replayer.wait():
-                        for text in replayer.payload:  # the page's warnings, shown here
-                            warnings.warn(text, FticWarning, stacklevel=1)
-                    else:
-                        write_replay_page(result, experiment, folder.staging)
                 run.chunks.remove()  # log.npz holds it all now
                 where = folder.finish(status)  # type: ignore[arg-type]
             except KeyboardInterrupt as exc:
