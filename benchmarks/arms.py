@@ -33,6 +33,7 @@ import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -123,8 +124,40 @@ def floor_call(experiment: Experiment) -> Callable[[], None]:
     return {"rk4": rk4, "euler": euler, "implicit": implicit}[plant.integrator]
 
 
+#: Synthetic chains timed after the catalogued arms: ``(joints, seed)`` of
+#: ``tests/urdf_chains.random_chain`` (random axes and link offsets, mixed revolute, prismatic and
+#: continuous joints, about 1 m and 6 kg whatever the number of joints).
+CHAINS = ((14, 0), (28, 0))
+
+
+def chain_cases(chains: tuple[tuple[int, int], ...] = CHAINS) -> list[Case]:
+    """``generic_arm`` on each synthetic chain (its URDF written to a temporary folder)."""
+    import sys
+    import tempfile
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    from urdf_chains import random_chain
+
+    config = shipped_configs()["generic_arm"]
+    cases = []
+    folder = Path(tempfile.mkdtemp(prefix="ftic-chains-"))
+    for n, seed in chains:
+        urdf = folder / f"chain{n}_{seed}.urdf"
+        urdf.write_text(random_chain(n, seed))
+        name = f"chain {n} (seed {seed})"
+        try:
+            experiment = build(load_scenario(config, robot_overrides(str(urdf))))
+        except Exception as exc:  # a benchmark reports, it does not stop
+            print(f"{name}: does not build ({type(exc).__name__}: {exc})")
+            continue
+        plant = experiment.plant
+        cases.append(Case(name, experiment, plant.q.copy(), plant.v.copy()))
+    return cases
+
+
 def prepare(names: list[str] | None = None) -> list[Case]:
-    """Build ``generic_arm`` on each arm (all of :func:`arms` unless ``names``)."""
+    """Build ``generic_arm`` on each arm (all of :func:`arms` unless ``names``), then on the
+    synthetic :data:`CHAINS` (unless ``names``)."""
     config = shipped_configs()["generic_arm"]
     cases = []
     for entry in arms():
@@ -139,6 +172,8 @@ def prepare(names: list[str] | None = None) -> list[Case]:
         cases.append(Case(entry.name, experiment, plant.q.copy(), plant.v.copy()))
     for name in sorted(set(names or ()) - {e.name for e in arms()}):
         print(f"{name}: not the main name of a catalogued arm (ftic robots lists them)")
+    if names is None:
+        cases += chain_cases()
     return cases
 
 

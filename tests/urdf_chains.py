@@ -1,4 +1,5 @@
-"""Small serial chains as URDF text, for tests that need a particular arm."""
+"""Serial chains as URDF text: small ones for tests that need a particular arm, and random ones
+(:func:`random_chain`) for the tests and benchmarks that need any arm."""
 
 from __future__ import annotations
 
@@ -70,3 +71,62 @@ def plant_robot(model: pin.Model, friction: Sequence[float] | np.ndarray) -> Sim
         nq=model.nq,
         neutral=lambda: pin.neutral(model),
     )
+
+
+def random_chain(n: int, seed: int) -> str:
+    """URDF text of a random serial chain of ``n`` moving joints (and one fixed joint)."""
+    rng = np.random.default_rng(seed)
+    kinds = rng.choice(["revolute", "revolute", "prismatic", "continuous"], size=n)
+    kinds[0] = "revolute"
+    fixed_at = n // 2
+    parts = ['<?xml version="1.0"?>', f'<robot name="chain{n}_{seed}">', '  <link name="base"/>']
+    parent = "base"
+    for i in range(n):
+        # an arm of about 1 m and 6 kg whatever n, heavier near the base
+        length = rng.uniform(0.5, 1.5) / n
+        dims = rng.uniform(0.02, 0.06, size=3) + np.array([length, 0, 0])
+        mass = rng.uniform(0.5, 1.5) * 6.0 / n * (1.6 - 1.2 * i / n)
+        ixx, iyy, izz = (
+            mass / 12 * (dims[1] ** 2 + dims[2] ** 2),
+            mass / 12 * (dims[0] ** 2 + dims[2] ** 2),
+            mass / 12 * (dims[0] ** 2 + dims[1] ** 2),
+        )
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        offset = rng.normal(size=3) * 0.1 * length + np.array([0.0, 0.0, length])
+        link = f"link{i}"
+        parts += [
+            f'  <link name="{link}"><inertial><origin xyz="0 0 {length / 2:.6f}"/>',
+            f'    <mass value="{mass:.6f}"/>',
+            f'    <inertia ixx="{ixx:.8f}" ixy="0" ixz="0" iyy="{iyy:.8f}" iyz="0"'
+            f' izz="{izz:.8f}"/>',
+            "  </inertial></link>",
+            f'  <joint name="j{i}" type="{kinds[i]}"><parent link="{parent}"/>',
+            f'    <child link="{link}"/>',
+            f'    <origin xyz="{offset[0]:.6f} {offset[1]:.6f} {offset[2]:.6f}"/>',
+            f'    <axis xyz="{axis[0]:.6f} {axis[1]:.6f} {axis[2]:.6f}"/>',
+        ]
+        if kinds[i] == "prismatic":
+            parts.append('    <limit lower="-0.2" upper="0.2" effort="500" velocity="2"/>')
+        elif kinds[i] == "revolute":
+            parts.append('    <limit lower="-2.5" upper="2.5" effort="300" velocity="5"/>')
+        else:
+            parts.append('    <limit effort="300" velocity="5"/>')
+        parts += [f'    <dynamics damping="{rng.uniform(0.0, 0.5):.4f}"/>', "  </joint>"]
+        parent = link
+        if i == fixed_at:  # a fixed joint mid-chain: a bracket between two links
+            parts += [
+                '  <link name="bracket"><inertial><mass value="0.2"/>',
+                '    <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/>',
+                "  </inertial></link>",
+                f'  <joint name="bracket_joint" type="fixed"><parent link="{parent}"/>',
+                '    <child link="bracket"/><origin xyz="0 0 0.05" rpy="0.3 0 0.2"/></joint>',
+            ]
+            parent = "bracket"
+    parts += [
+        '  <link name="tool"/>',
+        f'  <joint name="tool_joint" type="fixed"><parent link="{parent}"/>',
+        '    <child link="tool"/><origin xyz="0 0 0.1"/></joint>',
+        "</robot>",
+    ]
+    return "\n".join(parts)
