@@ -216,3 +216,31 @@ def test_the_fused_tick_is_the_components_calls_to_the_bit(config):
     assert len(fast.segments) >= 2
     for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref", "law", "saturated"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+
+
+def test_progress_and_frames_come_at_their_ticks_with_the_logged_state():
+    # simulate() calls progress every N/20 ticks and on_frame every frame_every ticks, after
+    # the tick, with (t, q, f_h, mode, q_ref) of that tick's row: checked against the log.
+    from ftic.simulation import simulate
+
+    experiment = build(load_scenario(default_scenario(), ["timeline.2.end=16"]))
+    x = experiment
+    fractions: list[float] = []
+    frames: list[tuple] = []
+
+    def on_frame(t, q, f, mode, q_ref):  # type: ignore[no-untyped-def]
+        frames.append((t, q.copy(), np.array(f, copy=True), mode, q_ref.copy()))
+
+    log = simulate(x.controller, x.plant, x.interaction, x.force, 16.0, progress=fractions.append,
+                   on_frame=on_frame, frame_every=7, chunk_every=500)  # fmt: skip
+    N = len(log.t)
+    every = max(N // 20, 1)
+    assert fractions == [k / N for k in range(0, N, every)] + [1.0]
+    assert [round(t / x.controller.dt) for t, *_ in frames] == list(range(0, N, 7))
+    for t, q, f, mode, q_ref in frames:
+        k = round(t / x.controller.dt)
+        assert t == log.t[k]
+        np.testing.assert_array_equal(q, log.q[k])
+        np.testing.assert_array_equal(f, log.f_h[k])
+        np.testing.assert_array_equal(q_ref, log.q_ref[k])
+        assert mode == int(log.mode[k])
