@@ -479,11 +479,13 @@ def simulate(
                 pending = j + 1
                 if k == mark:
                     if k == report:
-                        progress(k / N)  # type: ignore[misc]
+                        assert progress is not None  # else report is past the end
+                        progress(k / N)
                         report += every
                     if k == frame:
+                        assert on_frame is not None  # else frame is past the end
                         law_mode = int(controller.law.mode)
-                        on_frame(t_chunk[j], lq[j], f_rows[j], law_mode, lref[j])  # type: ignore[misc]
+                        on_frame(t_chunk[j], lq[j], f_rows[j], law_mode, lref[j])
                         frame += frame_every
                     mark = min(report, frame)
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as the CLI maps it: keep the log
