@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from pathlib import Path
 
@@ -127,13 +128,20 @@ def test_supervisor_counts_a_tick_a_hair_below_a_start_as_past_it():
     assert sup.select(15.0 - 1e-6) == 0
 
 
-class _BisectOnly(Supervisor):
-    """The timeline supervisor with its shortcut for the common tick disabled: every select
-    goes through the latch, the bisection and the threshold, as it did before the shortcut."""
-
-    def _enter_segment(self, i: int) -> None:
-        super()._enter_segment(i)
-        self._lo, self._hi = math.inf, -math.inf
+def _bisect_select(sup: Supervisor, t: float, fn: float | None) -> int:
+    """Supervisor.select as it was before its shortcut for the common tick: the latch, the
+    bisection and the threshold on every tick (the oracle of the test below)."""
+    if sup.latched_at is not None and sup._still_latched(t):
+        return sup._latched
+    i = max(bisect.bisect_right(sup.starts, t) - 1, 0)
+    if fn is not None and fn >= sup.R:
+        sup._segment = -1
+        return sup._latch(t, i if sup.is_stop[i] else sup.stop)
+    if i != sup._segment:
+        if sup._segment >= 0:
+            sup.trigger = "timeline"
+        sup._segment = i
+    return i
 
 
 @settings(max_examples=200, deadline=None)
@@ -143,7 +151,7 @@ class _BisectOnly(Supervisor):
         st.tuples(
             # a time step, or (an integer) the time of that stored start exactly
             st.one_of(st.sampled_from([0.0, 0.001, 0.25, 0.5, 1.0]), st.integers(0, 4)),
-            st.one_of(st.none(), st.sampled_from([0.0, 4.9, 5.0, 7.0, math.inf])),  # ‖f_h‖
+            st.one_of(st.none(), st.sampled_from([0.0, 4.9, 5.0, 7.0, math.inf, math.nan])),
             st.sampled_from(["", "", "", "release", "reset"]),
         ),
         max_size=40,
@@ -163,8 +171,10 @@ def test_the_supervisors_shortcut_chooses_as_the_bisection(
     starts = list(np.cumsum([0.0, *gaps]))
     is_stop = [first_is_stop] + [False] * len(gaps)
     fast, slow = (
-        cls(starts, R=5.0, stop=len(starts) - 1, is_stop=is_stop, release_after=release_after)
-        for cls in (Supervisor, _BisectOnly)
+        Supervisor(
+            starts, R=5.0, stop=len(starts) - 1, is_stop=is_stop, release_after=release_after
+        )
+        for _ in range(2)
     )
     t = -0.5
     for dt, fn, action in steps:
@@ -174,7 +184,7 @@ def test_the_supervisors_shortcut_chooses_as_the_bisection(
                 sup.release()
             elif action == "reset":
                 sup.reset()
-        assert fast.select(t, fn) == slow.select(t, fn), (t, fn)
+        assert fast.select(t, fn) == _bisect_select(slow, t, fn), (t, fn)
         assert (fast.trigger, fast.latched_at) == (slow.trigger, slow.latched_at)
 
 

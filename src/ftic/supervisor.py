@@ -139,7 +139,7 @@ class Supervisor(SupervisorBase):
         ``force_norm=None`` means no force measurement this tick: only the timeline (and an
         earlier latch) decide.
         """
-        below = force_norm is None or force_norm < self.R
+        below = not (force_norm is not None and force_norm >= self.R)  # NaN is below, too
         if self.latched_at is None and below and self._lo <= t < self._hi:
             return self._segment  # the common tick: the same segment, no stop
         if self.latched_at is not None and self._still_latched(t):
