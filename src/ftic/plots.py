@@ -17,8 +17,8 @@ Kept cheap, since every ``ftic run`` draws them: matplotlib is imported only by
 figure registry and the user's interactive state are never touched; the layout is fixed (no
 ``tight_layout`` pass); and a long run is drawn from at most :data:`MAX_POINTS` points per line,
 keeping each bucket's minimum and maximum so that a one-tick torque spike still shows. The
-labels are plain Unicode (``eᵢₘ``, ``q̇``, ``M₀ϕ``), never mathtext: matplotlib's TeX-like parser
-costs more than all the drawing of a figure's text.
+labels are plain Unicode (``eᵢₘ``, ``q̇``, ``M₀ϕ``), never mathtext: matplotlib parses a TeX-like
+label again for every figure, about a tenth of their drawing time.
 """
 
 from __future__ import annotations

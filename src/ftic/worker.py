@@ -118,7 +118,7 @@ def _import_yourdfpy() -> None:
 
 def _warm_up() -> None:
     """Draw the figures of a two-tick stand-in run into a scratch folder: matplotlib's first
-    drawing loads its fonts and builds its mathtext parser, which the real figures then find
+    drawing loads its fonts and sets up its renderer, which the real figures then find
     ready."""
     import tempfile
 
