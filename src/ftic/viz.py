@@ -417,9 +417,9 @@ def _node_name(index: int, name: str) -> str:
 
 
 def _pose(m: pin.SE3) -> dict[str, list[float]]:
-    return {
-        "position": [*map(float, m.translation)],
-        "quaternion": [*map(float, pin.Quaternion(m.rotation).coeffs())],
+    return {  # tolist(): the same Python floats as float() of each, in half the time
+        "position": m.translation.tolist(),
+        "quaternion": pin.Quaternion(m.rotation).coeffs().tolist(),
     }
 
 
@@ -433,6 +433,14 @@ class Scene:
         self.gdata = pin.GeometryData(self.geom)
         objs = self.geom.geometryObjects
         self.nodes = [_node_name(i, o.name) for i, o in enumerate(objs)]
+        # the paths :meth:`state` writes, made once (it runs for every frame of a replay)
+        self._robot_paths = [f"robot/{n}" for n in self.nodes]
+        self._ghost_paths = [f"ghost/{n}" for n in self.nodes]
+        self._mode_paths = [
+            (m, f"{part}/{name}")
+            for m, name in enumerate(MODE_NAMES)
+            for part in ("force/shaft", "force/head", "mode")
+        ]
         self.reach = max(float(np.linalg.norm(self.samples(), axis=1).max()), 0.05)
         # the floor: at the base, or under the robot's lowest point at rest (a hanging arm)
         rest = float(self.positions(pin.neutral(self.model))[:, 2].min())
@@ -502,9 +510,7 @@ class Scene:
         out: State = {}
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
-        out.update(
-            {f"robot/{n}": _pose(m) for n, m in zip(self.nodes, self.gdata.oMg, strict=True)}
-        )
+        out.update({p: _pose(m) for p, m in zip(self._robot_paths, self.gdata.oMg, strict=True)})
         tip = pin.updateFramePlacement(
             self.model, self.data, self.robot.frame_id
         ).translation.copy()
@@ -519,7 +525,7 @@ class Scene:
                 pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
             out["ghost"] = {"visible": ok}
             out.update(
-                {f"ghost/{n}": _pose(m) for n, m in zip(self.nodes, self.gdata.oMg, strict=True)}
+                {p: _pose(m) for p, m in zip(self._ghost_paths, self.gdata.oMg, strict=True)}
             )
         f = np.zeros(3) if f is None else np.nan_to_num(np.asarray(f, dtype=float)[:3])
         norm = float(np.linalg.norm(f))
@@ -531,10 +537,10 @@ class Scene:
             "scale": [1.0, max(length, 1e-6), 1.0],
         }
         out["force/head"] = {"position": [0.0, length, 0.0]}
-        out["mode"] = {"position": [*map(float, tip)]}
-        for m, name in enumerate(MODE_NAMES):
-            for part in ("force/shaft", "force/head", "mode"):
-                out[f"{part}/{name}"] = {"visible": m == int(mode)}
+        out["mode"] = {"position": tip.tolist()}
+        mode = int(mode)
+        for m, path in self._mode_paths:
+            out[path] = {"visible": m == mode}
         return out
 
     def camera(self, vis: Any, points: np.ndarray, aspect: float = 1.5) -> None:

@@ -19,6 +19,7 @@ reports a failure as one line that the parent raises as :class:`~ftic.files.File
 from __future__ import annotations
 
 import contextlib
+import gc
 import multiprocessing
 import os
 import signal
@@ -70,7 +71,7 @@ def _answer(conn: Any, figures: bool) -> None:
         if figures:
             _warm_up()
         _import_yourdfpy()
-
+        gc.freeze()  # what is loaded stays: the collector need not walk it while drawing
         job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
         return

@@ -8,6 +8,7 @@ that fails, diverges over a complete one, or is interrupted never touches the pr
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 from pathlib import Path
@@ -181,6 +182,9 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
         scenario = load_scenario(path, overrides)
         experiment = build(scenario)
     release(caught)
+    # What is loaded now lives as long as this process, which makes one run: the garbage
+    # collector need not walk it again each time the run's outputs allocate (about 0.1 s).
+    gc.freeze()
     out: Path = args.out if args.out is not None else Path("results") / scenario.name
     if path.name in OUTPUTS and _same_file(path.parent, out):
         raise OutputExists(
