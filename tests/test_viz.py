@@ -166,9 +166,7 @@ def test_frame_indices_sparse_ticks_and_bad_fps() -> None:
 def test_replay_is_self_contained_and_small(replay: Path, paper_log: dict[str, Any]) -> None:
     html = replay.read_text("utf-8")
     assert replay.stat().st_size < 4e6
-    import meshcat
-
-    js = (Path(meshcat.__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
+    js = (Path(viz.meshcat_module().__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
     assert js[:2000] in html and js[-2000:] in html  # meshcat's viewer inlined
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", html, re.I)
     assert not re.search(r"<(script|link|img|iframe)[^>]*\b(src|href)\s*=", html, re.I)
@@ -896,3 +894,68 @@ def test_the_page_points_at_the_playback_controls(replay: Path, tmp_path: Path) 
     m = re.search(r'<div id="ftic-controls-hint"[^>]*>([^<]*)</div>', dom)
     assert m is not None and html_lib.unescape(m[1]) == viz.CONTROLS_HINT
     assert "Open Controls" in viz.CONTROLS_HINT
+
+
+def _fixed_ids(monkeypatch: pytest.MonkeyPatch) -> None:
+    """meshcat names each object with a uuid1, new on every call: one fixed id instead, so
+    that two pages of the same scene are the same bytes."""
+    import uuid
+
+    monkeypatch.setattr(uuid, "uuid1", lambda *a, **k: uuid.UUID(int=0))
+
+
+def test_a_page_without_meshcat_s_package_is_the_page_with_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, paper_log: dict[str, Any], two_link: Robot
+) -> None:
+    # viz.page_modules loads meshcat's scene modules without its package (and the server stack
+    # its __init__ imports); the page they write is the one meshcat's own Visualizer writes,
+    # for the paper arm and for an arm with meshes of each format.
+    _fixed_ids(monkeypatch)
+    robot_dir, _ = mesh_layout(tmp_path)
+    meshes = load_robot(arm_urdf(robot_dir, ["ok.stl"]), frame="arm")
+    for name, robot, log in (
+        ("paper", two_link, paper_log),
+        ("meshes", meshes, arm_log()),
+    ):
+        ours = viz.write_replay(tmp_path / f"{name}_ours.html", robot, log).read_bytes()
+        with monkeypatch.context() as m:
+            m.setattr(viz, "page_modules", viz.meshcat_module)
+            assert isinstance(viz.static_visualizer(), viz.meshcat_module().Visualizer)
+            theirs = viz.write_replay(tmp_path / f"{name}_theirs.html", robot, log).read_bytes()
+        assert ours == theirs, name
+    assert viz.page_modules().__name__ == viz.PAGE_PACKAGE
+
+
+def test_writing_a_page_does_not_import_meshcat_s_server(tmp_path: Path) -> None:
+    code = f"""
+import sys
+from ftic.experiment import build
+from ftic.scenario import load_scenario
+from ftic.viz import write_replay
+x = build(load_scenario("paper_two_link", ["timeline.2.end=16"]))
+write_replay({str(tmp_path / "r.html")!r}, x.robot, x.run().arrays())
+print(sorted(m for m in ("meshcat", "zmq", "tornado", "IPython") if m in sys.modules))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split("\n")[-2] == "[]"
+    assert (tmp_path / "r.html").stat().st_size > 100_000
+
+
+def test_page_modules_fall_back_to_meshcat_s_package(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A meshcat whose scene modules no longer load on their own (here: one raises) gives its
+    # whole package, and leaves no half-loaded private package behind.
+    import importlib
+
+    for name in [m for m in sys.modules if m.startswith(viz.PAGE_PACKAGE)]:
+        monkeypatch.delitem(sys.modules, name)
+    real = importlib.import_module
+
+    def failing(name: str, package: str | None = None) -> Any:
+        if name == f"{viz.PAGE_PACKAGE}.animation":
+            raise ImportError("no such module in this meshcat")
+        return real(name, package)
+
+    monkeypatch.setattr(importlib, "import_module", failing)
+    assert viz.page_modules() is viz.meshcat_module()
+    assert not [m for m in sys.modules if m.startswith(viz.PAGE_PACKAGE)]

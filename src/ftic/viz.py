@@ -37,11 +37,15 @@ mesh files themselves are read by :mod:`ftic.mesh_files`.
 from __future__ import annotations
 
 import base64
+import importlib
+import importlib.util
 import io
 import json
 import math
 import os
 import re
+import sys
+import types
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -99,6 +103,77 @@ def meshcat_module() -> Any:
         import meshcat.servers.tree
         import meshcat.visualizer
     return meshcat
+
+
+#: The private package under which :func:`page_modules` loads meshcat's scene modules.
+PAGE_PACKAGE = "ftic._meshcat_page"
+
+
+def page_modules() -> Any:
+    """meshcat's modules that build a scene (``geometry``, ``animation``, ``commands``,
+    ``path``, ``servers.tree``) without meshcat's package, for the replay page.
+
+    meshcat's ``__init__`` imports its viewer's server and notebook support (zmq, tornado,
+    IPython): 0.17 s, twice the rest of writing a page, for nothing a static page uses. These are
+    meshcat's own files, unchanged, loaded under a private package whose path is meshcat's folder
+    (they import one another relatively), so ``import meshcat`` is never run for a page. If they
+    no longer load that way (another meshcat), the whole package is used instead.
+    """
+    family = sys.modules.get(PAGE_PACKAGE)
+    if family is not None:
+        return family
+    spec = importlib.util.find_spec("meshcat")  # finds the package without running it
+    if spec is None or not spec.submodule_search_locations:
+        return meshcat_module()
+    family = types.ModuleType(PAGE_PACKAGE, "meshcat's scene modules, for replay pages")
+    family.__path__ = list(spec.submodule_search_locations)
+    family.__file__ = spec.origin  # where meshcat's viewer (its JavaScript) is
+    sys.modules[PAGE_PACKAGE] = family
+    try:
+        for name in ("geometry", "animation", "commands", "path", "servers.tree"):
+            importlib.import_module(f"{PAGE_PACKAGE}.{name}")
+    except Exception:  # another meshcat's layout: its package, then
+        for name in [m for m in sys.modules if m == PAGE_PACKAGE or m.startswith(PAGE_PACKAGE)]:
+            del sys.modules[name]
+        return meshcat_module()
+    return family
+
+
+def _family(vis: Any) -> Any:
+    """The meshcat modules whose objects ``vis`` takes: the page's (:func:`page_modules`) for
+    a :class:`_PageVisualizer`, meshcat's own for a meshcat ``Visualizer``."""
+    return vis.family if isinstance(vis, _PageVisualizer) else meshcat_module()
+
+
+class _PageVisualizer:
+    """meshcat's ``Visualizer`` for a page: the calls :class:`Scene` and :func:`write_replay`
+    make (a path per ``vis[...]``, and ``set_object``, ``set_transform``, ``set_property``,
+    ``set_animation``, ``static_html``), as meshcat's own methods make them, on the modules of
+    :func:`page_modules`."""
+
+    def __init__(self, family: Any, window: Any, path: Any = None) -> None:
+        self.family, self.window = family, window
+        self.path = family.path.Path(("meshcat",)) if path is None else path
+
+    def __getitem__(self, path: str) -> _PageVisualizer:
+        return _PageVisualizer(self.family, self.window, self.path.append(path))
+
+    def set_object(self, geometry: Any, material: Any = None) -> Any:
+        return self.window.send(self.family.commands.SetObject(geometry, material, self.path))
+
+    def set_transform(self, matrix: np.ndarray | None = None) -> Any:
+        matrix = np.eye(4) if matrix is None else matrix
+        return self.window.send(self.family.commands.SetTransform(matrix, self.path))
+
+    def set_property(self, key: str, value: Any) -> Any:
+        return self.window.send(self.family.commands.SetProperty(key, value, self.path))
+
+    def set_animation(self, animation: Any, play: bool = True, repetitions: int = 1) -> Any:
+        command = self.family.commands.SetAnimation(animation, play=play, repetitions=repetitions)
+        return self.window.send(command)
+
+    def static_html(self) -> str:
+        return self.window.get_scene()
 
 
 def _script_json(value: Any) -> str:
@@ -178,7 +253,11 @@ def static_visualizer() -> Any:
     Its ``static_html()`` is one self-contained page: meshcat's JavaScript and the scene inlined,
     the scene decoded synchronously while the page loads (no ``fetch``).
     """
-    return meshcat_module().Visualizer(window=_Recorder())
+    family = page_modules()
+    window = _Recorder(family)
+    if family.__name__ == PAGE_PACKAGE:
+        return _PageVisualizer(family, window)
+    return family.Visualizer(window=window)
 
 
 #: msgpack extension code of a ``Float32Array`` in meshcat's decoder.
@@ -204,8 +283,9 @@ def _typed_tracks(command: dict[str, Any], ext: Any) -> None:
 class _Recorder:
     """Stand-in for meshcat's ``ViewerWindow``: keeps the scene tree as meshcat's server does."""
 
-    def __init__(self) -> None:
-        self.tree = meshcat_module().servers.tree.SceneTree()
+    def __init__(self, family: Any) -> None:
+        self.family = family  # the meshcat modules of its objects (page_modules())
+        self.tree = family.servers.tree.SceneTree()
         self.animation: bytes | None = None
         self.hud: dict[str, Any] | None = None
         self.web_url = ""
@@ -213,7 +293,7 @@ class _Recorder:
     def send(self, command: Any) -> None:
         import umsgpack
 
-        tree = meshcat_module().servers.tree
+        tree = self.family.servers.tree
         data = command.lower()
         if data["type"] == "set_animation":
             _typed_tracks(data, umsgpack.Ext)
@@ -237,11 +317,11 @@ class _Recorder:
 
     def get_scene(self) -> str:
         cmds: list[bytes] = []
-        for node in meshcat_module().servers.tree.walk(self.tree):
+        for node in self.family.servers.tree.walk(self.tree):
             cmds += [node.object] if node.object is not None else []
             cmds += [*node.properties, *([node.transform] if node.transform is not None else [])]
         cmds += [self.animation] if self.animation is not None else []
-        return _page([_packed(c) for c in cmds], self.hud)
+        return _page([_packed(c) for c in cmds], self.hud, self.family)
 
 
 #: Commands larger than this many bytes are gzipped in the page (meshes: COLLADA text shrinks
@@ -292,13 +372,14 @@ _HUD_JS = """(function (hud) {
 })"""
 
 
-def _page(cmds: list[str], hud: Mapping[str, Any] | None) -> str:
+def _page(cmds: list[str], hud: Mapping[str, Any] | None, family: Any) -> str:
     """meshcat's static page, its commands decoded in order (gzipped ones, ``"z:"``, inflated
-    by the browser), then the optional HUD; a hint points at the playback controls.
+    by the browser), then the optional HUD; a hint points at the playback controls. ``family``:
+    the meshcat modules (:func:`page_modules`), whose folder has meshcat's JavaScript.
 
     The data is inlined as :func:`_script_json`; a command that fails does not stop the rest.
     """
-    js = (Path(meshcat_module().__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
+    js = (Path(family.__file__).parent / "viewer/dist/main.min.js").read_text("utf-8")
     hud_div = hud_js = ""
     if hud is not None:
         hud_div = (
@@ -354,12 +435,12 @@ def _placed(geometry: Any, matrix: np.ndarray) -> Any:
     return geometry
 
 
-def _geometry(obj: Any, mesh: Mesh | None) -> Any | None:
+def _geometry(obj: Any, mesh: Mesh | None, mg: Any) -> Any | None:
     """The meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported.
 
-    ``mesh``: the checked mesh of the object (whose Pinocchio geometry is a stand-in box).
+    ``mesh``: the checked mesh of the object (whose Pinocchio geometry is a stand-in box);
+    ``mg``: the ``geometry`` module of the visualizer it is for (:func:`_family`).
     """
-    mg = meshcat_module().geometry
     if mesh is not None:
         if mesh.data is None:
             return None
@@ -385,13 +466,12 @@ def _geometry(obj: Any, mesh: Mesh | None) -> Any | None:
     return None
 
 
-def _collada_object(text: str, scale: tuple[float, float, float]) -> Any:
+def _collada_object(text: str, scale: tuple[float, float, float], mg: Any) -> Any:
     """A COLLADA mesh as meshcat's ``_meshfile_object``: drawn with the file's own materials
     (its colours), through meshcat's Collada loader. Images were removed (:func:`_clean_dae`),
     and no resource is given, so nothing is fetched."""
-    mg = meshcat_module().geometry
 
-    class ColladaObject(mg.Object):  # type: ignore[name-defined]
+    class ColladaObject(mg.Object):
         def lower(self) -> dict[str, Any]:
             matrix = np.diag([*scale, 1.0]).T.flatten()  # column-major, as three.js reads it
             return {
@@ -465,10 +545,10 @@ class Scene:
 
     def load(self, vis: Any) -> None:
         """Send every object."""
-        mg = meshcat_module().geometry
+        mg = _family(vis).geometry
         objs = self.geom.geometryObjects
         for node, obj, mesh in zip(self.nodes, objs, self.meshes, strict=True):
-            geometry = _geometry(obj, mesh)
+            geometry = _geometry(obj, mesh, mg)
             rgba = np.clip(np.asarray(obj.meshColor, dtype=float), 0, 1)
             if geometry is None:  # a rejected mesh (warned about) or an unknown shape: a grey box
                 if mesh is None:
@@ -478,7 +558,7 @@ class Scene:
             color = int.from_bytes(bytes(round(255 * c) for c in rgba[:3]), "big")
             if mesh is not None and mesh.fmt == "dae" and isinstance(mesh.data, str):
                 # the file's own colours (a URDF rarely gives a .dae a <material>)
-                vis["robot"][node].set_object(_collada_object(mesh.data, mesh.scale))
+                vis["robot"][node].set_object(_collada_object(mesh.data, mesh.scale, mg))
             else:
                 vis["robot"][node].set_object(
                     geometry, mg.MeshPhongMaterial(color=color, opacity=rgba[3])
@@ -600,9 +680,12 @@ def fit_force_scale(scene: Scene, f: np.ndarray) -> None:
         scene.force_scale = 0.5 * scene.reach / top
 
 
-def reference_path(scene: Scene, arrays: Mapping[str, np.ndarray], idx: np.ndarray) -> Any:
-    """Line segments along the reference's interaction frame, coloured by mode, or ``None``."""
-    mg = meshcat_module().geometry
+def reference_path(
+    scene: Scene, arrays: Mapping[str, np.ndarray], idx: np.ndarray, vis: Any = None
+) -> Any:
+    """Line segments along the reference's interaction frame, coloured by mode, or ``None``;
+    built for ``vis`` (default: a meshcat ``Visualizer``)."""
+    mg = meshcat_module().geometry if vis is None else _family(vis).geometry
     q_ref, mode = arrays["q_ref"], arrays["mode"]
     if q_ref.shape[1:] != (scene.robot.nq,):
         return None
@@ -625,7 +708,7 @@ def reference_path(scene: Scene, arrays: Mapping[str, np.ndarray], idx: np.ndarr
 
 def _animation(vis: Any, states: list[State], frames: list[float], fps: float) -> Any:
     """A meshcat ``Animation`` of per-frame states (boolean tracks keep only their changes)."""
-    ma = meshcat_module().animation
+    ma = _family(vis).animation
     anim = ma.Animation(default_framerate=fps)
     kinds = {"position": "vector3", "scale": "vector3", "quaternion": "quaternion"}
     last = len(states) - 1
@@ -691,7 +774,7 @@ def write_replay(
     ]
     tips = np.array([scene.positions(arrays["q"][i]) for i in idx])
     scene.camera(vis, np.vstack([*tips, tips[:, -1] + scene.force_scale * f]))
-    trace = reference_path(scene, arrays, idx)
+    trace = reference_path(scene, arrays, idx, vis)
     if trace is not None:
         vis["reference_path"].set_object(trace)
     vis.set_animation(_animation(vis, states, [float((t[i] - t[0]) * fps) for i in idx], fps))
