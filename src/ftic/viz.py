@@ -10,7 +10,9 @@ a planar arm, else looks from three quarters.
 :func:`write_replay` writes one HTML file that plays the run offline (meshcat's JavaScript is
 inlined, nothing is fetched); ``replay.html#t=5`` opens it paused at t = 5 s.
 :mod:`ftic.live_viewer` draws the same scene into a meshcat server as a run goes. meshcat is
-imported late, so ``import ftic.viz`` is cheap.
+imported late, so ``import ftic.viz`` is cheap, and a replay page never imports meshcat's
+package at all: it is built with meshcat's own scene modules, loaded without the server stack
+that the package's ``__init__`` imports (:func:`page_modules`).
 
 A URDF (and a scenario) is untrusted input, and the page it becomes is opened in a browser, so:
 
