@@ -135,7 +135,9 @@ def page_modules() -> Any:
         for name in ("geometry", "animation", "commands", "path", "servers.tree"):
             importlib.import_module(f"{PAGE_PACKAGE}.{name}")
     except Exception:  # another meshcat's layout: its package, then
-        for name in [m for m in sys.modules if m == PAGE_PACKAGE or m.startswith(PAGE_PACKAGE)]:
+        for name in [
+            m for m in sys.modules if m == PAGE_PACKAGE or m.startswith(PAGE_PACKAGE + ".")
+        ]:
             del sys.modules[name]
         return meshcat_module()
     return family

@@ -301,7 +301,7 @@ class MultiModalController:
         """
         if law is None:
             self._requested = None
-            self.steady_law = self.active if self.steady else -1
+            self._note_steady()
             return
         if isinstance(law, Mode):
             if law == Mode.SSM:
@@ -316,7 +316,11 @@ class MultiModalController:
             if not 0 <= index < len(self.laws):
                 raise ValueError(f"law {law} out of range: the controller has {len(self.laws)}")
         self._requested = index
-        self.steady_law = -1
+        self._note_steady()
+
+    def _note_steady(self) -> None:
+        """Keep :attr:`steady_law` (the loop reads it each tick) to what it says."""
+        self.steady_law = self.active if self.steady and self._requested is None else -1
 
     @property
     def mode(self) -> Mode:
@@ -411,7 +415,7 @@ class MultiModalController:
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
         self.steady = not (self._phi_on or continuity.active)
-        self.steady_law = self.active if self.steady and self._requested is None else -1
+        self._note_steady()
         return tau
 
     @property
