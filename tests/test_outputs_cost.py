@@ -3,6 +3,8 @@
 * ``import ftic.plots`` loads no matplotlib (nor Pinocchio), and drawing never loads pyplot;
 * decimation keeps every bucket's minimum and maximum (so spikes survive);
 * the fixed layout keeps every label inside the figure, for 2 and for 7 joints;
+* a sheet kept from other figures, or readied by ``prepare_figures``, draws the same PNGs as a
+  new one;
 * ``write_log`` writes a file ``np.load`` reads back identically, atomically, leaving no
   temporary file.
 """
@@ -191,6 +193,51 @@ def test_save_figures_writes_pngs(tmp_path: Path) -> None:
     )
     for p in written:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _pngs(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_a_sheet_kept_from_other_figures_draws_what_a_new_one_draws(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(plots, "_SPARE", {})  # nothing kept from other tests
+    made = []
+    real = plots._Sheet.__init__
+
+    def spy(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        made.append(self)
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(plots._Sheet, "__init__", spy)
+    result = _result(2, 3000, 1.0)
+    plots.save_figures(result, tmp_path / "new", R=15.0)
+    # Other figures on the same sheet: other scales (a "1e5" offset), lines, marks and texts.
+    other = _result(2, 5000, -123456.0)
+    other.segments = other.segments[:2]
+    plots.save_figures(other, tmp_path / "other", R=2.0, stop=0.5)
+    plots.save_figures(result, tmp_path / "kept", R=15.0)
+    assert len(made) == 1  # one sheet drew all three
+    assert _pngs(tmp_path / "kept") == _pngs(tmp_path / "new")
+    assert _pngs(tmp_path / "other") != _pngs(tmp_path / "new")
+
+
+def test_prepared_figures_leave_the_sheet_the_next_run_draws_on(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    result = _result(3, 3000, 1.0)
+    monkeypatch.setattr(plots, "_SPARE", {})
+    plots.save_figures(result, tmp_path / "new")
+    monkeypatch.setattr(plots, "_SPARE", {})
+    plots.prepare_figures(result.joint_names, duration=2.0)
+    (sheet,) = plots._SPARE.values()
+    assert not any((tmp_path / "prepared").glob("*"))  # it wrote nothing
+    plots.save_figures(result, tmp_path / "prepared")
+    assert list(plots._SPARE.values()) == [sheet]  # taken, used, given back
+    assert _pngs(tmp_path / "prepared") == _pngs(tmp_path / "new")
+    plots.save_figures(_result(13, 3000, 1.0), tmp_path / "wider")  # two legend columns: wider
+    assert len(plots._SPARE) == 2 and sheet in plots._SPARE.values()
 
 
 def test_write_log_round_trips_atomically(tmp_path: Path) -> None:

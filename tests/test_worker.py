@@ -51,9 +51,20 @@ def test_the_worker_writes_the_same_files(
         started.append(kwargs)
         real(self, *args, **kwargs)
 
+    prepared = []
+    prepare = worker_module.OutputWorker.prepare
+
+    def spy_prepare(self, names, duration):  # type: ignore[no-untyped-def]
+        prepared.append((list(names), duration))
+        prepare(self, names, duration)
+
     monkeypatch.setattr(worker_module.OutputWorker, "__init__", spy)
+    monkeypatch.setattr(worker_module.OutputWorker, "prepare", spy_prepare)
     assert main([*ARGS, "--out", str(tmp_path / "run")]) == 0
     assert started == [{"figures": True}]
+    # Before the run: the joints and span its figures show (the sheet it then draws on is
+    # checked in test_outputs_cost); the files below are the same as without a worker.
+    assert prepared == [(["joint1", "joint2"], 16.0)]
     got = _files(tmp_path / "run")
     assert sorted(got) == sorted(alone)
     assert any(name.startswith("figures/") for name in got)

@@ -38,11 +38,12 @@ def intention_figure(
         result: a :class:`~ftic.simulation.Result`.
         engage, release, R: thresholds [N] to draw (``None``: not drawn).
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .png import canvas
+
     fig = Figure(figsize=_SIZE, dpi=DPI, layout=None)
-    FigureCanvasAgg(fig)
+    canvas(fig)  # Agg, with PNGs written by ftic.png
     ax_f, ax_m, ax_tau = fig.subplots(3, 1, sharex=True, height_ratios=[3, 1, 2])
     fig.subplots_adjust(**_MARGINS)
     t = result.t

@@ -18,7 +18,10 @@ figure registry and the user's interactive state are never touched; the layout i
 ``tight_layout`` pass); and a long run is drawn from at most :data:`MAX_POINTS` points per line,
 keeping each bucket's minimum and maximum so that a one-tick torque spike still shows. The
 labels are plain Unicode (``eᵢₘ``, ``q̇``, ``M₀ϕ``), never mathtext: matplotlib parses a TeX-like
-label again for every figure, about a tenth of their drawing time.
+label again for every figure, about a tenth of their drawing time. The two axes are one sheet
+(``_Sheet``), cleared and redrawn for each figure and kept for the next :func:`save_figures` of
+the process, so that its ticks are built once (:func:`prepare_figures` builds them ahead of a
+run); and PNGs are encoded by :mod:`ftic.png`, in a third of Pillow's time, with the same pixels.
 """
 
 from __future__ import annotations
@@ -56,13 +59,6 @@ _TITLES = {
 _TORQUE = "joint torque τ [N·m]"
 #: Figure formats :func:`save_figures` writes.
 FORMATS = ("png", "svg", "pdf")
-#: PNGs at zlib level 1: a third of the encoding time of the default level 6, for files about
-#: a fifth larger (line plots on a white background compress well at any level).
-_SAVE: dict[str, dict[str, Any]] = {
-    "png": {"pil_kwargs": {"compress_level": 1}},
-    "svg": {},
-    "pdf": {},
-}
 _METADATA: dict[str, dict[str, Any]] = {  # no date: the same run writes the same file
     "png": {},
     "svg": {"Date": None},
@@ -214,22 +210,29 @@ def _legend(ax: Any, names: list[str]) -> None:
     )
 
 
+def _width(names: list[str]) -> float:
+    """Inches of a figure whose legend names ``names``: the plot area keeps its size, and the
+    legend is added right of it."""
+    return _SIZE[0] + _legend_width(names)
+
+
 class _Sheet:
     """One figure of two stacked axes, cleared and redrawn for each PNG.
 
     Matplotlib builds an axes' ticks, fonts and transforms on its first draw; drawing every
-    figure on the same sheet pays that once instead of once per PNG (the pixels are the same as
-    with a fresh figure each time, checked on the configs' scenarios).
+    figure on the same sheet pays that once instead of once per PNG, and a sheet kept for the
+    next run of the process (:data:`_SPARE`) once per process. The pixels are the same as with
+    a fresh figure each time (checked in the tests).
     """
 
     def __init__(self, names: list[str] | None = None) -> None:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        extra = _legend_width(names or [])  # the plot area keeps its size; the legend is added
-        width = _SIZE[0] + extra
+        from .png import canvas
+
+        self.width = width = _width(names or [])
         self.fig = Figure(figsize=(width, _SIZE[1]), dpi=DPI, layout=None)
-        FigureCanvasAgg(self.fig)
+        canvas(self.fig)  # Agg, with PNGs written by ftic.png
         self.ax1, self.ax2 = self.fig.subplots(2, 1, sharex=True)
         margins = dict(_MARGINS)
         margins["left"] = _MARGINS["left"] * _SIZE[0] / width
@@ -272,9 +275,19 @@ def figures(
         stop: the time [s] of the forced stop; default: the start of the segment that
             ``result.segments`` marks as forced, if any.
     """
+    yield from _draw(_Sheet(list(result.joint_names)), result, max_points, R, stop)
+
+
+def _draw(
+    sheet: _Sheet,
+    result: Result | FigureData,
+    max_points: int,
+    R: float | None,
+    stop: float | None,
+) -> Iterator[tuple[str, Figure]]:
+    """:func:`figures`, on ``sheet``."""
     names = list(result.joint_names)
     t = np.asarray(result.t)
-    sheet = _Sheet(names)
     fig, ax1, ax2 = sheet.fig, sheet.ax1, sheet.ax2
     for mode, (stem, attr, ylabel, title) in _TITLES.items():
         sel = np.asarray(result.mode) == mode
@@ -350,10 +363,56 @@ def save_figures(
     if fmt not in FORMATS:
         raise ValueError(f"figure format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     written = []
-    for stem, fig in figures(result, max_points, R=R, stop=stop):
+    sheet = _take(list(result.joint_names))
+    for stem, fig in _draw(sheet, result, max_points, R, stop):
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt], **_SAVE[fmt])
+        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
         path = Path(folder) / f"{stem}.{fmt}"
         write_atomic(path, buf.getvalue())
         written.append(path)
+    _give(sheet)  # only a sheet that drew them all: one that failed halfway is dropped
     return written
+
+
+#: Sheets that have drawn figures in this process, by width, for the next :func:`save_figures`
+#: (a few at most: one per legend width seen).
+_SPARE: dict[float, _Sheet] = {}
+_MAX_SPARE = 4
+
+
+def _take(names: list[str]) -> _Sheet:
+    """A spare sheet for figures naming ``names`` (it leaves the pool: one user at a time), or a
+    new one."""
+    return _SPARE.pop(_width(names), None) or _Sheet(names)
+
+
+def _give(sheet: _Sheet) -> None:
+    if len(_SPARE) >= _MAX_SPARE:
+        _SPARE.clear()
+    _SPARE[sheet.width] = sheet
+
+
+def prepare_figures(names: list[str], duration: float = 1.0) -> None:
+    """Draw, without writing anything, the figures of a two-tick stand-in run of the joints
+    ``names`` over ``[0, duration]`` s: matplotlib's first drawing loads its fonts, and a sheet
+    builds its ticks on its first draw, so that the next :func:`save_figures` of this process
+    for joints of the same legend width finds both ready (:mod:`ftic.worker` does this while
+    the run goes on)."""
+    m = len(names)
+    z = np.zeros((2, m))
+    tiny = FigureData(
+        t=np.array([0.0, duration]),
+        mode=np.zeros(2, dtype=int),
+        v=z,
+        tau=z,
+        phi=z,
+        f_h=np.zeros((2, 3)),
+        e_im=z,
+        e_p=z,
+        joint_names=list(names),
+        segments=[FigureSegment(0.0, duration, ModeCode(0), False)],
+    )
+    sheet = _take(tiny.joint_names)
+    for _, fig in _draw(sheet, tiny, MAX_POINTS, 1.0, None):
+        fig.canvas.draw()
+    _give(sheet)

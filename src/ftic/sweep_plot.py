@@ -44,14 +44,15 @@ def save_figure(
     points that ran to the end: one box per value of the axis, across the points that share it
     (the random draws of a grid cell…); for a ``continuous`` axis (a uniform or integer draw),
     the points and one box per bin of :data:`BINS`."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    from .png import canvas
 
     ok = [r for r in rows if r.get("status") == "ok"]
     metrics = key_metrics(ok) or ["(no metrics)"]
     columns = axes or ["(all points)"]
     fig = Figure(figsize=(3.6 * len(columns) + 0.6, 2.6 * len(metrics) + 0.8), dpi=100)
-    FigureCanvasAgg(fig)
+    canvas(fig)  # Agg, with PNGs written by ftic.png
     grid = fig.subplots(len(metrics), len(columns), squeeze=False)
     for i, metric in enumerate(metrics):
         for j, axis in enumerate(columns):

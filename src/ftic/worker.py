@@ -6,10 +6,13 @@ needs the simulation's core. So ``ftic run`` starts an :class:`OutputWorker` fir
 process (forked before the parent has loaded anything heavy, :func:`start_method`) that
 imports matplotlib's Agg canvas and yourdfpy (not Pinocchio, numba or the scenario models: it
 needs none of them), draws a throwaway figure (matplotlib's first drawing loads its fonts and
-parsers), then waits. When the run ends, what the figures draw and the nominal model, as plain data
-(:class:`ftic.outputs.Extras`), go to it over a pipe, and it writes ``nominal.urdf`` and the
-figures while the main process writes the log, the metrics and the replay page. On a machine with a
-free core, the imports and most of the drawing leave the user's wall-clock time.
+parsers), then waits. Once the experiment is built, the run's joint names and duration come
+(:class:`Prepare`), and it draws a stand-in on a sheet of their figures' width, so that their
+ticks and text are ready (:func:`ftic.plots.prepare_figures`). When the run ends, what the figures
+draw and the nominal model, as plain data (:class:`ftic.outputs.Extras`), go to it over a pipe,
+and it writes ``nominal.urdf`` and the figures while the main process writes the log, the
+metrics and the replay page. On a machine with a free core, the imports and most of the drawing
+leave the user's wall-clock time.
 
 The worker writes only into the folder it is given (the run's staging folder), ignores
 SIGINT/SIGTERM (the parent decides; a worker whose parent dies exits at the pipe's end), and
@@ -26,6 +29,7 @@ import signal
 import sys
 import threading
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +77,12 @@ def _answer(conn: Any, figures: bool) -> None:
         _import_yourdfpy()
         gc.freeze()  # what is loaded stays: the collector need not walk it while drawing
         job = conn.recv()
+        while isinstance(job, Prepare):  # the run's joints are known: their sheet, drawn once
+            if figures:
+                from .plots import prepare_figures
+
+                prepare_figures(job.names, job.duration)
+            job = conn.recv()
     except EOFError:  # the parent is gone, or needs nothing
         return
     except Exception as exc:  # not prepared: the parent does the work itself
@@ -118,30 +128,22 @@ def _import_yourdfpy() -> None:
 
 
 def _warm_up() -> None:
-    """Draw the figures of a two-tick stand-in run into a scratch folder: matplotlib's first
-    drawing loads its fonts and sets up its renderer, which the real figures then find
-    ready."""
-    import tempfile
+    """Draw the figures of a stand-in run of two joints: matplotlib's first drawing loads its
+    fonts and sets up its renderer, which the real figures then find ready (and, if the run's
+    joint names are as short, its sheet too)."""
+    from .plots import prepare_figures
 
-    import numpy as np
+    prepare_figures(["a", "b"])
 
-    from .plots import FigureData, FigureSegment, ModeCode, save_figures
 
-    z = np.zeros((2, 2))
-    tiny = FigureData(
-        t=np.array([0.0, 0.001]),
-        mode=np.zeros(2, dtype=int),
-        v=z,
-        tau=z,
-        phi=z,
-        f_h=np.zeros((2, 3)),
-        e_im=z,
-        e_p=z,
-        joint_names=["a", "b"],
-        segments=[FigureSegment(0.0, 0.002, ModeCode(0), False)],
-    )
-    with tempfile.TemporaryDirectory(prefix="ftic-warm-") as tmp:
-        save_figures(tiny, Path(tmp), R=1.0)
+@dataclass(frozen=True)
+class Prepare:
+    """What the run's figures will show, known once its experiment is built: the worker draws
+    a stand-in on a sheet of their width (:func:`ftic.plots.prepare_figures`) while the run
+    goes on."""
+
+    names: list[str]
+    duration: float
 
 
 class OutputWorker:
@@ -164,6 +166,12 @@ class OutputWorker:
         self._sender: threading.Thread | None = None
         self._sent = False
         self._answered = False
+
+    def prepare(self, names: list[str], duration: float) -> None:
+        """Say, before the run, the joint names and duration its figures will show: the worker
+        gets their sheet ready while the run goes on (a few bytes: this never blocks)."""
+        with contextlib.suppress(OSError, ValueError):  # the worker died: wait() says so
+            self._conn.send(Prepare(list(names), float(duration)))
 
     def submit(self, folder: Path, extras: Any) -> None:
         """Hand over the run's :class:`~ftic.outputs.Extras`, to be written into ``folder``,

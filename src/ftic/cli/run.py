@@ -182,6 +182,8 @@ def _run(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any
         scenario = load_scenario(path, overrides)
         experiment = build(scenario)
     release(caught)
+    if worker is not None:  # the figures' joints and span: it readies their sheet meanwhile
+        worker.prepare(experiment.robot.joint_names, scenario.duration)
     # What is loaded now lives as long as this process, which makes one run: the garbage
     # collector need not walk it again each time the run's outputs allocate (about 0.1 s).
     gc.freeze()
