@@ -9,8 +9,13 @@ a few hundred nanoseconds, whatever the number of joints.
 
 * Compiled on first use for the argument types of that call, and cached on disk
   (``cache=True``: in ``__pycache__`` next to the source, or numba's user cache directory when
-  that is read-only), so only the first run on a machine pays the compilation, about 3 s
+  that is read-only), so only the first run on a machine pays the compilation, about 4 s
   (``python -m ftic.warm`` does it ahead). ``NUMBA_CACHE_DIR`` moves the cache.
+* ``inline="always"``: a kernel called from another kernel is inlined into it (in numba's IR), so
+  the helpers a law or the loop is written with (``twist``, ``track``, ``record``…) cost nothing
+  as calls. A call from one compiled function to another otherwise passes and reference-counts
+  each array argument, 30–40 ns apiece: on the paper arm a third of the fused tick's compiled
+  time (0.6 µs of a 8 µs tick). Called from Python, a kernel is compiled and called as any.
 * ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in NumPy (a diverging run
   is caught by the simulator), not a Python exception.
 * No ``fastmath``: IEEE arithmetic in the order written, so a kernel computes what the NumPy
@@ -34,7 +39,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def kernel(fn: F) -> F:
     """Compile ``fn`` (a function of arrays and numbers) with numba, cached on disk."""
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[return-value]
+    jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+    return jit(fn)  # type: ignore[return-value]
 
 
 def bound(fn: F, *example: Any) -> F:
