@@ -37,7 +37,7 @@ import pytest
 import umsgpack
 from matplotlib import image
 
-from ftic import live_viewer, viz
+from ftic import live_viewer, replay_page, viz
 from ftic.cli import main
 from ftic.errors import FticError, FticWarning
 from ftic.robot import Robot, load_robot
@@ -181,7 +181,9 @@ def test_replay_is_self_contained_and_small(replay: Path, paper_log: dict[str, A
 
 def test_arrow_length_mode_colour_and_hidden_ghost(tmp_path: Path, two_link: Robot) -> None:
     log = synthetic_log()
-    page = viz.write_replay(tmp_path / "replay.html", two_link, log, fps=30, force_scale=0.05)
+    page = replay_page.write_replay(
+        tmp_path / "replay.html", two_link, log, fps=30, force_scale=0.05
+    )
     tr = tracks(page.read_text("utf-8"))
     idx = viz.frame_indices(log["t"], 30)
     assert len(idx) == 61
@@ -210,9 +212,11 @@ def test_camera_faces_the_plane_of_motion(replay: Path) -> None:
 def test_bad_logs_raise(tmp_path: Path, two_link: Robot) -> None:
     log = synthetic_log()
     with pytest.raises(viz.ViewerError, match="'q'"):
-        viz.write_replay(tmp_path / "a.html", two_link, {"t": log["t"]})
+        replay_page.write_replay(tmp_path / "a.html", two_link, {"t": log["t"]})
     with pytest.raises(viz.ViewerError, match="shape"):
-        viz.write_replay(tmp_path / "a.html", two_link, {"t": log["t"], "q": log["q"][:, :1]})
+        replay_page.write_replay(
+            tmp_path / "a.html", two_link, {"t": log["t"], "q": log["q"][:, :1]}
+        )
     assert not list(tmp_path.iterdir())
 
 
@@ -463,7 +467,7 @@ def test_a_mesh_that_breaks_a_rule_is_a_grey_box(tmp_path: Path, case: str) -> N
     urdf = arm_urdf(robot_dir, ["ok.stl", filename.format(outside=outside)])
     robot = load_robot(urdf, frame="arm")
     with pytest.warns(FticWarning, match=re.escape(reason)) as record:
-        page = viz.write_replay(tmp_path / "replay.html", robot, arm_log())
+        page = replay_page.write_replay(tmp_path / "replay.html", robot, arm_log())
     assert len(record) == 1 and "grey box" in str(record[0].message)
     html = page.read_text("utf-8")
     sphere, ok, bad = robot_objects(html).values()
@@ -486,12 +490,12 @@ def test_devices_and_fifos_are_never_opened(tmp_path: Path) -> None:
         f"""
         import json, warnings
         import numpy as np
-        from ftic import viz
+        from ftic import replay_page
         from ftic.robot import load_robot
         robot = load_robot({str(urdf)!r}, frame="arm")
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            viz.write_replay({str(tmp_path / "replay.html")!r}, robot, {{
+            replay_page.write_replay({str(tmp_path / "replay.html")!r}, robot, {{
                 "t": np.arange(3) * 0.1, "q": np.zeros((3, 1))}})
         print(json.dumps([str(w.message) for w in record]))
         """
@@ -528,7 +532,7 @@ def test_meshes_in_the_robot_folder_are_drawn(tmp_path: Path, filename: str) -> 
     (robot_dir / "meshes/ok.stl").write_bytes(stl_bytes(b"INSIDE-OK"))
     (robot_dir / "inner").symlink_to("meshes")
     urdf = arm_urdf(robot_dir, [filename.format(robot=robot_dir)])
-    page = viz.write_replay(tmp_path / "r.html", load_robot(urdf, frame="arm"), arm_log())
+    page = replay_page.write_replay(tmp_path / "r.html", load_robot(urdf, frame="arm"), arm_log())
     html = page.read_text("utf-8")
     _, mesh = robot_objects(html).values()
     assert mesh["geometries"][0]["type"].startswith("_meshfile")
@@ -542,7 +546,7 @@ def test_mesh_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(mesh_files, "MESH_MAX_BYTES", 100)  # ok.stl has 134; the cap it reads
     robot = load_robot(arm_urdf(robot_dir, ["ok.stl"]), frame="arm")
     with pytest.warns(FticWarning, match="larger than 100 bytes"):
-        page = viz.write_replay(tmp_path / "r.html", robot, arm_log())
+        page = replay_page.write_replay(tmp_path / "r.html", robot, arm_log())
     assert b"INSIDE-OK" not in raw_page(page.read_text("utf-8"))
 
 
@@ -568,7 +572,7 @@ def test_collada_images_are_not_inlined(tmp_path: Path) -> None:
     i = text.index("<library_")
     (robot_dir / "link0.dae").write_text(text[:i] + images + text[i:], "utf-8")
     robot = load_robot(arm_urdf(robot_dir, ["link0.dae"]), frame="arm")
-    html = viz.write_replay(tmp_path / "r.html", robot, arm_log()).read_text("utf-8")
+    html = replay_page.write_replay(tmp_path / "r.html", robot, arm_log()).read_text("utf-8")
     _, mesh = robot_objects(html).values()
     # drawn with its own materials, through meshcat's Collada loader
     assert mesh["object"]["type"] == "_meshfile_object" and mesh["object"]["format"] == "dae"
@@ -583,14 +587,14 @@ def test_a_urdf_with_a_doctype_is_not_read_for_meshes(tmp_path: Path) -> None:
     urdf = arm_urdf(robot_dir, [f"{outside}/secret.stl"], prolog=prolog)
     robot = load_robot(urdf, frame="arm")
     with pytest.warns(FticWarning, match="DOCTYPE"):
-        page = viz.write_replay(tmp_path / "r.html", robot, arm_log())
+        page = replay_page.write_replay(tmp_path / "r.html", robot, arm_log())
     html = page.read_text("utf-8")
     assert robot_objects(html) == {} and b"SECRET-OUTSIDE" not in raw_page(html)
 
 
 def test_inlined_json_cannot_close_the_script(tmp_path: Path, two_link: Robot) -> None:
     title = "</script><script>alert(1)</script>&amp;<!--"
-    html = viz.write_replay(
+    html = replay_page.write_replay(
         tmp_path / "r.html", two_link, synthetic_log(101), title=title
     ).read_text()
     ours = html.rsplit("<script>", 1)[1]  # after meshcat's own (inlined) script
@@ -619,7 +623,7 @@ def test_replay_shows_urdf_names_as_text(tmp_path: Path, name: str) -> None:
     )
     robot = load_robot(arm_urdf(tmp_path / "robot", [], name=name, extra=extra), frame="arm")
     assert robot.name == name
-    page = viz.write_replay(tmp_path / "replay.html", robot, arm_log())
+    page = replay_page.write_replay(tmp_path / "replay.html", robot, arm_log())
     title, hud, tags, body = dom_parts(chromium_dom(page.as_uri(), tmp_path, "evil"))
     assert title == f"{name} - ftic replay"  # set by the HUD script, so it ran; never PWNED
     assert hud.startswith(name) and re.search(r"t = \d+\.\d\d s", hud) and tags == {"span"}
@@ -892,8 +896,8 @@ def test_panda_renders_coloured_links_on_a_visible_floor(
 def test_the_page_points_at_the_playback_controls(replay: Path, tmp_path: Path) -> None:
     dom = chromium_dom(replay.as_uri(), tmp_path, "hint")
     m = re.search(r'<div id="ftic-controls-hint"[^>]*>([^<]*)</div>', dom)
-    assert m is not None and html_lib.unescape(m[1]) == viz.CONTROLS_HINT
-    assert "Open Controls" in viz.CONTROLS_HINT
+    assert m is not None and html_lib.unescape(m[1]) == replay_page.CONTROLS_HINT
+    assert "Open Controls" in replay_page.CONTROLS_HINT
 
 
 def _fixed_ids(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -917,11 +921,13 @@ def test_a_page_without_meshcat_s_package_is_the_page_with_it(
         ("paper", two_link, paper_log),
         ("meshes", meshes, arm_log()),
     ):
-        ours = viz.write_replay(tmp_path / f"{name}_ours.html", robot, log).read_bytes()
+        ours = replay_page.write_replay(tmp_path / f"{name}_ours.html", robot, log).read_bytes()
         with monkeypatch.context() as m:
-            m.setattr(viz, "page_modules", viz.meshcat_module)
-            assert isinstance(viz.static_visualizer(), viz.meshcat_module().Visualizer)
-            theirs = viz.write_replay(tmp_path / f"{name}_theirs.html", robot, log).read_bytes()
+            m.setattr(replay_page, "page_modules", viz.meshcat_module)
+            assert isinstance(replay_page.static_visualizer(), viz.meshcat_module().Visualizer)
+            theirs = replay_page.write_replay(
+                tmp_path / f"{name}_theirs.html", robot, log
+            ).read_bytes()
         assert ours == theirs, name
     assert viz.page_modules().__name__ == viz.PAGE_PACKAGE
 
@@ -931,7 +937,7 @@ def test_writing_a_page_does_not_import_meshcat_s_server(tmp_path: Path) -> None
 import sys
 from ftic.experiment import build
 from ftic.scenario import load_scenario
-from ftic.viz import write_replay
+from ftic.replay_page import write_replay
 x = build(load_scenario("paper_two_link", ["timeline.2.end=16"]))
 write_replay({str(tmp_path / "r.html")!r}, x.robot, x.run().arrays())
 print(sorted(m for m in ("meshcat", "zmq", "tornado", "IPython") if m in sys.modules))

@@ -77,7 +77,7 @@ class LiveViewer:
         ViewerError: the server cannot be started, or does not answer within ``timeout``.
 
     Warns:
-        FticWarning: as :func:`write_replay`, for meshes drawn as grey boxes.
+        FticWarning: as :func:`~ftic.replay_page.write_replay`, for meshes drawn as grey boxes.
     """
 
     def __init__(

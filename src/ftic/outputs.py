@@ -506,7 +506,7 @@ def _write_outputs(
         if figures or urdf:
             write_extras(extras(result, experiment, figures=figures, urdf=urdf, fmt=fmt), folder)
         if replay and len(result.t) > 0:
-            from .viz import write_replay
+            from .replay_page import write_replay
 
             target = folder / "replay.html"
             frames = result.frames if result.frames is not None else result.arrays()
