@@ -210,6 +210,51 @@ def test_implicit_with_a_continuous_joint_matches_the_revolute_model():
     np.testing.assert_allclose(pc.v, pr.v, atol=1e-9)
 
 
+def _rk4_reference(model, q, v, tau, F, h):
+    """Classic RK4 of eq. (1) written out with NumPy and Pinocchio, ``q ⊕ δ`` as
+    ``pin.integrate``: what :class:`Plant` must compute on any configuration space."""
+    data = model.createData()
+
+    def acc(q, v):
+        return pin.aba(model, data, q, v, tau - F * v)
+
+    step, hh = (lambda q, dq: pin.integrate(model, q, dq)), 0.5 * h
+    a1 = acc(q, v)
+    v2 = v + hh * a1
+    a2 = acc(step(q, hh * v), v2)
+    v3 = v + hh * a2
+    a3 = acc(step(q, hh * v2), v3)
+    v4 = v + h * a3
+    a4 = acc(step(q, h * v3), v4)
+    h6 = h / 6.0
+    return step(q, h6 * (v + v4 + 2.0 * (v2 + v3))), v + h6 * (a1 + a4 + 2.0 * (a2 + a3)), a1
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_rk4_with_continuous_joints_is_rk4_on_the_configuration_space(substeps):
+    # q = [cos θ0, sin θ0, q1, cos θ2, sin θ2]: every stage's q ⊕ δ goes through pin.integrate.
+    types = ["continuous", "revolute", "continuous"]
+    model = model_of(chain_urdf(types, damping=[0.5, 0.2, 0.3], axes=["0 0 1", "0 1 0", "1 0 0"]))
+    assert (model.nq, model.nv) == (5, 3)
+    F = np.array([0.5, 0.2, 0.3])
+    plant = Plant(plant_robot(model, F), "rk4", substeps, angle_map(model).to_configuration(
+        np.array([3.0, -0.4, 1.2]), 5))  # fmt: skip
+    plant.v[:] = [4.0, -1.0, 2.5]
+    q, v = plant.q.copy(), plant.v.copy()
+    tau, tau_h, dt = np.array([0.3, -0.2, 0.1]), np.array([0.05, 0.0, -0.02]), 0.004
+    for _ in range(150):
+        plant.step(tau, dt, tau_h)
+        accelerations = []
+        for _ in range(substeps):
+            q, v, a = _rk4_reference(model, q, v, tau + tau_h, F, dt / substeps)
+            accelerations.append(a)
+        np.testing.assert_allclose(plant.q, q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(plant.v, v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(plant.a, accelerations[0], rtol=0, atol=1e-12)
+    assert abs(np.arctan2(q[1], q[0]) - 3.0) > 0.5  # it moved, past ±π
+    np.testing.assert_allclose(np.linalg.norm(plant.q[[0, 1]]), 1.0, atol=1e-12)
+
+
 def stiff_arm():
     """Three light links with URDF damping: h·λmax(M⁻¹D) ≈ 4.6 at dt = 1 ms."""
     model = model_of(chain_urdf(["revolute"] * 3, mass=0.05, length=0.1, inertia=1e-5, damping=0.1))

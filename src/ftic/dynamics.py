@@ -48,15 +48,16 @@ AUTO_MARGIN = 0.5
 #: Rows of the plant's configuration table ``(3, nq)``: the state, the state at the start of
 #: the last control tick, and an RK4 stage's configuration.
 Q, Q0, QS = range(3)
-#: Rows of the plant's velocity table ``(13, nv)``: the state, the state at the start of the
+#: Rows of the plant's velocity table ``(14, nv)``: the state, the state at the start of the
 #: last control tick, the joint friction ``F``, the total torque ``τ + τ_h`` held over the tick,
 #: an RK4 stage's velocity and the torque handed to ABA, the RK4 stages' accelerations and
-#: velocities kept for the final combination, and the two torques held, ``τ`` (the actuators')
-#: and ``τ_h`` (the human's).
-V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3, TAU, TAU_H = range(13)
-#: In a vector space (``nq = nv``) both tables are one ``(16, nv)`` array, :attr:`Plant.table`:
+#: velocities kept for the final combination, the two torques held, ``τ`` (the actuators')
+#: and ``τ_h`` (the human's), and, off a vector space, the tangent step an RK4 stage takes
+#: from ``q`` (``q ⊕ DQ``, which Pinocchio integrates).
+V, V0, FRICTION, TOTAL, VS, US, A1, A2, A3, V2, V3, TAU, TAU_H, DQ = range(14)
+#: In a vector space (``nq = nv``) both tables are one ``(17, nv)`` array, :attr:`Plant.table`:
 #: the velocity table is its rows ``[:QT]``, the configuration table its rows ``[QT:]``.
-QT = 13
+QT = 14
 
 
 @kernel
@@ -76,41 +77,53 @@ def hold(Qt: np.ndarray, X: np.ndarray, tau: np.ndarray, tau_h: np.ndarray) -> N
 
 @kernel
 def rk4_stage(stage: int, h: float, Qt: np.ndarray, X: np.ndarray, a: np.ndarray) -> None:
-    """One stage of classic RK4 on eq. (1), ``q̈ = aba(q, q̇, τ − F q̇)``, in a vector space,
-    on the plant's tables (:data:`Q` …, :data:`V` …) with ``τ`` = row :data:`TOTAL`.
+    """One stage of classic RK4 on eq. (1), ``q̈ = aba(q, q̇, τ − F q̇)``, on the plant's tables
+    (:data:`Q` …, :data:`V` …) with ``τ`` = row :data:`TOTAL`.
 
     Stage 0 writes the torque of the first ABA call (at the state ``Q, V``; :func:`hold` does
     it at a tick's start); stage ``s`` = 1, 2, 3 takes that call's acceleration ``a`` and
     writes the state ``(QS, VS)`` and torque ``US`` of the next one; stage 4 takes the last and
     writes the new state into ``Q, V``::
 
-        k_v = a(q + c·h·k_q, v + c·h·k_v),  c = ½, ½, 1
-        q⁺ = q + h/6·(v + v₄ + 2(v₂ + v₃)),  v⁺ = v + h/6·(a₁ + a₄ + 2(a₂ + a₃))
+        k_v = a(q ⊕ c·h·k_q, v + c·h·k_v),  c = ½, ½, 1
+        q⁺ = q ⊕ h/6·(v + v₄ + 2(v₂ + v₃)),  v⁺ = v + h/6·(a₁ + a₄ + 2(a₂ + a₃))
+
+    In a vector space (``Qt`` as wide as ``X``) ``q ⊕ δ = q + δ``, written here into ``QS`` or
+    ``Q``. Otherwise (continuous joints, ``nq > nv``) the stage writes the step ``δ`` into row
+    :data:`DQ` and leaves ``Qt`` alone: the caller integrates ``q ⊕ δ`` (``pin.integrate``).
     """
     hh = 0.5 * h
     h6 = h / 6.0
+    flat = Qt.shape[1] == X.shape[1]
     for i in range(X.shape[1]):
-        q, v = Qt[Q, i], X[V, i]
-        if stage == 0:
-            vs = v
-        elif stage == 1:
+        v = X[V, i]
+        vs = v
+        dq = 0.0
+        if stage == 1:
             X[A1, i] = a[i]
             X[V2, i] = vs = v + hh * a[i]
-            Qt[QS, i] = q + hh * v
+            dq = hh * v
         elif stage == 2:
             X[A2, i] = a[i]
             X[V3, i] = vs = v + hh * a[i]
-            Qt[QS, i] = q + hh * X[V2, i]
+            dq = hh * X[V2, i]
         elif stage == 3:
             X[A3, i] = a[i]
             vs = v + h * a[i]  # v₄
-            Qt[QS, i] = q + h * X[V3, i]
-        else:
-            Qt[Q, i] = q + h6 * (v + X[VS, i] + 2.0 * (X[V2, i] + X[V3, i]))
+            dq = h * X[V3, i]
+        elif stage == 4:
+            dq = h6 * (v + X[VS, i] + 2.0 * (X[V2, i] + X[V3, i]))
             X[V, i] = v + h6 * (X[A1, i] + a[i] + 2.0 * (X[A2, i] + X[A3, i]))
-            continue
-        X[VS, i] = vs
-        X[US, i] = X[TOTAL, i] - X[FRICTION, i] * vs
+        if stage > 0:
+            if not flat:
+                X[DQ, i] = dq
+            elif stage < 4:
+                Qt[QS, i] = Qt[Q, i] + dq
+            else:
+                Qt[Q, i] = Qt[Q, i] + dq
+        if stage < 4:
+            X[VS, i] = vs
+            X[US, i] = X[TOTAL, i] - X[FRICTION, i] * vs
 
 
 class Plant:
@@ -173,8 +186,10 @@ class Plant:
         self.v = np.zeros(robot.nv) if v0 is None else v0
         self.a = np.zeros(robot.nv)
         self._zero = np.zeros(robot.nv)
+        # RK4's stages are compiled (rk4_stage), in a vector space or not
+        rk4 = self._rk4_compiled if vector_space else self._rk4_manifold
         advance: dict[str, Callable[[float], np.ndarray]] = {
-            "rk4": self._rk4,
+            "rk4": rk4,
             "euler": self._euler,
             "implicit": self._implicit_first,
         }
@@ -184,17 +199,17 @@ class Plant:
                 f"unknown integrator {integrator!r}{hint}; expected one of {', '.join(INTEGRATORS)}"
             )
         self._advance = advance[integrator]
-        # the substeps after the first (the implicit scheme skips the start acceleration there)
-        self._rest = self._implicit if integrator == "implicit" else self._advance
+        # the substeps after the first: RK4 starts each from its state (stage 0), the implicit
+        # scheme skips the start acceleration
+        rest = {"rk4": self._rk4_substep, "implicit": self._implicit}
+        self._rest = rest.get(integrator, self._advance)
         self._h = math.nan  # the step the cached h·D is for
         self._hD = np.zeros((robot.nv, robot.nv))
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
         )
-        if integrator == "rk4" and vector_space:  # compiled stages (rk4_stage)
-            self._advance, self._rest = self._rk4_compiled, self._rk4_compiled_substep
-            # its own tables and ABA's results: always of these types
-            self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
+        # its own tables and ABA's results: always of these types
+        self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
         #: one compiled RK4 step per control tick: a loop may run :meth:`step`'s calls itself,
         #: on :attr:`tables` with :attr:`stage` and :attr:`aba` (:mod:`ftic.simulation`)
         self.fusable = integrator == "rk4" and vector_space and self.substeps == 1
@@ -244,26 +259,9 @@ class Plant:
         self.q = self._integrate(self.q, h * self.v)
         return a
 
-    def _rk4(self, h: float) -> np.ndarray:
-        # The four stages of ``acceleration`` written out: a method call per stage costs as
-        # much as the arithmetic at this size.
-        model, data, F, step, aba = self.model, self.data, self.friction, self._integrate, pin.aba
-        q, v, tau, hh = self.q, self.v, self._X[TOTAL], 0.5 * h
-        a1 = aba(model, data, q, v, tau - F * v)
-        v2 = v + hh * a1
-        a2 = aba(model, data, step(q, hh * v), v2, tau - F * v2)
-        v3 = v + hh * a2
-        a3 = aba(model, data, step(q, hh * v2), v3, tau - F * v3)
-        v4 = v + h * a3
-        a4 = aba(model, data, step(q, h * v3), v4, tau - F * v4)
-        h6 = h / 6.0
-        self.q = step(q, h6 * (v + v4 + 2.0 * (v2 + v3)))
-        self.v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
-        return a1
-
     def _rk4_compiled(self, h: float) -> np.ndarray:
-        """:meth:`_rk4` with the arithmetic in :func:`rk4_stage`: the same numbers. The first
-        ABA call's torque is the tick's (:func:`hold`)."""
+        """Classic RK4 in a vector space: four ABA calls, the arithmetic between them in
+        :func:`rk4_stage`. The first ABA call's torque is the tick's (:func:`hold`)."""
         aba, stage, (Qt, X) = self.aba, self.stage, self.tables
         qs, vs, us = Qt[QS], X[VS], X[US]
         a1 = aba(Qt[Q], X[V], us)
@@ -276,9 +274,26 @@ class Plant:
         stage(4, h, Qt, X, a)
         return a1
 
-    def _rk4_compiled_substep(self, h: float) -> np.ndarray:
+    def _rk4_manifold(self, h: float) -> np.ndarray:
+        """:meth:`_rk4_compiled` on a configuration manifold (continuous joints, ``nq > nv``):
+        :func:`rk4_stage` writes each step ``δ`` into row :data:`DQ`, and ``q ⊕ δ`` is
+        Pinocchio's ``integrate``."""
+        aba, stage, (Qt, X), model = self.aba, self.stage, self.tables, self.model
+        q, vs, us, dq = Qt[Q], X[VS], X[US], X[DQ]
+        a1 = aba(q, X[V], us)
+        stage(1, h, Qt, X, a1)
+        a = aba(pin.integrate(model, q, dq), vs, us)
+        stage(2, h, Qt, X, a)
+        a = aba(pin.integrate(model, q, dq), vs, us)
+        stage(3, h, Qt, X, a)
+        a = aba(pin.integrate(model, q, dq), vs, us)
+        stage(4, h, Qt, X, a)
+        Qt[Q] = pin.integrate(model, q, dq)
+        return a1
+
+    def _rk4_substep(self, h: float) -> np.ndarray:
         self.stage(0, h, self._Q, self._X, self._zero)
-        return self._rk4_compiled(h)
+        return self._advance(h)
 
     def _implicit_step(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One implicit-damping step; returns ``M(q)`` and ``f = τ − C q̇ − G − D v`` at its

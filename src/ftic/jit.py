@@ -20,6 +20,12 @@ a few hundred nanoseconds, whatever the number of joints.
   is caught by the simulator), not a Python exception.
 * No ``fastmath``: IEEE arithmetic in the order written, so a kernel computes what the NumPy
   expression it replaces computes, up to the last bit of ``sin``/``sqrt``-like library calls.
+* **Cache keys cover every kernel file.** numba keys a cached function by its own source file
+  only, but a kernel's compiled code also holds the kernels it inlines and the constants it
+  reads (row indices such as ``dynamics.QT``), which may live in other files: an edit there
+  would leave it stale, computing with the old code. So each kernel's cache entry is also keyed
+  by the contents of :data:`SOURCES` (:class:`_SourcesCache`); editing any of them recompiles
+  them all (about 4 s, once).
 * ``NUMBA_DISABLE_JIT=1`` runs every kernel as the plain Python it is written in (slow; for
   stepping through a law in a debugger).
 
@@ -29,18 +35,47 @@ them) define kernels; this module imports nothing from ftic.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numba
+from numba.core.caching import FunctionCache
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+_PACKAGE = Path(__file__).resolve().parent
+#: The files that define kernels, relative to the package (a test holds every kernel to them).
+SOURCES = ("jit.py", "dynamics.py", "simulation.py", "control/*.py")
+
+
+@functools.cache
+def sources_digest() -> str:
+    """SHA-256 of the contents of the :data:`SOURCES` files, in a fixed order."""
+    digest = hashlib.sha256()
+    for pattern in SOURCES:
+        for path in sorted(_PACKAGE.glob(pattern)):
+            digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0")
+            digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+class _SourcesCache(FunctionCache):
+    """numba's disk cache of a function, its entries keyed by :func:`sources_digest` too."""
+
+    def _index_key(self, sig: Any, codegen: Any) -> Any:
+        return (*super()._index_key(sig, codegen), sources_digest())
 
 
 def kernel(fn: F) -> F:
     """Compile ``fn`` (a function of arrays and numbers) with numba, cached on disk."""
     jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-    return jit(fn)  # type: ignore[return-value]
+    dispatcher = jit(fn)
+    if isinstance(dispatcher, numba.core.registry.CPUDispatcher):  # not NUMBA_DISABLE_JIT
+        dispatcher._cache = _SourcesCache(dispatcher.py_func)  # type: ignore[attr-defined]
+    return dispatcher  # type: ignore[return-value]
 
 
 def bound(fn: F, *example: Any) -> F:
