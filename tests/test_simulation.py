@@ -197,23 +197,48 @@ def test_admittance_sign_convention_at_steady_state(convention, sign):
     assert np.abs(result.tau_h[-1]).max() > 0.5  # the displacement is not trivially zero
 
 
-@pytest.mark.parametrize("config", ["paper_two_link", "force_triggered_stop", "panda_compliant"])
-def test_the_fused_tick_is_the_components_calls_to_the_bit(config):
+@pytest.mark.parametrize(
+    ("config", "robot"),
+    [
+        ("paper_two_link", None),
+        ("force_triggered_stop", None),
+        ("panda_compliant", None),
+        ("generic_arm", "kinova"),  # continuous joints: angles for the laws, q by integrate
+        ("generic_arm", "double_pendulum_continuous"),
+    ],
+)
+def test_the_fused_tick_is_the_components_calls_to_the_bit(config, robot, monkeypatch):
     # simulate() writes the steady ticks out (simulation._fused) when the controller and the
     # plant allow it; the same run through the components' own calls (controller.step's
     # choose + command, plant.step) must give the same log to the last bit, switches, ϕ and
     # effort clamping included.
     from ftic.resources import shipped_configs
+    from ftic.scenario import robot_overrides
+    from ftic.simulation import _Tick
 
-    logs = []
+    modular = _Tick.modular
+    calls = [0]
+
+    def counted(self, *args):  # type: ignore[no-untyped-def]
+        calls[0] += 1
+        return modular(self, *args)
+
+    monkeypatch.setattr(_Tick, "modular", counted)
+    overrides = [] if robot is None else robot_overrides(robot)
+    logs, modular_ticks = [], []
     for fused in (True, False):
-        experiment = build(load_scenario(shipped_configs()[config]))
+        experiment = build(load_scenario(shipped_configs()[config], overrides))
         assert experiment.controller.fusable and experiment.plant.fusable
         if not fused:
             experiment.plant.fusable = False
+        calls[0] = 0
         logs.append(experiment.run())
+        modular_ticks.append(calls[0])
     fast, slow = logs
     assert len(fast.segments) >= 2
+    # the fused run took its own path on most ticks; the other, the components' on every one
+    assert modular_ticks[0] < 0.2 * len(fast.t), modular_ticks
+    assert modular_ticks[1] == len(slow.t)
     for name in ("q", "v", "a", "tau", "tau_h", "r", "phi", "q_ref", "law", "saturated"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
 

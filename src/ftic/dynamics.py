@@ -164,6 +164,8 @@ class Plant:
         self.data = self.model.createData()
         #: ``(q, v, τ) ↦ aba(q, v, τ)`` on the plant's model and data (one Pinocchio call)
         self.aba = functools.partial(pin.aba, self.model, self.data)
+        #: ``(q, δ) ↦ q ⊕ δ`` on the plant's model (one Pinocchio call)
+        self.integrate = functools.partial(pin.integrate, self.model)
         self.substeps = int(substeps)
         self.integrator = integrator
         vector_space = self.model.nq == self.model.nv
@@ -211,8 +213,9 @@ class Plant:
         # its own tables and ABA's results: always of these types
         self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
         #: one compiled RK4 step per control tick: a loop may run :meth:`step`'s calls itself,
-        #: on :attr:`tables` with :attr:`stage` and :attr:`aba` (:mod:`ftic.simulation`)
-        self.fusable = integrator == "rk4" and vector_space and self.substeps == 1
+        #: on :attr:`tables` with :attr:`stage`, :attr:`aba` (and, off a vector space,
+        #: :attr:`integrate`) (:mod:`ftic.simulation`)
+        self.fusable = integrator == "rk4" and self.substeps == 1
         #: the configuration and velocity tables (rows :data:`Q` …, :data:`V` …)
         self.tables = (self._Q, self._X)
 
@@ -278,17 +281,17 @@ class Plant:
         """:meth:`_rk4_compiled` on a configuration manifold (continuous joints, ``nq > nv``):
         :func:`rk4_stage` writes each step ``δ`` into row :data:`DQ`, and ``q ⊕ δ`` is
         Pinocchio's ``integrate``."""
-        aba, stage, (Qt, X), model = self.aba, self.stage, self.tables, self.model
+        aba, stage, (Qt, X), integrate = self.aba, self.stage, self.tables, self.integrate
         q, vs, us, dq = Qt[Q], X[VS], X[US], X[DQ]
         a1 = aba(q, X[V], us)
         stage(1, h, Qt, X, a1)
-        a = aba(pin.integrate(model, q, dq), vs, us)
+        a = aba(integrate(q, dq), vs, us)
         stage(2, h, Qt, X, a)
-        a = aba(pin.integrate(model, q, dq), vs, us)
+        a = aba(integrate(q, dq), vs, us)
         stage(3, h, Qt, X, a)
-        a = aba(pin.integrate(model, q, dq), vs, us)
+        a = aba(integrate(q, dq), vs, us)
         stage(4, h, Qt, X, a)
-        Qt[Q] = pin.integrate(model, q, dq)
+        Qt[Q] = integrate(q, dq)
         return a1
 
     def _rk4_substep(self, h: float) -> np.ndarray:

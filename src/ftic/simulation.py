@@ -30,6 +30,7 @@ from .control import ActiveInteraction, Mode, MultiModalController, PassiveTrack
 from .control.multimodal import compose
 from .dynamics import (
     A1,
+    DQ,
     QS,
     QT,
     TAU,
@@ -220,15 +221,22 @@ def record(rows: np.ndarray, j: int, q: np.ndarray, v: np.ndarray, a: np.ndarray
 
 
 @kernel
-def torque_and_hold(tau: np.ndarray, a: np.ndarray, table: np.ndarray, sta: np.ndarray,
-                    saturated: np.ndarray, T: np.ndarray) -> None:  # fmt: skip
+def torque_and_hold_on(tau: np.ndarray, a: np.ndarray, table: np.ndarray, sta: np.ndarray,
+                       saturated: np.ndarray, Qt: np.ndarray, X: np.ndarray) -> None:  # fmt: skip
     """:func:`~ftic.control.multimodal.compose` (the controller's torque), then
     :func:`~ftic.dynamics.hold` (the plant's start of the tick under ``τ + τ_h``): one call on
-    the plant's :attr:`~ftic.dynamics.Plant.table` ``T``, whose rows :data:`~ftic.dynamics.V`
-    and :data:`~ftic.dynamics.TAU_H` hold ``q̇`` and ``τ_h`` (the loop writes ``τ_h`` there)."""
-    X = T[:QT]
+    the plant's :attr:`~ftic.dynamics.Plant.tables`, whose rows :data:`~ftic.dynamics.V` and
+    :data:`~ftic.dynamics.TAU_H` hold ``q̇`` and ``τ_h`` (the loop writes ``τ_h`` there)."""
     compose(tau, X[TAU_H], X[V], a, table, sta, saturated)
-    hold(T[QT:], X, tau, X[TAU_H])
+    hold(Qt, X, tau, X[TAU_H])
+
+
+@kernel
+def torque_and_hold(tau: np.ndarray, a: np.ndarray, table: np.ndarray, sta: np.ndarray,
+                    saturated: np.ndarray, T: np.ndarray) -> None:  # fmt: skip
+    """:func:`torque_and_hold_on` on the plant's :attr:`~ftic.dynamics.Plant.table` ``T`` (a
+    vector space: both tables in one array, one argument less to pass)."""
+    torque_and_hold_on(tau, a, table, sta, saturated, T[QT:], T[:QT])
 
 
 @kernel
@@ -238,14 +246,15 @@ def stage_on(stage: int, h: float, T: np.ndarray, a: np.ndarray) -> None:
 
 
 @kernel
-def record_and_finish(rows: np.ndarray, j: int, T: np.ndarray, r: np.ndarray, phi: np.ndarray,
-                      q_ref: np.ndarray, h: float, a4: np.ndarray, k: int, laws: np.ndarray,
-                      saturated: np.ndarray, clamped: np.ndarray) -> float:  # fmt: skip
+def record_and_finish_on(rows: np.ndarray, j: int, Qt: np.ndarray, X: np.ndarray,
+                         r: np.ndarray, phi: np.ndarray, q_ref: np.ndarray, h: float,
+                         a4: np.ndarray, k: int, laws: np.ndarray, saturated: np.ndarray,
+                         clamped: np.ndarray) -> float:  # fmt: skip
     """:func:`record` of the tick (its state, first acceleration and torques still rows of the
-    plant's :attr:`~ftic.dynamics.Plant.table` ``T``) with its law ``k`` and its ``saturated``
+    plant's :attr:`~ftic.dynamics.Plant.tables`) with its law ``k`` and its ``saturated``
     joints (into row ``j`` of ``laws`` and ``clamped``), then the plant's last RK4 stage
-    (:func:`~ftic.dynamics.rk4_stage` 4): one call; returns the new ``‖q̇‖²``."""
-    Qt, X = T[QT:], T[:QT]
+    (:func:`~ftic.dynamics.rk4_stage` 4; off a vector space the loop then integrates ``q``):
+    one call; returns the new ``‖q̇‖²``."""
     record(rows, j, Qt[Q], X[V], X[A1], X[TAU], X[TAU_H], r, phi, q_ref, X[V])
     laws[j] = k
     for i in range(saturated.size):
@@ -255,6 +264,15 @@ def record_and_finish(rows: np.ndarray, j: int, T: np.ndarray, r: np.ndarray, ph
     for i in range(X.shape[1]):
         s += X[V, i] * X[V, i]
     return s
+
+
+@kernel
+def record_and_finish(rows: np.ndarray, j: int, T: np.ndarray, r: np.ndarray, phi: np.ndarray,
+                      q_ref: np.ndarray, h: float, a4: np.ndarray, k: int, laws: np.ndarray,
+                      saturated: np.ndarray, clamped: np.ndarray) -> float:  # fmt: skip
+    """:func:`record_and_finish_on` on the plant's :attr:`~ftic.dynamics.Plant.table` ``T``."""
+    return record_and_finish_on(rows, j, T[QT:], T[:QT], r, phi, q_ref, h, a4, k, laws,
+                                saturated, clamped)  # fmt: skip
 
 
 class _Tick:
@@ -299,32 +317,70 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
     :attr:`~ftic.control.multimodal.MultiModalController.fusable` on a
     :attr:`~ftic.dynamics.Plant.fusable` plant: the six Pinocchio calls (frame Jacobian, RNEA,
     four ABA) with six compiled calls between them and little else, where the components' own
-    calls make about twice as many. A switch tick and a tick with ϕ go through
+    calls make about twice as many. Off a vector space (continuous joints) the laws take the
+    joint angles (``AngleMap.to_angles``, as the controller does) and each RK4 stage's
+    ``q ⊕ δ`` is Pinocchio's ``integrate``. A switch tick and a tick with ϕ go through
     :meth:`_Tick.modular`. The numbers are the same to the bit (``tests/test_simulation.py``).
     """
     controller, plant, interaction = modular.controller, modular.plant, modular.interaction
     rows, q, v, tau_h, h = modular.rows, modular.q, modular.v, modular.tau_h, modular.dt
     law_rows, clamped = modular.laws, modular.clamped
     Qt, X = plant.tables
-    qs, vs, us = Qt[QS], X[VS], X[US]
+    qs, vs, us, dq = Qt[QS], X[VS], X[US], X[DQ]
     table, saturated, tau_phi = controller.torque_table, controller.saturated, controller.tau_phi
     laws = controller.laws
     # the bound Pinocchio calls, unwrapped (a partial costs a call)
     rnea, (nominal, ndata) = controller.rnea.func, controller.rnea.args
     aba, (model, data) = plant.aba.func, plant.aba.args
+    integrate, (true_model,) = plant.integrate.func, plant.integrate.args
     jacobian = interaction.frame_jacobian
     # compiled for the types these buffers always have (their own, and Pinocchio's results)
     tau = np.zeros(plant.model.nv)
     times = bound(transpose_times, jacobian(q), np.zeros(interaction.dim), tau)
+    select, resolve = controller.supervisor.select, controller.resolve
     T = plant.table
-    assert T is not None  # a fusable plant is a vector space: its tables are one array
+    angles = controller.angles
+    if (T is None) != (angles is not None):  # angles without continuous joints, or the reverse
+        return modular
+    if angles is not None:  # continuous joints: the laws see angles, q moves by integrate
+        theta = np.zeros(plant.model.nv)
+        to_angles = angles.to_angles
+        plans_qx = [(law.on(theta, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
+        start_qx = bound(torque_and_hold_on, tau, tau, table, laws[0].sta_table, saturated, Qt, X)
+        stage_qx = plant.stage
+        finish_qx = bound(record_and_finish_on, rows, 0, Qt, X, tau, tau, tau, 0.0, tau, 0,
+                          law_rows, saturated, clamped)  # fmt: skip
+
+        def on_manifold(t: float, j: int, f: np.ndarray, fn: float) -> float:
+            times(jacobian(q), f, tau_h)
+            k = select(t, fn)
+            if k != controller.steady_law:  # a switch, ϕ, a request: the components' calls
+                return modular.modular(resolve(k), t, j, f)
+            acceleration, sta, r, q_ref = plans_qx[k]
+            to_angles(q, out=theta)
+            a = acceleration(t)
+            tau = rnea(nominal, ndata, q, v, a)
+            start_qx(tau, a, table, sta, saturated, Qt, X)
+            a1 = aba(model, data, q, v, us)
+            stage_qx(1, h, Qt, X, a1)
+            stage_qx(2, h, Qt, X, aba(model, data, integrate(true_model, q, dq), vs, us))
+            stage_qx(3, h, Qt, X, aba(model, data, integrate(true_model, q, dq), vs, us))
+            controller.tau, plant.a = tau, a1
+            a4 = aba(model, data, integrate(true_model, q, dq), vs, us)
+            vv = finish_qx(rows, j, Qt, X, r, tau_phi, q_ref, h, a4, k, law_rows, saturated,
+                           clamped)  # fmt: skip
+            q[:] = integrate(true_model, q, dq)
+            return vv
+
+        return on_manifold
+
+    assert T is not None  # a vector space: both tables are one array
     start = bound(torque_and_hold, tau, tau, table, laws[0].sta_table, saturated, T)
     stage = bound(stage_on, 0, 0.0, T, tau)
     finish = bound(record_and_finish, rows, 0, T, tau, tau, tau, 0.0, tau, 0, law_rows,
                    saturated, clamped)  # fmt: skip
     # per law: its acceleration on the loop's buffers, its STA table, r and q_ref
     plans = [(law.on(q, v, tau_h), law.sta_table, law.r, law.q_ref) for law in laws]
-    select, resolve = controller.supervisor.select, controller.resolve
 
     def tick(t: float, j: int, f: np.ndarray, fn: float) -> float:
         times(jacobian(q), f, tau_h)

@@ -421,14 +421,11 @@ class MultiModalController:
     @property
     def fusable(self) -> bool:
         """Whether a tick of the active law can be no more than its
-        :meth:`~ftic.control.modes.ModeLaw.acceleration`, :attr:`rnea` and :func:`compose` on
-        :attr:`torque_table` (no angle map, force-driven admittance or feedback absorption):
-        a loop may then run those calls itself on the ticks that are :attr:`steady`."""
-        return (
-            self.angles is None
-            and self.admittance_components is None
-            and not (self.absorb_feedback)
-        )
+        :meth:`~ftic.control.modes.ModeLaw.acceleration` (on the joint angles of
+        :attr:`angles`, if any), :attr:`rnea` and :func:`compose` on :attr:`torque_table` (no
+        force-driven admittance or feedback absorption): a loop may then run those calls
+        itself on the ticks that are :attr:`steady`."""
+        return self.admittance_components is None and not self.absorb_feedback
 
     @property
     def torque_table(self) -> np.ndarray:
