@@ -351,6 +351,8 @@ def _fused(modular: _Tick) -> Callable[[float, int, np.ndarray, float], float]:
         finish_qx = bound(record_and_finish_on, rows, 0, Qt, X, tau, tau, tau, 0.0, tau, 0,
                           law_rows, saturated, clamped)  # fmt: skip
 
+        # The tick below, with the tables apart, the angles and integrate: written out twice
+        # rather than branching on the layout at every tick (each branch is a cost per tick).
         def on_manifold(t: float, j: int, f: np.ndarray, fn: float) -> float:
             times(jacobian(q), f, tau_h)
             k = select(t, fn)
