@@ -255,6 +255,36 @@ def test_rk4_with_continuous_joints_is_rk4_on_the_configuration_space(substeps):
     np.testing.assert_allclose(np.linalg.norm(plant.q[[0, 1]]), 1.0, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("types", "substeps"), [(["revolute"] * 3, 1), (["continuous", "revolute", "continuous"], 2)]
+)
+def test_implicit_steps_are_the_scheme_on_any_configuration_space(types, substeps):
+    # v⁺ = v + h (M + hD)⁻¹ (τ − C q̇ − G − D v), q⁺ = q ⊕ h v⁺, per substep, written out with
+    # NumPy and Pinocchio; distinct dampings, so that a row or a joint mixed up shows.
+    F = np.array([0.5, 0.05, 0.3])
+    model = model_of(chain_urdf(types, damping=list(F), axes=["0 0 1", "0 1 0", "1 0 0"]))
+    data = model.createData()
+    theta = np.array([3.0, -0.4, 1.2])
+    q = angle_map(model).to_configuration(theta, model.nq) if model.nq > 3 else theta
+    plant = Plant(plant_robot(model, F), "implicit", substeps, q.copy())
+    v = np.array([4.0, -1.0, 2.5])
+    plant.v[:] = v
+    tau, tau_h, dt = np.array([0.3, -0.2, 0.1]), np.array([0.05, 0.0, -0.02]), 0.004
+    h = dt / substeps
+    for _ in range(150):
+        v_start = v.copy()
+        plant.step(tau, dt, tau_h)
+        for _ in range(substeps):
+            M = pin.crba(model, data, q)
+            f = tau + tau_h - pin.nonLinearEffects(model, data, q, v) - F * v
+            v = v + h * np.linalg.solve(M + h * np.diag(F), f)
+            q = pin.integrate(model, q, h * v)
+        np.testing.assert_allclose(plant.v, v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(plant.q, q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(plant.a, (v - v_start) / dt, rtol=0, atol=1e-9)
+    assert np.abs(plant.v - [4.0, -1.0, 2.5]).max() > 0.1  # it moved
+
+
 def stiff_arm():
     """Three light links with URDF damping: h·λmax(M⁻¹D) ≈ 4.6 at dt = 1 ms."""
     model = model_of(chain_urdf(["revolute"] * 3, mass=0.05, length=0.1, inertia=1e-5, damping=0.1))

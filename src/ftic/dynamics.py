@@ -126,6 +126,31 @@ def rk4_stage(stage: int, h: float, Qt: np.ndarray, X: np.ndarray, a: np.ndarray
             X[US, i] = X[TOTAL, i] - X[FRICTION, i] * vs
 
 
+@kernel
+def implicit_system(h: float, M: np.ndarray, nle: np.ndarray, X: np.ndarray) -> None:
+    """The linear system of an implicit-damping step (:class:`Plant`), ``(M + hD) Δv = f``:
+    ``M`` becomes ``M + hD`` in place (``D = diag(F)``, row :data:`FRICTION`), and
+    ``f = τ − (C q̇ + G) − D q̇`` (``τ`` = row :data:`TOTAL`, ``nle`` = ``C q̇ + G``) goes into
+    row :data:`US`, which the explicit schemes hand to ABA."""
+    for i in range(X.shape[1]):
+        M[i, i] = M[i, i] + h * X[FRICTION, i]
+        X[US, i] = (X[TOTAL, i] - nle[i]) - X[FRICTION, i] * X[V, i]
+
+
+@kernel
+def implicit_update(h: float, Qt: np.ndarray, X: np.ndarray, dv: np.ndarray) -> None:
+    """The end of an implicit-damping step: ``v⁺ = v + h Δv``, then ``q⁺ = q ⊕ h v⁺``, written
+    into ``Q`` in a vector space; otherwise ``h v⁺`` goes into row :data:`DQ` for the caller's
+    ``pin.integrate`` (as :func:`rk4_stage`)."""
+    flat = Qt.shape[1] == X.shape[1]
+    for i in range(X.shape[1]):
+        X[V, i] = X[V, i] + h * dv[i]
+        if flat:
+            Qt[Q, i] = Qt[Q, i] + h * X[V, i]
+        else:
+            X[DQ, i] = h * X[V, i]
+
+
 class Plant:
     """The true arm: state ``(q, v)`` advanced under a torque held over each step.
 
@@ -193,7 +218,7 @@ class Plant:
         advance: dict[str, Callable[[float], np.ndarray]] = {
             "rk4": rk4,
             "euler": self._euler,
-            "implicit": self._implicit_first,
+            "implicit": self._implicit,
         }
         if integrator not in advance:
             hint = " (resolve it with choose_integrator)" if integrator == "auto" else ""
@@ -201,17 +226,16 @@ class Plant:
                 f"unknown integrator {integrator!r}{hint}; expected one of {', '.join(INTEGRATORS)}"
             )
         self._advance = advance[integrator]
-        # the substeps after the first: RK4 starts each from its state (stage 0), the implicit
-        # scheme skips the start acceleration
-        rest = {"rk4": self._rk4_substep, "implicit": self._implicit}
-        self._rest = rest.get(integrator, self._advance)
-        self._h = math.nan  # the step the cached h·D is for
-        self._hD = np.zeros((robot.nv, robot.nv))
+        # the substeps after the first: RK4 starts each from its state (stage 0)
+        self._rest = self._rk4_substep if integrator == "rk4" else self._advance
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
             np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
         )
         # its own tables and ABA's results: always of these types
         self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
+        M = np.zeros((robot.nv, robot.nv))  # crba's: a C-ordered float matrix
+        self._system = bound(implicit_system, 0.0, M, self._zero, self._X)
+        self._update = bound(implicit_update, 0.0, self._Q, self._X, self._zero)
         #: one compiled RK4 step per control tick: a loop may run :meth:`step`'s calls itself,
         #: on :attr:`tables` with :attr:`stage`, :attr:`aba` (and, off a vector space,
         #: :attr:`integrate`) (:mod:`ftic.simulation`)
@@ -298,26 +322,19 @@ class Plant:
         self.stage(0, h, self._Q, self._X, self._zero)
         return self._advance(h)
 
-    def _implicit_step(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """One implicit-damping step; returns ``M(q)`` and ``f = τ − C q̇ − G − D v`` at its
-        start."""
-        model, data, q, v = self.model, self.data, self.q, self.v
-        if h != self._h:
-            self._h = h
-            np.fill_diagonal(self._hD, h * self.friction)
-        M = pin.crba(model, data, q)  # the full symmetric matrix in the Python binding
-        f = self._X[TOTAL] - pin.nonLinearEffects(model, data, q, v)  # C q̇ + G: RNEA at q̈ = 0
-        f -= self.friction * v
-        self.v = v + h * np.linalg.solve(M + self._hD, f)
-        self.q = self._integrate(q, h * self.v)
-        return M, f
-
-    def _implicit_first(self, h: float) -> np.ndarray:
-        M, f = self._implicit_step(h)
-        return np.linalg.solve(M, f)  # q̈ = M⁻¹ f at the start, as the explicit schemes report
-
     def _implicit(self, h: float) -> np.ndarray:
-        return self._implicit_step(h)[1]
+        """One implicit-damping step (the class docstring's scheme): ``M(q)`` and ``C q̇ + G`` from
+        Pinocchio, the system and the update in :func:`implicit_system` and
+        :func:`implicit_update`, the solve by LAPACK. Returns ``f``; :meth:`step` reports the
+        realised acceleration."""
+        model, data, (Qt, X) = self.model, self.data, self.tables
+        q, v = Qt[Q], X[V]
+        M = pin.crba(model, data, q)  # a new array: the full symmetric matrix, in the binding
+        self._system(h, M, pin.nonLinearEffects(model, data, q, v), X)  # C q̇ + G: RNEA at q̈ = 0
+        self._update(h, Qt, X, np.linalg.solve(M, X[US]))
+        if self.table is None:  # continuous joints: q ⊕ h v⁺ by Pinocchio
+            Qt[Q] = self.integrate(q, X[DQ])
+        return X[US]
 
 
 def _dof_names(model: pin.Model) -> list[str]:
