@@ -233,9 +233,10 @@ class Plant:
         )
         # its own tables and ABA's results: always of these types
         self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)
-        M = np.zeros((robot.nv, robot.nv))  # crba's: a C-ordered float matrix
-        self._system = bound(implicit_system, 0.0, M, self._zero, self._X)
-        self._update = bound(implicit_update, 0.0, self._Q, self._X, self._zero)
+        if integrator == "implicit":
+            M = np.zeros((robot.nv, robot.nv))  # crba's: a C-ordered float matrix
+            self._system = bound(implicit_system, 0.0, M, self._zero, self._X)
+            self._update = bound(implicit_update, 0.0, self._Q, self._X, self._zero)
         #: one compiled RK4 step per control tick: a loop may run :meth:`step`'s calls itself,
         #: on :attr:`tables` with :attr:`stage`, :attr:`aba` (and, off a vector space,
         #: :attr:`integrate`) (:mod:`ftic.simulation`)
