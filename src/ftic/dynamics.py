@@ -229,7 +229,7 @@ class Plant:
         # the substeps after the first: RK4 starts each from its state (stage 0)
         self._rest = self._rk4_substep if integrator == "rk4" else self._advance
         self._integrate: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
-            np.add if vector_space else lambda q, dq: pin.integrate(self.model, q, dq)
+            np.add if vector_space else self.integrate
         )
         # its own tables and ABA's results: always of these types
         self.stage = bound(rk4_stage, 0, 0.0, self._Q, self._X, self._zero)

@@ -53,7 +53,7 @@ def transition_gain(phi0: ArrayLike, k1: float, k2: float, settle: float | None 
     top = float(np.max(np.abs(np.asarray(phi0, dtype=float)), initial=0.0))
 
     def time(k: float) -> float:
-        return float(np.log1p(k * top / k2) / k)
+        return float(settling_time(top, k, k2))
 
     if settle is None or top == 0.0 or time(k1) <= settle:
         return float(k1)
