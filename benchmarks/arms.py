@@ -2,9 +2,10 @@
 
 Run: ``python benchmarks/arms.py`` (or ``python benchmarks/run.py --arms``).
 
-For each arm of :func:`ftic.catalogue.arms` (its main name, not the aliases) it builds the shipped
+For each arm of :func:`ftic.robot.catalogue.arms` (its main name, not the aliases) it builds the
+shipped
 ``generic_arm`` scenario on that arm (as ``ftic run generic_arm --robot NAME`` does) and times
-``ftic.simulation.simulate`` itself over the first ``--arm-ticks`` ticks (AIM, the human pushing):
+``ftic.sim.loop.simulate`` itself over the first ``--arm-ticks`` ticks (AIM, the human pushing):
 µs per tick is ``(T(N ticks) − T(1 tick)) / (N − 1)``, which takes out the loop's fixed setup.
 
 **The floor** is the Pinocchio calls a tick makes, timed in the same process right after it on
@@ -38,11 +39,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ftic.catalogue import arms
-from ftic.experiment import Experiment, build
 from ftic.resources import shipped_configs
-from ftic.scenario import load_scenario, robot_overrides
-from ftic.simulation import simulate
+from ftic.robot.catalogue import arms
+from ftic.scenario.schema import load_scenario, robot_overrides
+from ftic.sim.builder import Experiment, build
+from ftic.sim.loop import simulate
 
 
 def machine() -> str:
@@ -242,7 +243,7 @@ def report(cases: list[Case], rounds: int, ticks: int) -> None:
     """The per-arm table and the growth-with-n summary."""
     print(f"machine: {machine()}")
     print(
-        f"generic_arm, first {ticks} ticks (AIM) of ftic.simulation.simulate; "
+        f"generic_arm, first {ticks} ticks (AIM) of ftic.sim.loop.simulate; "
         f"{rounds} interleaved rounds after a warm-up; CPU time; min/median over rounds"
     )
     print(

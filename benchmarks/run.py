@@ -6,7 +6,7 @@ interleaved rounds, min and median of the per-round ratio): one ``MultiModalCont
 in each mode against one nominal ``pin.rnea``, and one plant step against its ABA calls. Then
 the share of a full ``ftic run`` of the paper scenario spent writing outputs, and the peak
 memory of 60 s and 600 s paper runs. Then, for every catalogued arm
-(``ftic.catalogue.arms()``), the cost of one tick of ``generic_arm`` and its ratio to the
+(``ftic.robot.catalogue.arms()``), the cost of one tick of ``generic_arm`` and its ratio to the
 Pinocchio calls the tick makes, and how both grow with the number of joints n
 (``benchmarks/arms.py``, which says how it measures; about 30 s on a 2-core machine).
 ``--arms`` runs only that second part. Nothing here is asserted: speed is measured, not tested.
@@ -21,9 +21,9 @@ import arms  # benchmarks/arms.py, next to this file
 import numpy as np
 import pinocchio as pin
 
-from ftic.experiment import build
 from ftic.resources import default_scenario
-from ftic.scenario import load_scenario, validate
+from ftic.scenario.schema import load_scenario, validate
+from ftic.sim.builder import build
 
 
 def ratio_pairs(experiment, repeat: int) -> dict[str, tuple]:

@@ -1,7 +1,7 @@
 """Sweep scaling. Run: ``python benchmarks/sweep.py`` (about 2-3 minutes on 2 cores).
 
 Runs the 64 points of ``sweeps/paper_robustness.yaml`` (the paper's 20 s scenario, a random
-nominal-model error each) through :func:`ftic.sweep.run_sweep` on a local cluster of 1 worker,
+nominal-model error each) through :func:`ftic.study.sweep.run_sweep` on a local cluster of 1 worker,
 then of 2 workers (``--order 2,1`` for the other order; ``--rounds R`` repeats both,
 interleaved, and keeps the fastest of each), and prints:
 
@@ -27,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ftic.sweep import Point, Summary, Sweep, load_sweep, points, run_sweep
+from ftic.study.sweep import Point, Summary, Sweep, load_sweep, points, run_sweep
 
 
 def machine() -> str:

@@ -5,9 +5,9 @@ Shows a scenario written in Python instead of YAML, and the metrics of the run.
 
 from __future__ import annotations
 
-from ftic.experiment import build
-from ftic.metrics import segment_metrics, summary_table
-from ftic.scenario import validate
+from ftic.analysis.metrics import segment_metrics, summary_table
+from ftic.scenario.schema import validate
+from ftic.sim.builder import build
 
 scenario = validate(
     {

@@ -13,8 +13,9 @@ import yaml
 
 from ftic.resources import default_scenario
 
-# ftic run's output worker (a second process per run, ftic.worker) is tested in
-# tests/test_worker.py; elsewhere each run writes its outputs itself, so hundreds of runs do not
+# ftic run's output worker (a second process per run, ftic.outputs.worker) is tested in
+# tests/outputs/test_worker.py; elsewhere each run writes its outputs itself, so hundreds of runs
+# do not
 # each start an interpreter on this 2-core machine.
 os.environ.setdefault("FTIC_WORKER", "0")
 

@@ -16,20 +16,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftic.catalogue import arms
 from ftic.cli import main
-from ftic.dynamics import inverse_inertia_diagonal
-from ftic.experiment import (
-    STOP_RATE_REF,
-    build,
-    damping_rate,
-    inverse_inertia,
-    relay_coupling,
-)
-from ftic.logfile import read_log
 from ftic.resources import scenario_path
 from ftic.robot import load_robot
-from ftic.scenario import load_scenario
+from ftic.robot.catalogue import arms
+from ftic.robot.statics import inverse_inertia_diagonal
+from ftic.scenario.schema import load_scenario
+from ftic.sim.builder import build
+from ftic.sim.logfile import read_log
+from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
 from urdf_chains import chain_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
@@ -132,9 +127,9 @@ def test_uncoupled_relays_are_not_scaled_down(tmp_path: Path) -> None:
 def test_the_weight_unit_is_capped_by_the_effort_margin(tmp_path: Path) -> None:
     """``force: {weight: s}``: the unit is ``m·g`` unless a push of ``PUSH_HELD`` units would
     exceed some joint's effort margin over gravity at home; then it is the largest that fits."""
-    from ftic.dynamics import Statics
-    from ftic.experiment import PUSH_HELD, robot_scale
     from ftic.robot import chain_mass
+    from ftic.robot.statics import Statics
+    from ftic.sim.tuning import PUSH_HELD, robot_scale
 
     for effort, capped in ((100.0, False), (1.0, True)):
         path = tmp_path / f"weak{effort:g}.urdf"
@@ -181,8 +176,8 @@ def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
     paper's times ``s_j = max(1, δ_j)``, ``δ_j = 0.15·w·‖J_j‖ / (16·span_j)`` the paper's static
     deflection under a push of 0.15 weight units at home, in spans. The natural frequency and
     damping ratio stay the paper's, and the push deflects no joint more than one span."""
-    from ftic.experiment import PUSH_HELD, robot_scale
-    from ftic.scenario import robot_overrides
+    from ftic.scenario.schema import robot_overrides
+    from ftic.sim.tuning import PUSH_HELD, robot_scale
 
     exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides(name)))
     scale = robot_scale(exp.robot)
@@ -203,7 +198,7 @@ def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
 
 
 def test_an_impedance_the_scenario_gives_is_kept(tmp_path: Path) -> None:
-    from ftic.scenario import robot_overrides
+    from ftic.scenario.schema import robot_overrides
 
     overrides = [*robot_overrides("pr2"), "controller.aim.K_d=16.0"]
     exp = build(load_scenario(scenario_path("generic_arm"), overrides))
@@ -214,8 +209,8 @@ def test_an_impedance_the_scenario_gives_is_kept(tmp_path: Path) -> None:
 
 
 def test_the_robots_impedance_is_written_and_reruns(tmp_path: Path) -> None:
-    from ftic.outputs import resolved
-    from ftic.scenario import robot_overrides, validate
+    from ftic.outputs.run import resolved
+    from ftic.scenario.schema import robot_overrides, validate
 
     exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides("ur10")))
     again = build(validate(resolved(exp)))

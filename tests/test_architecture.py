@@ -11,11 +11,33 @@ ROOT = Path(__file__).resolve().parents[1] / "src" / "ftic"
 #: controller and the baselines), the viewer.
 PINOCCHIO = (
     "ftic.robot",
-    "ftic.dynamics",
+    "ftic.sim.plant",
     "ftic.control.multimodal",
     "ftic.control.baseline_controller",
-    "ftic.viz",
+    "ftic.viz.scene",
 )
+#: The stages a run flows through, in order: a module may import its own stage and the stages
+#: ranked below it, never one above, nor a peer of the same rank (scenario and robot know
+#: nothing of each other). Rank 0 is the shared infrastructure, which imports no stage.
+RANK = {
+    "infra": 0,
+    "scenario": 1,
+    "robot": 1,
+    "control": 2,
+    "sim": 3,
+    "analysis": 4,
+    "viz": 5,
+    "outputs": 6,
+    "study": 7,
+    "cli": 8,
+    "ftic": 9,  # the package's own __init__: the public names
+}
+#: The top-level modules: small shared infrastructure.
+INFRA = ("errors", "files", "jit", "resources", "version", "_compat")
+#: The imports of ftic's own code inside a function, each with its reason.
+DEFERRED = {
+    ("ftic.cli.run", "main"): "the output worker is forked before Pinocchio and numba load",
+}
 
 
 def _allowed(name: str) -> bool:
@@ -104,3 +126,111 @@ def test_the_checks_see_a_cycle_and_a_pinocchio_import(tmp_path):
     modules = {"ftic.x": probe, "ftic.y": probe, "ftic.z": probe}
     found, pinocchio = _imports("ftic.x", probe, modules)
     assert pinocchio and found == {"ftic.y", "ftic.z"}
+
+
+def _stage(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "ftic"
+    if parts[1] in INFRA:
+        return "infra"
+    return parts[1]
+
+
+def test_every_module_sits_in_a_stage_or_is_infrastructure():
+    top = sorted(p.stem for p in ROOT.glob("*.py") if p.name not in ("__init__.py", "__main__.py"))
+    assert top == sorted(INFRA)
+    assert len(top) <= 8
+    stages = sorted(p.name for p in ROOT.iterdir() if p.is_dir() and p.name != "__pycache__")
+    assert stages == sorted(s for s in RANK if s not in ("infra", "ftic"))
+
+
+def _upward(edges: dict[str, set[str]]) -> list[str]:
+    bad = []
+    for a, targets in edges.items():
+        for b in targets:
+            sa, sb = _stage(a), _stage(b)
+            if sa != sb and not RANK[sb] < RANK[sa]:
+                bad.append(f"{a} ({sa}) imports {b} ({sb})")
+    return sorted(bad)
+
+
+def test_imports_run_down_the_stages_only():
+    edges, _ = _graph()
+    assert _upward(edges) == []
+
+
+def test_the_stage_check_sees_an_upward_and_a_sideways_import():
+    assert _upward({"ftic.control.modes": {"ftic.sim.plant"}}) == [
+        "ftic.control.modes (control) imports ftic.sim.plant (sim)"
+    ]
+    assert _upward({"ftic.robot.model": {"ftic.scenario.signals"}}) != []
+    assert _upward({"ftic.errors": {"ftic.robot.model"}}) != []
+    assert _upward({"ftic.sim.plant": {"ftic.robot.model", "ftic.errors", "ftic.sim.loop"}}) == []
+
+
+def _deferred(path: Path, name: str) -> set[tuple[str, str]]:
+    """(module, function) of each import of ftic's own code inside a function of ``path``."""
+    found = set()
+    for f in ast.walk(ast.parse(path.read_text())):
+        if isinstance(f, ast.FunctionDef | ast.AsyncFunctionDef):
+            for node in ast.walk(f):
+                if isinstance(node, ast.ImportFrom) and (
+                    node.level or (node.module or "").split(".")[0] == "ftic"
+                ):
+                    found.add((name, f.name))
+                if isinstance(node, ast.Import) and any(
+                    a.name.split(".")[0] == "ftic" for a in node.names
+                ):
+                    found.add((name, f.name))
+    return found
+
+
+def test_imports_of_ftic_inside_functions_are_few_and_each_has_its_reason():
+    found: set[tuple[str, str]] = set()
+    for name, path in _modules().items():
+        found |= _deferred(path, name)
+    assert found == set(DEFERRED)
+    assert len(DEFERRED) <= 10
+
+
+def test_the_deferred_check_sees_an_import_in_a_function(tmp_path):
+    probe = tmp_path / "x.py"
+    probe.write_text("def f():\n    from ftic.sim import loop\n\ndef g():\n    import numpy\n")
+    assert _deferred(probe, "ftic.x") == {("ftic.x", "f")}
+
+
+#: A function longer than this says why in its docstring ("Long by design: …").
+MAX_LINES = 80
+
+
+def _long(path: Path) -> list[str]:
+    out = []
+    for f in ast.walk(ast.parse(path.read_text())):
+        if isinstance(f, ast.FunctionDef | ast.AsyncFunctionDef):
+            lines = f.end_lineno - f.lineno + 1  # type: ignore[operator]
+            if lines > MAX_LINES and "Long by design" not in (ast.get_docstring(f) or ""):
+                out.append(f"{path.name}:{f.name} ({lines} lines)")
+    return out
+
+
+def test_no_function_is_long_without_its_reason(tmp_path):
+    assert [x for path in ROOT.rglob("*.py") for x in _long(path)] == []
+    probe = tmp_path / "x.py"
+    probe.write_text("def f():\n" + "    x = 1\n" * MAX_LINES)
+    assert _long(probe) == ["x.py:f (81 lines)"]
+
+
+def test_the_builder_reads_as_a_short_list():
+    tree = ast.parse((ROOT / "sim" / "builder.py").read_text())
+    build = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "build")
+    assert build.end_lineno - build.lineno + 1 <= 60  # type: ignore[operator]
+
+
+def test_the_tests_mirror_the_package():
+    tests = Path(__file__).resolve().parent
+    folders = {p.name for p in tests.iterdir() if p.is_dir() and p.name != "__pycache__"}
+    assert folders <= set(RANK) - {"infra", "ftic"}, folders
+    for folder in folders:
+        for test in (tests / folder).glob("test_*.py"):
+            assert (ROOT / folder).is_dir(), test

@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 import yaml
 
-from ftic import outputs
 from ftic.cli import MARKER, main
 from ftic.files import FolderLock
-from ftic.logfile import read_chunks, read_log
+from ftic.outputs import run as outputs
+from ftic.sim.logfile import read_chunks, read_log
 
 SHORT = ["--set", "sim.duration=0.05", "--no-figures", "--no-replay"]
 
@@ -113,7 +113,7 @@ def test_failed_write_keeps_the_previous_run(tmp_path: Path, capsys, monkeypatch
     def full_disk(*args: object, **kwargs: object) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr("ftic.metrics.save_metrics", full_disk)
+    monkeypatch.setattr("ftic.outputs.run.save_metrics", full_disk)
     line = refused(capsys, "run", "--out", str(out), *SHORT)
     assert line == (
         f"error: cannot write {str(tmp_path / '.run.partial' / 'metrics.json')!r}: "
@@ -130,7 +130,7 @@ def test_interrupt_while_writing_keeps_the_previous_run(tmp_path: Path, capsys, 
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("ftic.metrics.save_metrics", interrupted)
+    monkeypatch.setattr("ftic.outputs.run.save_metrics", interrupted)
     line = refused(capsys, "run", "--out", str(out), *SHORT, code=130)
     assert line.startswith("error: interrupted by SIGINT while writing the outputs")
     assert (out / "log.npz").read_bytes() == before
@@ -400,7 +400,7 @@ def test_unbounded_work_is_refused_and_can_be_allowed(capsys, overrides: list[st
     assert line.startswith("error: sim.max_work: this run would cost about ")
     assert "raise sim.max_work if you mean it" in line
     from ftic.resources import default_scenario
-    from ftic.scenario import load_scenario
+    from ftic.scenario.schema import load_scenario
 
     load_scenario(default_scenario(), [*overrides, "sim.max_work=1e12"])  # allowed on request
 
@@ -488,7 +488,7 @@ def test_a_full_disk_while_streaming_the_log_is_one_line(tmp_path: Path, capsys,
     def full_disk(*args: object, **kwargs: object) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr("ftic.logfile.write_atomic", full_disk)  # the chunks of a running log
+    monkeypatch.setattr("ftic.sim.logfile.write_atomic", full_disk)  # the chunks of a running log
     line = refused(capsys, "run", "--out", str(out), "--set", "sim.duration=1.5", *SHORT[2:])
     chunk = tmp_path / ".run.partial" / "log.chunks" / "000000.npz"
     assert line == f"error: cannot write {str(chunk)!r}: No space left on device"

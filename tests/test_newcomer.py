@@ -11,7 +11,7 @@ import yaml
 from ftic.cli import main
 from ftic.errors import ConfigError
 from ftic.resources import shipped_configs
-from ftic.scenario import load_scenario
+from ftic.scenario.schema import load_scenario
 
 
 def test_version_comes_from_the_package_metadata(capsys) -> None:

@@ -68,7 +68,7 @@ def test_public_names_resolve_on_first_access() -> None:
         "import ftic\n"
         "before = sorted(n for n in ftic.__all__ if n in vars(ftic))\n"
         "from ftic import build, load_scenario\n"
-        "from ftic.experiment import build as b\n"
+        "from ftic.sim.builder import build as b\n"
         "from ftic.scenario import load_scenario as ls\n"
         "out = {'same': build is b and load_scenario is ls, 'before': before,\n"
         "       'all': all(getattr(ftic, n) is not None for n in ftic.__all__),\n"
@@ -83,10 +83,10 @@ def test_public_names_resolve_on_first_access() -> None:
 
 def test_public_names_are_the_defining_modules_objects() -> None:
     from ftic.control import Mode, MultiModalController
-    from ftic.experiment import Experiment, build
     from ftic.robot import Perturbation, Robot, load_robot
-    from ftic.scenario import Scenario, load_scenario
-    from ftic.simulation import Result, simulate
+    from ftic.scenario.schema import Scenario, load_scenario
+    from ftic.sim.builder import Experiment, build
+    from ftic.sim.loop import Result, simulate
 
     expected = {
         "Mode": Mode,

@@ -62,7 +62,7 @@ def model_of(urdf: str) -> pin.Model:
 
 
 def plant_robot(model: pin.Model, friction: Sequence[float] | np.ndarray) -> SimpleNamespace:
-    """What :class:`ftic.dynamics.Plant` and :func:`ftic.dynamics.damping_stiffness` read of a
+    """What :class:`ftic.sim.plant.Plant` and :func:`ftic.sim.plant.damping_stiffness` read of a
     robot: the true model, its friction, ``nv`` and ``neutral()``."""
     return SimpleNamespace(
         model=model,

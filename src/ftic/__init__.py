@@ -15,14 +15,15 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from .errors import ConfigError, FticError, RobotError, SimulationDiverged
+from ftic import _compat
+from ftic.errors import ConfigError, FticError, RobotError, SimulationDiverged
 
 if TYPE_CHECKING:
-    from .control import Mode, MultiModalController
-    from .experiment import Experiment, build
-    from .robot import Perturbation, Robot, load_robot
-    from .scenario import Scenario, load_scenario
-    from .simulation import Result, simulate
+    from ftic.control import Mode, MultiModalController
+    from ftic.robot import Perturbation, Robot, load_robot
+    from ftic.scenario.schema import Scenario, load_scenario
+    from ftic.sim.builder import Experiment, build
+    from ftic.sim.loop import Result, simulate
 
     __version__: str
 
@@ -30,15 +31,15 @@ if TYPE_CHECKING:
 _LAZY = {
     "Mode": "control",
     "MultiModalController": "control",
-    "Experiment": "experiment",
-    "build": "experiment",
+    "Experiment": "sim.builder",
+    "build": "sim.builder",
     "Perturbation": "robot",
     "Robot": "robot",
     "load_robot": "robot",
-    "Scenario": "scenario",
-    "load_scenario": "scenario",
-    "Result": "simulation",
-    "simulate": "simulation",
+    "Scenario": "scenario.schema",
+    "load_scenario": "scenario.schema",
+    "Result": "sim.loop",
+    "simulate": "sim.loop",
 }
 
 __all__ = [
@@ -60,19 +61,10 @@ __all__ = [
 ]
 
 
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("ftic")
-    except PackageNotFoundError:  # run from a source tree that is not installed
-        return "0+unknown"
-
-
 def __getattr__(name: str) -> Any:
     """Load a public name (or a submodule, as ``ftic.robot``) on first access, then keep it."""
     if name == "__version__":
-        value: Any = _version()
+        value: Any = importlib.import_module(".version", __name__).version()
     elif name in _LAZY:
         value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     elif not name.startswith("_"):
@@ -86,6 +78,9 @@ def __getattr__(name: str) -> Any:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     globals()[name] = value
     return value
+
+
+_compat.install()
 
 
 def __dir__() -> list[str]:

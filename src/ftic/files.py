@@ -1,7 +1,7 @@
 """Careful file handling: bounded reads, atomic writes, folder locks and swaps.
 
 The bottom of the house (standard library only): the scenario reader, the log writer and the run
-folders of :mod:`ftic.outputs` build on it. Every failure a user can cause is an
+folders of :mod:`ftic.outputs.run` build on it. Every failure a user can cause is an
 :class:`~ftic.errors.FticError` with one line naming the path.
 """
 
@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from .errors import FticError
+from ftic.errors import FticError
 
 _repr = reprlib.Repr()
 _repr.maxstring = _repr.maxother = 80

@@ -10,7 +10,7 @@ a few hundred nanoseconds, whatever the number of joints.
 * Compiled on first use for the argument types of that call, and cached on disk
   (``cache=True``: in ``__pycache__`` next to the source, or numba's user cache directory when
   that is read-only), so only the first run on a machine pays the compilation, about 4 s
-  (``python -m ftic.warm`` does it ahead). ``NUMBA_CACHE_DIR`` moves the cache.
+  (``python -m ftic.sim.warm`` does it ahead). ``NUMBA_CACHE_DIR`` moves the cache.
 * ``inline="always"``: a kernel called from another kernel is inlined into it (in numba's IR), so
   the helpers a law or the loop is written with (``twist``, ``track``, ``record``…) cost nothing
   as calls. A call from one compiled function to another otherwise passes and reference-counts
@@ -29,7 +29,7 @@ a few hundred nanoseconds, whatever the number of joints.
 * ``NUMBA_DISABLE_JIT=1`` runs every kernel as the plain Python it is written in (slow; for
   stepping through a law in a debugger).
 
-Only modules under :mod:`ftic.control` and :mod:`ftic.dynamics` (and the loop that composes
+Only modules under :mod:`ftic.control` and :mod:`ftic.sim.plant` (and the loop that composes
 them) define kernels; this module imports nothing from ftic.
 """
 
@@ -48,7 +48,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 _PACKAGE = Path(__file__).resolve().parent
 #: The files that define kernels, relative to the package (a test holds every kernel to them).
-SOURCES = ("jit.py", "dynamics.py", "simulation.py", "control/*.py")
+SOURCES = ("jit.py", "robot/angles.py", "control/*.py", "sim/*.py")
 
 
 @functools.cache

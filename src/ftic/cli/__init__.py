@@ -22,15 +22,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import signal
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from ..errors import FticError, Interrupt
-from .common import (
+from ftic._compat import lazy_attribute
+from ftic.cli import arguments
+from ftic.cli.common import (
     SIGNAL_EXIT,
     exit_code,
     forget_warnings,
@@ -38,22 +40,20 @@ from .common import (
     print_warning,
     signal_name,
 )
+from ftic.errors import FticError, Interrupt
+from ftic.version import version
 
 if TYPE_CHECKING:
-    from ..outputs import MARKER, OUTPUTS
+    from ftic.outputs.run import MARKER, OUTPUTS
 
 __all__ = ["MARKER", "OUTPUTS", "main"]
 
 
 def __getattr__(name: str) -> Any:
-    """``MARKER`` and ``OUTPUTS`` load :mod:`ftic.outputs` (NumPy, YAML) on first access only,
-    so that ``ftic --help`` and usage errors stay cheap."""
+    """``MARKER`` and ``OUTPUTS`` load :mod:`ftic.outputs.run` (NumPy, YAML) on first access
+    only, so that ``ftic --help`` and usage errors stay cheap."""
     if name in ("MARKER", "OUTPUTS"):
-        from .. import outputs
-
-        value = getattr(outputs, name)
-        globals()[name] = value
-        return value
+        return lazy_attribute(__name__, name, ("ftic.outputs.run",))
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -71,30 +71,34 @@ class _Version(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
 
     def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
-        from .. import __version__
-
-        print(f"ftic {__version__}")
+        print(f"ftic {version()}")
         parser.exit(0)
 
 
-def _parser() -> argparse.ArgumentParser:
-    from . import check_gains, compare, export, listing, robots, run, sweep, tune, view
+#: Each command: the function that adds its arguments (:mod:`.arguments`), and its handler as
+#: ``module:function`` of this package, imported only once the command line parsed.
+COMMANDS = (
+    (arguments.add_run_parser, "run:main"),
+    (arguments.add_view_parser, "view:main"),
+    (arguments.add_export_parser, "export:main"),
+    (arguments.add_robots_parser, "robots:main"),
+    (arguments.add_sweep_parser, "sweep:main"),
+    (arguments.add_compare_parser, "compare:main"),
+    (arguments.add_check_gains_parser, "check_gains:main"),
+    (arguments.add_tune_parser, "tune:main"),
+    (arguments.add_list_parser, "listing:list_main"),
+    (arguments.add_show_parser, "listing:show_main"),
+)
 
+
+def _parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="ftic", description="Finite-time interactive control (Yang & Sun 2022) on Pinocchio"
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.add_argument("--version", action=_Version, help="print ftic's version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    commands = [
-        (module.add_parser, module.main)
-        for module in (run, view, export, robots, sweep, compare, check_gains, tune)
-    ]
-    commands += [
-        (listing.add_list_parser, listing.list_main),
-        (listing.add_show_parser, listing.show_main),
-    ]
-    for add, handler in commands:
+    for add, handler in COMMANDS:
         command = add(sub)
         command.set_defaults(handler=handler)
         command.add_argument(
@@ -104,6 +108,14 @@ def _parser() -> argparse.ArgumentParser:
             help="show tracebacks on errors",
         )
     return p
+
+
+def handler(name: str) -> Callable[[argparse.Namespace], int]:
+    """The handler ``module:function`` names (:data:`COMMANDS`), its module imported now: the
+    one import of ftic's own code that waits for the command line, so that ``ftic --help`` and
+    a usage error load no command's dependencies (Pinocchio, numba, pydantic, matplotlib…)."""
+    module, function = name.split(":")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), function)
 
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
@@ -136,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with _interrupts_as_exceptions():
             try:
-                return int(args.handler(args))
+                return int(handler(args.handler)(args))
             except FticError as exc:
                 if args.debug:
                     raise

@@ -2,7 +2,7 @@
 
 For each segment's mode: the inequalities of (16) with both sides, Q (23), A − E (25, 28) and
 B (26) with their smallest eigenvalues, λ1, λ2 and the settling-time bound of (32), the
-condition on k1 under (17), and ϕ's transition time at each switch (:mod:`ftic.gains`).
+condition on k1 under (17), and ϕ's transition time at each switch (:mod:`ftic.analysis.gains`).
 Without ``--dc``, d_c is estimated from a run of the scenario (or the log of ``--from-run``).
 """
 
@@ -10,33 +10,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
-from typing import Any
 
-from .common import checked, held_warnings, release
-from .run import override_option
-
-_dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")
-
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser("check-gains", help="check a scenario's gains against eqs. (16)-(32)")
-    p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
-    p.add_argument("--dc", type=_dc, help="bound d_c on |ḋ| [rad/s³] (default: estimated)")
-    p.add_argument("--from-run", type=Path, help="estimate d_c from this run folder's log.npz")
-    p.add_argument("--json", action="store_true", help="print the report as JSON")
-    override_option(p)
-    return p
+from ftic.analysis.gains import check, report_text, result_from_log
+from ftic.cli.common import held_warnings, release
+from ftic.cli.run import config_path
+from ftic.errors import SimulationDiverged
+from ftic.scenario.schema import load_scenario
+from ftic.sim.builder import build
+from ftic.sim.logfile import read_log
 
 
 def evaluate(config: str, overrides: list[str], dc: float | None, from_run: Path | None) -> dict:
-    from ..errors import SimulationDiverged
-    from ..experiment import build
-    from ..gains import check, result_from_log
-    from ..logfile import read_log
-    from ..scenario import load_scenario
-    from .run import config_path
 
     path = config_path(config)
     with held_warnings() as caught:
@@ -56,7 +41,6 @@ def evaluate(config: str, overrides: list[str], dc: float | None, from_run: Path
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..gains import report_text
 
     doc = evaluate(args.config, args.overrides, args.dc, args.from_run)
     print(json.dumps(doc, indent=2) if args.json else report_text(doc))

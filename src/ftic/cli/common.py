@@ -1,5 +1,6 @@
 """What the ``ftic`` commands share: argument types, one-line errors and warnings, and exit
-codes (the commands import this, never :mod:`ftic.cli` itself)."""
+codes, the scenario a command names, the viewer's prompts (the commands import this, never
+:mod:`ftic.cli` itself)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,11 @@ import signal
 import sys
 import warnings
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any, TypeVar
+
+from ftic.errors import ConfigError
+from ftic.resources import scenario_path
 
 T = TypeVar("T")
 
@@ -80,3 +85,34 @@ def signal_name(signum: int | None) -> str:
 
 def exit_code(signum: int | None) -> int:
     return SIGNAL_EXIT.get(signal.Signals(signum), 128 + signum) if signum else 130
+
+
+def show_viewer(viewer: Any, wait: bool | None) -> None:
+    """Print the viewer's URL at once; then, if ``wait`` (default: in a terminal), wait for a
+    browser to connect."""
+    print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
+    if wait if wait is not None else sys.stdin.isatty():
+        print(
+            "waiting for a browser to connect (open the URL; --no-wait starts at once)",
+            file=sys.stderr,
+            flush=True,
+        )
+        viewer.wait_for_browser()
+
+
+def config_path(config: str | None) -> Path:
+    """The scenario file ``config`` names: a path, or the name of a shipped scenario."""
+    try:
+        return scenario_path(config)
+    except FileNotFoundError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def wait_then_close(viewer: Any) -> None:
+    """Keep a viewer we started open until the user is done (never waits without a terminal)."""
+    if sys.stdin.isatty():
+        try:
+            input(f"viewer at {viewer.url()}; press Enter to close it ")
+        except (EOFError, KeyboardInterrupt):
+            pass
+    viewer.close()

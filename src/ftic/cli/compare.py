@@ -1,41 +1,23 @@
 """``ftic compare CONFIG [--controllers a,b,…] [--out DIR]``: one scenario, several controllers.
 
-Runs the scenario once per controller (:data:`ftic.comparison.CONTROLLERS`; by default all of
+Runs the scenario once per controller (:data:`ftic.study.comparison.CONTROLLERS`; by default all of
 them) and writes into ``DIR`` (default ``results/<scenario name>_compare/``) each run's folder,
 ``comparison.json``, ``comparison.png`` (Fig. 6 of the paper: each mode's error, the torques
-around each switch), and prints a table (:mod:`ftic.comparison`).
+around each switch), and prints a table (:mod:`ftic.study.comparison`).
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
-from .common import held_warnings, release
-from .run import override_option
-
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "compare", help="run a scenario with several controllers and compare them (Fig. 6)"
-    )
-    p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
-    p.add_argument(
-        "--controllers",
-        help="comma-separated: ftic, ftic_no_phi, adaptive, ctc, pd_gravity, smc, sta "
-        "(default: all)",
-    )
-    p.add_argument("--out", type=Path, help="output folder (default: results/<name>_compare/)")
-    override_option(p)
-    p.add_argument("--overwrite", action="store_true", help="write into a foreign folder")
-    return p
+from ftic.cli.common import held_warnings, release
+from ftic.cli.run import config_path
+from ftic.scenario.schema import load_scenario
+from ftic.study.comparison import compare, parse_controllers, table
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..comparison import compare, parse_controllers, table
-    from ..scenario import load_scenario
-    from .run import config_path
 
     names = parse_controllers(args.controllers)
     path = config_path(args.config)

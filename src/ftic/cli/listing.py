@@ -11,31 +11,13 @@ from __future__ import annotations
 import argparse
 import re
 from pathlib import Path
-from typing import Any
 
-from ..errors import ConfigError
-
-
-def add_list_parser(sub: Any) -> argparse.ArgumentParser:
-    return sub.add_parser(
-        "list",
-        help="list the shipped scenarios (see also: ftic robots)",
-        description="List the shipped scenarios, one line each: name and description.",
-    )
-
-
-def add_show_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "show",
-        help="print a shipped scenario to start your own from (ftic show NAME > mine.yaml)",
-        description="Print a shipped scenario's YAML, its robot paths made absolute.",
-    )
-    p.add_argument("name", help="a shipped scenario's name (see ftic list)")
-    return p
+from ftic.errors import ConfigError
+from ftic.resources import shipped_configs
+from ftic.scenario.schema import read_yaml
 
 
 def _description(path: Path) -> str:
-    from ..scenario import read_yaml
 
     data = read_yaml(path)
     text = data.get("description", "") if isinstance(data, dict) else ""
@@ -43,7 +25,6 @@ def _description(path: Path) -> str:
 
 
 def list_main(args: argparse.Namespace) -> int:
-    from ..resources import shipped_configs
 
     shipped = shipped_configs()
     width = max(len(name) for name in shipped)
@@ -66,7 +47,6 @@ def _absolute_file(m: re.Match[str], folder: Path) -> str:
 
 
 def show_main(args: argparse.Namespace) -> int:
-    from ..resources import shipped_configs
 
     shipped = shipped_configs()
     if args.name not in shipped:

@@ -6,7 +6,7 @@ configuration's source, and the URDF file. ``--json`` prints the same entries as
 
 Arms only, by default: floating-base robots (legged robots, humanoids…) are not arms and run
 only with ``robot.fixed_base: true``; ``--all`` lists them too, marked ``floating base``, and the
-models ftic refuses, with the reason. See :mod:`ftic.catalogue`.
+models ftic refuses, with the reason. See :mod:`ftic.robot.catalogue`.
 """
 
 from __future__ import annotations
@@ -16,21 +16,8 @@ import os
 import sys
 from typing import Any
 
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "robots",
-        help="list the arms ftic runs (example-robot-data's robots, by name)",
-        description="List the arms ftic runs: example-robot-data's fixed-base robots.",
-    )
-    p.add_argument("--json", action="store_true", help="print the entries as JSON")
-    p.add_argument(
-        "--all",
-        action="store_true",
-        help="also list floating-base robots (they need robot.fixed_base: true) and the models "
-        "ftic refuses, with the reason",
-    )
-    return p
+from ftic.robot.catalogue import catalogue, catalogue_json
+from ftic.robot.example_data import model_files
 
 
 def _locks(entry: Any, shown: int = 3) -> str:
@@ -50,7 +37,6 @@ def _locks(entry: Any, shown: int = 3) -> str:
 
 def line(entry: Any, width: int = 0) -> str:
     """One entry as one line of ``ftic robots``."""
-    from ..robot_files import model_files
 
     source = model_files().relative(entry.source)
     aliases = f" (also {', '.join(entry.aliases)})" if entry.aliases else ""
@@ -66,7 +52,6 @@ def line(entry: Any, width: int = 0) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..catalogue import catalogue, catalogue_json
 
     entries = [e for e in catalogue() if args.all or e.is_arm]
     width = max((len(e.name) for e in entries), default=0)

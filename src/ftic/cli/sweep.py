@@ -1,6 +1,6 @@
 """``ftic sweep FILE [--out DIR] [--scheduler ADDRESS] [--workers N] [--keep …] [--robot R …]``.
 
-Runs every point of a sweep file (see :mod:`ftic.sweep`) on a Dask cluster: a local one, one
+Runs every point of a sweep file (see :mod:`ftic.study.sweep`) on a Dask cluster: a local one, one
 single-threaded worker process per core (or ``--workers``), or the running cluster at
 ``--scheduler tcp://host:8786``. Every point is validated first: a bad one is one ``error: …``
 line (exit 2) naming the file, the point and the key, and nothing runs.
@@ -22,48 +22,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from .common import checked
-
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "sweep",
-        help="run a scenario over many points (grid, zip, random draws, arms) on a Dask cluster",
-        description="Run every point of a sweep file, on all local cores or a Dask cluster; "
-        "write one table (results.csv) and a figure (sweep.png).",
-    )
-    p.add_argument("file", help="sweep YAML file, or the name of a shipped sweep (sweeps/)")
-    p.add_argument("--out", type=Path, help="output folder (default: results/<sweep name>/)")
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="a running Dask scheduler (tcp://host:8786); default: a local cluster",
-    )
-    p.add_argument(
-        "--workers",
-        type=_count,
-        metavar="N",
-        help="worker processes of the local cluster (default: one per core)",
-    )
-    p.add_argument(
-        "--keep",
-        choices=("none", "failed", "all"),
-        default="failed",
-        help="which points keep their run folder under points/ (default: failed)",
-    )
-    p.add_argument(
-        "--robot",
-        action="append",
-        metavar="NAME_OR_URDF",
-        help="an arm to sweep over (repeatable; replaces the file's robot axis): a name from "
-        "'ftic robots' or a URDF file",
-    )
-    p.add_argument("--no-figure", action="store_true", help="skip sweep.png")
-    return p
-
-
-_count = checked(int, lambda n: n >= 1, "a whole number ≥ 1")
+from ftic.cli.common import exit_code, held_warnings, print_error, release, signal_name
+from ftic.errors import ConfigError
+from ftic.study.sweep import load_sweep, points, run_sweep
 
 
 class _Printer:
@@ -87,8 +48,6 @@ class _Printer:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..sweep import load_sweep, points, run_sweep
-    from .common import held_warnings, release
 
     if args.scheduler is not None and args.workers is not None:
         raise ConfigError(
@@ -117,8 +76,6 @@ def main(args: argparse.Namespace) -> int:
             figure=not args.no_figure,
         )
     except KeyboardInterrupt as exc:
-        from .common import exit_code, print_error, signal_name
-
         signum = getattr(exc, "signum", None)
         print_error(
             f"interrupted by {signal_name(signum)}; the points done are in {out}/results.csv: "

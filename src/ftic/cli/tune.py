@@ -1,6 +1,7 @@
 """``ftic tune CONFIG [--margin M] [--rounds N] [-o FILE]``: gains that satisfy (16) with a margin.
 
-Estimates d_c per mode from a run, chooses the smallest STA gains of :func:`ftic.gains.tuned`
+Estimates d_c per mode from a run, chooses the smallest STA gains of
+:func:`ftic.analysis.gains.tuned`
 for it ((16) with the margin, and ``Q``, ``A − E``, ``B`` positive definite), re-runs with them
 and repeats, with ``d_c`` never lowered, until (16) and the proof's matrices hold for the d_c of
 the tuned run itself. The lumped disturbance contains ``(M⁻¹M0 − I)(a + ϕ)``, the model's error
@@ -17,37 +18,22 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .common import checked, held_warnings, release
+from ftic.analysis.gains import MODE_KEY, check, tuned
+from ftic.analysis.metrics import window_max
 
 #: Rounds of run → estimate → tune.
-ROUNDS = 5
+from ftic.cli.common import held_warnings, release
+from ftic.cli.run import config_path
+from ftic.errors import SimulationDiverged
+from ftic.scenario.schema import load_scenario, validate
+from ftic.sim.builder import build
 
-#: The error judged over the last second of each mode (``tests/test_simulation.py``).
+#: The error judged over the last second of each mode (``tests/sim/test_simulation.py``).
 JUDGED = {"AIM": "e_im", "PIM": "e_p", "SSM": "v"}
-
-
-_margin = checked(float, lambda x: 1 < x <= 100, "a number in (1, 100]")
-
-
-_rounds = checked(int, lambda n: n >= 2, "an integer ≥ 2")
-
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser("tune", help="write a scenario whose gains satisfy eq. (16)")
-    p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
-    p.add_argument(
-        "--margin", type=_margin, default=1.1, help="factor over each bound (default 1.1)"
-    )
-    p.add_argument(
-        "--rounds", type=_rounds, default=ROUNDS, help=f"run/tune rounds (default {ROUNDS})"
-    )
-    p.add_argument("-o", "--output", type=Path, help="write the scenario here (default: stdout)")
-    return p
 
 
 def judged(result: Any) -> dict[str, float]:
     """Per segment ``MODE@start``: the judged error's maximum over the segment's last second."""
-    from ..metrics import window_max
 
     return {
         f"{seg.mode.name}@{seg.start:g}": float(
@@ -61,11 +47,6 @@ def search(data: dict, base: Path, margin: float, rounds: int) -> dict[str, Any]
     """The rounds of tuning: ``{"consistent", "data", "rounds"}``, each round with the gains it
     ran, the d_c per mode its run gives, the check's verdicts and the judged errors."""
     import copy
-
-    from ..errors import SimulationDiverged
-    from ..experiment import build
-    from ..gains import MODE_KEY, check, tuned
-    from ..scenario import validate
 
     data = copy.deepcopy(data)
     dcs: dict[str, float] = {}
@@ -110,9 +91,6 @@ def _dc_trail(history: list[dict[str, Any]]) -> str:
 
 def main(args: argparse.Namespace) -> int:
     import yaml
-
-    from ..scenario import load_scenario
-    from .run import config_path
 
     path = config_path(args.config)
     with held_warnings() as caught:

@@ -1,6 +1,6 @@
 """``ftic view DIR``: replay a finished run in a live Meshcat viewer.
 
-The run's ``log.npz`` is checked (:func:`ftic.logfile.read_log`) before anything is drawn.
+The run's ``log.npz`` is checked (:func:`ftic.sim.logfile.read_log`) before anything is drawn.
 """
 
 from __future__ import annotations
@@ -9,21 +9,17 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from ..files import show_path
-from .common import held_warnings, release
-from .run import _wait_then_close, show_viewer, viewer_options
-
-
-def add_parser(sub: Any) -> argparse.ArgumentParser:
-    view = sub.add_parser("view", help="replay a finished run in a live Meshcat viewer")
-    view.add_argument("folder", type=Path, help="output folder of an ftic run")
-    viewer_options(view)
-    return view
+from ftic.cli.common import held_warnings, release, show_viewer, wait_then_close
+from ftic.errors import ConfigError
+from ftic.files import show_path
+from ftic.scenario.schema import load_scenario
+from ftic.sim.builder import scenario_robot
+from ftic.sim.logfile import read_log
+from ftic.viz.live import replay_live
+from ftic.viz.server import spawn_server
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..meshcat_server import spawn_server
 
     _check_folder(args.folder)
     # the server starts while the robot loads, so the URL comes as soon as it can
@@ -47,10 +43,6 @@ def _check_folder(folder: Path) -> None:
 
 
 def _view(args: argparse.Namespace, server: Any) -> int:
-    from ..experiment import scenario_robot
-    from ..live_viewer import replay_live
-    from ..logfile import read_log
-    from ..scenario import load_scenario
 
     log_path, scenario_path = args.folder / "log.npz", args.folder / "scenario.yaml"
     with held_warnings() as caught:
@@ -66,7 +58,7 @@ def _view(args: argparse.Namespace, server: Any) -> int:
         server=server,
     )
     try:
-        _wait_then_close(viewer)
+        wait_then_close(viewer)
     finally:
         viewer.close()  # idempotent
     return 0

@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..jit import kernel
+from ftic.jit import kernel
 
 Convention = Literal["paper", "compliant"]
 SIGN: dict[str, float] = {"paper": 1.0, "compliant": -1.0}

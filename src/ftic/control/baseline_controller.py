@@ -16,7 +16,8 @@ Christoffel ``C`` has ``C(q, x) y = b(x, y)``, a *symmetric* bilinear form with
     Y_SL = Y(q, 0, q̈_a) + ¼[Y(q, q̇ + q̇_a, 0) − Y(q, q̇ − q̇_a, 0)]
 
 (``G`` cancels in the difference), three regressor calls a tick, exact to rounding (tested
-against ``crba(q) q̈_a + computeCoriolisMatrix(q, q̇) q̇_a + G`` in ``tests/test_baselines.py``).
+against ``crba(q) q̈_a + computeCoriolisMatrix(q, q̇) q̇_a + G`` in
+``tests/control/test_baselines.py``).
 The cheaper ``Y(q, q̇, q̈_a)`` gives ``C(q, q̇) q̇`` in place of ``C(q, q̇) q̇_a``: wrong by
 ``C(q, q̇)(q̇ − q̇_a) = −C(q, q̇) s``, which breaks the skew-symmetry argument.
 """
@@ -29,9 +30,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..supervisor import SupervisorBase
-from .angles import AngleMap
-from .baselines import (
+from ftic.control.baselines import (
     KD,
     KP,
     KS,
@@ -43,9 +42,11 @@ from .baselines import (
     slotine_li,
     slotine_li_reference,
 )
-from .continuity import Continuity
-from .modes import E, ModeLaw, _Tracking
-from .multimodal import MultiModalController, compose
+from ftic.control.continuity import Continuity
+from ftic.control.modes import E, ModeLaw, _Tracking
+from ftic.control.multimodal import MultiModalController, compose
+from ftic.control.supervisor import SupervisorBase
+from ftic.robot.angles import AngleMap
 
 #: The baselines this class runs (``controller.type``).
 LAWS = ("adaptive", "ctc", "pd_gravity", "smc")

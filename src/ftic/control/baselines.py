@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import kernel
+from ftic.jit import kernel
 
 #: Rows of a baseline's gain table ``(5, n)``: sliding-surface gain Λ, ``k_p``, ``k_d``,
 #: switching gain ``k_s``, boundary-layer width ``w``.

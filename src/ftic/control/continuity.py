@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..jit import kernel
+from ftic.jit import kernel
 
 
 @kernel

@@ -19,7 +19,7 @@ error of Remark 1 (the arrays are buffers rewritten every tick: copy them to kee
 
 **Continuous joints.** The laws see joint *angles* ``θ`` (``n = nv``), not Pinocchio's
 configuration. With :attr:`ModeLaw.angles` set (the controller sets it, see
-:class:`~ftic.control.angles.AngleMap`), every position error — ``e_a``, ``e_p`` and the
+:class:`~ftic.robot.angles.AngleMap`), every position error — ``e_a``, ``e_p`` and the
 admittance deviation ``δ`` at AIM entry — is wrapped to ``(−π, π]`` on the continuous joints,
 so a reference at ``3π`` and a joint at ``π`` give ``e = 0``. Velocities and accelerations are
 not wrapped. This extends the paper, which has revolute joints only; with ``angles = None`` the
@@ -35,11 +35,11 @@ from enum import IntEnum
 
 import numpy as np
 
-from ..jit import bound, kernel
-from ..signals import Signal
-from .admittance import AdmittanceModel, zero_order_hold
-from .angles import AngleMap, wrap_angle
-from .super_twisting import SuperTwisting, twist
+from ftic.control.admittance import AdmittanceModel, zero_order_hold
+from ftic.control.super_twisting import SuperTwisting, twist
+from ftic.jit import bound, kernel
+from ftic.robot.angles import AngleMap, wrap_angle
+from ftic.scenario.signals import Signal
 
 #: Rows of a law's table (``(7, n)``): its gain ``k``, the AIM bounds and bend width, 1.0 on a
 #: continuous joint (its position error is wrapped), and the errors ``e`` and ``r`` it writes.
@@ -49,7 +49,7 @@ K, LOWER, UPPER, BEND, WRAP, E, R = range(7)
 @kernel
 def harmonic(table: np.ndarray, t: float, i: int) -> float:
     """Entry ``i`` of ``[s, ṡ, s̈]`` of a reference given as ``offset + gain·sin(omega·t +
-    phase)`` (:meth:`ftic.signals.Signal.harmonic`; a constant has ``gain = 0``)."""
+    phase)`` (:meth:`ftic.scenario.signals.Signal.harmonic`; a constant has ``gain = 0``)."""
     return table[0, i] + table[1, i] * np.sin(table[2, i] * t + table[3, i])
 
 
@@ -166,8 +166,10 @@ def stop(v: np.ndarray, law: np.ndarray, sta: np.ndarray, a: np.ndarray) -> None
 class Reference:
     """A signal as the :func:`harmonic` table a law kernel reads.
 
-    A :class:`~ftic.signals.Sine` or :class:`~ftic.signals.Constant` is its own table, evaluated
-    inside the kernel; any other signal is evaluated by :meth:`~ftic.signals.Signal.stacked` in
+    A :class:`~ftic.scenario.signals.Sine` or :class:`~ftic.scenario.signals.Constant` is its own
+    table, evaluated
+    inside the kernel; any other signal is evaluated by
+    :meth:`~ftic.scenario.signals.Signal.stacked` in
     :meth:`at` and handed over as the table's offset row (gain 0).
     """
 

@@ -23,7 +23,7 @@ force at once, so the joint torque steps by the force's jump while the net torqu
 ``τ + τ_h``, stays continuous; the old mode's feed-through no longer lingers while ϕ settles.
 
 **Continuous joints** (``nq ≠ nv``, an extension). With an
-:class:`~ftic.control.angles.AngleMap` the controller converts ``q`` to joint angles once per
+:class:`~ftic.robot.angles.AngleMap` the controller converts ``q`` to joint angles once per
 tick for the laws (their position errors are wrapped, :mod:`ftic.control.modes`) and gives the
 configuration ``q`` unchanged to RNEA and CRBA.
 
@@ -38,7 +38,8 @@ through ``M0_jj > 0``) and kept otherwise, so ``z`` can always integrate back ou
 Unclamped joints integrate as in the paper.
 
 **Choosing the law from your own loop.** Each tick the supervisor chooses the law
-(:class:`~ftic.supervisor.Supervisor`: the timeline; :class:`~ftic.supervisor.IntentionSupervisor`:
+(:class:`~ftic.control.supervisor.Supervisor`: the timeline;
+:class:`~ftic.control.supervisor.IntentionSupervisor`:
 the human force). Two ways to choose it yourself, e.g. on a button:
 
 * :meth:`MultiModalController.request` (a law index or a :class:`~ftic.control.modes.Mode`):
@@ -64,12 +65,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..jit import kernel
-from ..supervisor import SupervisorBase
-from .angles import AngleMap
-from .continuity import Continuity
-from .modes import Mode, ModeLaw
-from .super_twisting import Z_PREV, Z
+from ftic.control.continuity import Continuity
+from ftic.control.modes import Mode, ModeLaw
+from ftic.control.super_twisting import Z_PREV, Z
+from ftic.control.supervisor import SupervisorBase
+from ftic.jit import kernel
+from ftic.robot.angles import AngleMap
 
 #: Rows of the controller's torque table (``(5, nv)``, :func:`compose`): the friction ``D_c`` it
 #: compensates (zero where none), the effort limit ``τ_max`` (``inf`` where none), the continuity
@@ -123,7 +124,7 @@ class Switch:
         previous: the law before (``-1``: the first tick).
         law: the law entered.
         mode: its mode (``None`` for a law that declares none).
-        trigger: why (the supervisor's :attr:`~ftic.supervisor.SupervisorBase.trigger`,
+        trigger: why (the supervisor's :attr:`~ftic.control.supervisor.SupervisorBase.trigger`,
             ``"request"`` for :meth:`MultiModalController.request`, ``"law="`` for ``step(law=)``).
         tau_phi: ``M0 ϕ(t)`` [N·m] the switch started, ``(nv,)`` (the torque jump ϕ absorbs).
         settling_time: time [s] ϕ takes to reach zero from the switch (eq. (17), exact).
@@ -218,28 +219,9 @@ class MultiModalController:
             self._table[IMPLICIT] = self._plain[IMPLICIT] = np.where(
                 implicit, float(dt) * self.friction, 0.0
             )
-        if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
-            raise ValueError(
-                f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
-                f"nv = {nv}, nq = {nominal.nq}"
-            )
-        if angles is not None and angles.is_identity and nominal.nq == nv:
-            angles = None  # q already is the angles: the vector-space path, at its cost
-        if angles is None and nominal.nq != nv:
-            raise ValueError(
-                f"the model has nq = {nominal.nq} ≠ nv = {nv} (continuous joints): pass angles="
-                "AngleMap(...) so the laws see joint angles"
-            )
-        self.angles = angles
+        self.angles = angles = _checked_angles(angles, nominal)
         self._theta = np.zeros(nv)
-        limit = None
-        if effort_limit is not None:
-            limit = np.array(np.broadcast_to(np.asarray(effort_limit, dtype=float), (nv,)))
-            if not np.all(limit > 0.0):
-                raise ValueError(f"effort_limit must be > 0 (inf for none), got {limit}")
-            if np.all(np.isinf(limit)):
-                limit = None
-        self.effort_limit = limit
+        self.effort_limit = limit = _effort_limit(effort_limit, nv)
         if limit is not None:
             self._table[LIMIT] = limit
         self.anti_windup = bool(anti_windup)
@@ -481,3 +463,39 @@ class MultiModalController:
             Switch(t, previous, k, getattr(law, "mode", None), self._trigger, jumped, settle)
         )
         return M0
+
+
+def _checked_angles(angles: AngleMap | None, nominal: pin.Model) -> AngleMap | None:
+    """The angle map the laws see ``q`` through: ``None`` where ``q`` already is the angles.
+
+    Raises:
+        ValueError: the map does not fit the model, or a model with continuous joints has none.
+    """
+    nv = nominal.nv
+    if angles is not None and (angles.nv != nv or angles.nq > nominal.nq):
+        raise ValueError(
+            f"angles map {angles.nv} coordinates from nq ≥ {angles.nq}; the model has "
+            f"nv = {nv}, nq = {nominal.nq}"
+        )
+    if angles is not None and angles.is_identity and nominal.nq == nv:
+        return None  # q already is the angles: the vector-space path, at its cost
+    if angles is None and nominal.nq != nv:
+        raise ValueError(
+            f"the model has nq = {nominal.nq} ≠ nv = {nv} (continuous joints): pass angles="
+            "AngleMap(...) so the laws see joint angles"
+        )
+    return angles
+
+
+def _effort_limit(effort_limit: ArrayLike | None, nv: int) -> np.ndarray | None:
+    """The per-joint torque limit the command is clamped to (``None``: no clamp).
+
+    Raises:
+        ValueError: a limit is not > 0.
+    """
+    if effort_limit is None:
+        return None
+    limit = np.array(np.broadcast_to(np.asarray(effort_limit, dtype=float), (nv,)))
+    if not np.all(limit > 0.0):
+        raise ValueError(f"effort_limit must be > 0 (inf for none), got {limit}")
+    return None if np.all(np.isinf(limit)) else limit

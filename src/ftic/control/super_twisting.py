@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..jit import kernel
+from ftic.jit import kernel
 
 #: Rows of a term's table (:meth:`SuperTwisting.table`): the gains as the kernels use them, with
 #: ``h·l3`` and ``h·l4`` for the control period ``h``, the integral ``z``, and ``z`` before the

@@ -9,8 +9,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .inertia import _link_names
-from .model import Robot, _is_continuous
+from ftic.files import write_atomic
+from ftic.robot.inertia import _link_names
+from ftic.robot.model import Robot, _is_continuous
+from ftic.robot.urdf_write import urdf_text
 
 
 def chain_mass(robot: Robot) -> float:
@@ -43,12 +45,36 @@ def _homogeneous(placement: pin.SE3) -> np.ndarray:
     return np.array(placement.homogeneous, dtype=float)
 
 
+def _placed(placement: pin.SE3) -> dict[str, Any]:
+    """A placement as a URDF origin: its matrix, and its ``xyz`` and ``rpy``."""
+    # yourdfpy's matrix → rpy loses digits near pitch = ±π/2 (baxter, tiago): Pinocchio's
+    # conversion handles it, so origins are also written from the placements directly
+    return {
+        "origin": _homogeneous(placement),
+        "xyz": [float(x) for x in placement.translation],
+        "rpy": [float(a) for a in pin.rpy.matrixToRpy(placement.rotation)],
+    }
+
+
+def _inertial(inertia: pin.Inertia) -> dict[str, Any] | None:
+    """A body's inertia as a URDF ``<inertial>`` (``None``: a massless body)."""
+    if not (inertia.mass > 0.0 or np.any(inertia.inertia)):
+        return None
+    origin = np.eye(4)
+    origin[:3, 3] = np.asarray(inertia.lever, dtype=float)
+    return {
+        "origin": origin,
+        "mass": float(inertia.mass),
+        "inertia": np.array(inertia.inertia, dtype=float),
+    }
+
+
 def nominal_description(robot: Robot) -> dict[str, Any]:
     """The nominal model (:attr:`Robot.nominal`) as plain data for
-    :func:`ftic.urdf_write.urdf_text`: its name, links (with their nominal inertia) and joints
+    :func:`ftic.robot.urdf_write.urdf_text`: its name, links (with their nominal inertia) and joints
     (placements, axes, types, limits), and the interaction frame as a massless link if it is
     not a body. Plain lists, floats and arrays: it pickles, so a second process can write the
-    file (:class:`ftic.worker.OutputWorker`)."""
+    file (:class:`ftic.outputs.worker.OutputWorker`)."""
     model = robot.nominal
     true_links = _link_names(robot.model)
     root = next(
@@ -59,32 +85,13 @@ def nominal_description(robot: Robot) -> dict[str, Any]:
     links: list[dict[str, Any]] = [{"name": root, "inertial": None}]
     joints: list[dict[str, Any]] = []
 
-    def placed(placement: pin.SE3) -> dict[str, Any]:
-        # yourdfpy's matrix → rpy loses digits near pitch = ±π/2 (baxter, tiago): Pinocchio's
-        # conversion handles it, so origins are also written from the placements directly
-        return {
-            "origin": _homogeneous(placement),
-            "xyz": [float(x) for x in placement.translation],
-            "rpy": [float(a) for a in pin.rpy.matrixToRpy(placement.rotation)],
-        }
-
     for j in range(1, model.njoints):
         joint = model.joints[j]
         link = true_links.get(j, str(model.names[j]))
         if link in link_of.values():
             link = f"{model.names[j]}_link"
         link_of[j] = link
-        inertia = model.inertias[j]
-        inertial = None
-        if inertia.mass > 0.0 or np.any(inertia.inertia):
-            origin = np.eye(4)
-            origin[:3, 3] = np.asarray(inertia.lever, dtype=float)
-            inertial = {
-                "origin": origin,
-                "mass": float(inertia.mass),
-                "inertia": np.array(inertia.inertia, dtype=float),
-            }
-        links.append({"name": link, "inertial": inertial})
+        links.append({"name": link, "inertial": _inertial(model.inertias[j])})
         i, iq = joint.idx_v, joint.idx_q
         effort, velocity = float(model.effortLimit[i]), float(model.velocityLimit[i])
         limit: dict[str, float] = {
@@ -105,7 +112,7 @@ def nominal_description(robot: Robot) -> dict[str, Any]:
                 "child": link,
                 "axis": _axis(joint, model, j),
                 "limit": limit,
-                **placed(model.jointPlacements[j]),
+                **_placed(model.jointPlacements[j]),
             }
         )
     frame = robot.model.frames[robot.frame_id]
@@ -123,7 +130,7 @@ def nominal_description(robot: Robot) -> dict[str, Any]:
                 "child": robot.frame,
                 "axis": None,
                 "limit": None,
-                **placed(frame.placement),
+                **_placed(frame.placement),
             }
         )
     return {"name": robot.name, "links": links, "joints": joints}
@@ -131,7 +138,6 @@ def nominal_description(robot: Robot) -> dict[str, Any]:
 
 def nominal_urdf_text(robot: Robot) -> str:
     """The URDF text of :func:`write_nominal_urdf`."""
-    from ..urdf_write import urdf_text
 
     return urdf_text(nominal_description(robot))
 
@@ -150,7 +156,6 @@ def write_nominal_urdf(robot: Robot, path: str | Path) -> Path:
     Returns:
         ``path``, written atomically.
     """
-    from ..files import write_atomic
 
     target = Path(path)
     write_atomic(target, nominal_urdf_text(robot).encode("utf-8"))

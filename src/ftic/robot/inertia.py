@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import PerturbationError, RobotError
-from ..files import abridged, quoted
+from ftic.errors import PerturbationError, RobotError
+from ftic.files import abridged, quoted
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..control.angles import AngleMap
+from ftic.robot.angles import AngleMap
 
 
 @dataclass(frozen=True)

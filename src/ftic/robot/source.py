@@ -17,9 +17,10 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from ..errors import RobotError
-from ..files import abridged, quoted
-from ..robot_files import (
+from ftic.errors import RobotError
+from ftic.files import abridged, quoted
+from ftic.resources import data_dir
+from ftic.robot.example_data import (
     MAX_URDF_BYTES,
     example_robot_data_dir,
     listed_names,
@@ -31,7 +32,7 @@ from ..robot_files import (
 def example_robot_names() -> list[str]:
     """Every name :func:`resolve_urdf` accepts for an ``example-robot-data`` model: the names of
     its Python loaders (``ur5``, ``kinova``, ``talos_arm``…) and the file stems (``ur5_robot``,
-    ``talos_left_arm``…). See :mod:`ftic.catalogue`."""
+    ``talos_left_arm``…). See :mod:`ftic.robot.catalogue`."""
     return sorted(model_files().names)
 
 
@@ -80,7 +81,6 @@ def _file_kind(mode: int) -> str:
 
 def shipped_robot(name: str) -> Path | None:
     """The shipped ``robots/<name>.urdf``, if ``name`` is a plain name of one."""
-    from ..resources import data_dir
 
     if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", name) or name.endswith(".urdf"):
         return None
@@ -94,7 +94,7 @@ def shipped_robot(name: str) -> Path | None:
 def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tuple[str, ...]]:
     """Find a URDF: a file path (relative to ``base``), else the name of one of ftic's shipped
     robot files (``two_link``, ``two_link_nominal``: ``robots/<name>.urdf``), else an
-    ``example-robot-data`` name (any name of :func:`ftic.robot_files.model_files`: ``ur5``,
+    ``example-robot-data`` name (any name of :func:`ftic.robot.example_data.model_files`: ``ur5``,
     ``ur5_robot``, ``talos_arm``…).
 
     A path is only opened if it is a readable regular file of at most :data:`MAX_URDF_BYTES`

@@ -1,0 +1,420 @@
+"""Numbers that say whether a run did what the paper claims.
+
+Per executed segment (:class:`~ftic.sim.loop.Segment`): when the unified error ``r`` settled,
+how large the mode's own error is at the end and on average, and how much the joint torque moved
+across the switch that starts the segment versus inside it.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ftic.analysis.stops import (
+    StopFigures,
+    joint_stopping_distance,
+    path_length,
+    peak_speed,
+    phi_settling,
+    phi_warnings,
+)
+from ftic.analysis.stops import window_max as last_second
+from ftic.analysis.units import STOP_UNITS, UNITS, rounded_segment
+from ftic.control import Mode
+from ftic.files import write_atomic
+from ftic.sim.loop import Result
+
+#: Default tolerance on ``‖r‖∞`` for the convergence time.
+R_TOL = 1e-3
+
+ERROR_NAME = {Mode.AIM: "e_im", Mode.PIM: "e_p", Mode.SSM: "v"}
+
+
+@dataclass
+class SegmentMetrics:
+    """Metrics of one segment.
+
+    Attributes:
+        mode: ``"AIM"``, ``"PIM"`` or ``"SSM"``.
+        start, end: its time span [s].
+        forced: the stop was triggered by ``‖f_h‖ ≥ R``.
+        tolerance: the tolerance on ``‖r‖∞`` used for ``convergence_time``.
+        convergence_time: time [s] from the segment's start after which ``‖r‖∞`` stays below
+            ``tolerance`` until the segment ends; ``None`` if it never does.
+        error: which error the next two numbers are about: ``e_im`` (AIM), ``e_p`` (PIM) or
+            ``v`` (SSM, the joint velocity).
+        final_error: ``‖error‖∞`` at the segment's last tick.
+        rms_error: root mean square of all components of the error over the segment.
+        switch_torque_step: ``‖τ_k − τ_{k−1}‖∞`` [N·m] at the segment's first tick (``None``
+            for the first segment).
+        max_torque_step: the largest ``‖τ_k − τ_{k−1}‖∞`` [N·m] between ticks inside it.
+        saturated_fraction: fraction of its ticks on which some joint's torque was clamped at
+            its effort limit.
+        position_excursion: per joint, how far [rad or m] the joint went past its position
+            limits (0 if it stayed within them); ``None`` without limits.
+        velocity_excursion: per joint, how far [rad/s or m/s] ``|q̇|`` went past its velocity
+            limit; ``None`` without limits.
+        max_error_last_second: the largest ``‖error‖∞`` over the segment's last second (what
+            ``final_error``, one sample, can hide); NaN samples ignored.
+        max_error: the largest ``‖error‖∞`` over the whole segment.
+        stop: for an SSM segment (timed or forced), the figures robot-safety standards ask of a
+            stop (:mod:`ftic.analysis.stops`): ``stopping_time`` [s] (as ``convergence_time``: in
+            SSM
+            ``r = q̇``), ``joint_distance`` [rad or m] per joint (``∫|q̇ᵢ|dt``) and its maximum
+            ``max_joint_distance``, ``path_length`` [m] of the interaction frame, ``peak_speed``
+            and ``speed_at_command`` (``‖q̇‖∞`` [rad/s]); ``None`` for AIM and PIM.
+        phi_settling_time: the time [s] ϕ (eq. (17)) needs to settle after the switch that
+            starts the segment (``None`` for the first); longer than the segment is a warning.
+        trigger: what started the segment (``start``, ``timeline``, ``force ≥ R``, ``engage``,
+            ``release``, ``request``…: :attr:`ftic.control.Switch.trigger`), where the controller
+            records it.
+    """
+
+    mode: str
+    start: float
+    end: float
+    forced: bool
+    tolerance: float
+    convergence_time: float | None
+    error: str
+    final_error: float
+    rms_error: float
+    switch_torque_step: float | None
+    max_torque_step: float
+    saturated_fraction: float = 0.0
+    position_excursion: list[float] | None = None
+    velocity_excursion: list[float] | None = None
+    max_error_last_second: float = float("nan")
+    max_error: float = float("nan")
+    stop: dict[str, Any] | None = None
+    phi_settling_time: float | None = None
+    trigger: str | None = None
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Joint limits to judge a run against, in velocity coordinates ``(nv,)``.
+
+    Attributes:
+        lower, upper: position limits (±inf where none, e.g. continuous joints).
+        velocity: velocity limits (inf where none).
+        q_index: column of each joint's position in the log's ``q``.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    q_index: np.ndarray
+
+
+def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
+    """Time from ``t[0]`` after which ``err`` (one value per tick) stays below ``tol``."""
+    above = np.flatnonzero(~(err < tol))
+    if len(above) == 0:
+        return 0.0
+    last = above[-1]
+    if last == len(err) - 1:
+        return None
+    return float(t[last + 1] - t[0])
+
+
+class _Running:
+    """The running reductions of one segment (:class:`SegmentAccumulator`)."""
+
+    def __init__(self, law: int, first: int, start: float, switch_step: float | None) -> None:
+        self.law, self.first, self.start = law, first, start
+        self.switch_step = switch_step
+        self.rows = 0
+        self.converged_at: float | None = start  # t after the last tick above tolerance
+        self.pending = False  # the last tick seen was above tolerance
+        self.final = np.nan
+        self.squares = 0.0
+        self.count = 0
+        self.max_step = np.float64(0.0)
+        self.saturated = 0
+        self.q_lo: np.ndarray | None = None
+        self.q_hi: np.ndarray | None = None
+        self.v_hi: np.ndarray | None = None
+        self.tail_t = np.zeros(0)  # the last second: times and ‖error‖∞
+        self.tail_e = np.zeros(0)
+        self.max_error = float("nan")
+        self.distance: np.ndarray | None = None  # SSM: ∫|q̇ᵢ|dt so far
+        self.path: float | None = None
+        self.last_position: np.ndarray | None = None
+        self.peak = 0.0
+        self.speed_at_command = float("nan")
+        self.phi0: np.ndarray | None = None  # ϕ at the switch that starts it
+
+
+class SegmentAccumulator:
+    """:class:`SegmentMetrics` of a run fed block by block, in order, never holding it whole.
+
+    Pass :meth:`add` as ``simulate(on_chunk=…)`` (or call it with a whole run's rows, as
+    :func:`segment_metrics` does): memory stays that of one segment's per-joint extremes.
+
+    Args:
+        modes: the mode of each law index of the controller.
+        forced: the law index of the force-triggered stop.
+        dt: control period [s].
+        tol: the tolerance on ``‖r‖∞`` for the convergence time.
+        limits: joint limits to measure excursions against, or ``None``.
+        positions: the interaction frame's world positions ``(N, 3)`` at configurations
+            ``(N, nq)`` (:meth:`ftic.robot.statics.Statics.frame_positions`), for the stops' path
+            length; ``None``: no path length.
+        phi: ``(phi_of, k1, k2, settle)``: ϕ [rad/s²] from a configuration and the logged ``M0ϕ``
+            (:meth:`ftic.robot.statics.NominalInverse.acceleration_units`), the gains of (17) and
+            ``controller.phi.settle``, for each switch's settling time; ``None``: not reported.
+
+    Attributes:
+        warnings: one message per switch whose ϕ settles after its segment has ended.
+    """
+
+    def __init__(
+        self,
+        modes: list[Mode],
+        forced: int,
+        dt: float,
+        tol: float = R_TOL,
+        limits: Limits | None = None,
+        positions: Callable[[np.ndarray], np.ndarray] | None = None,
+        phi: tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], float, float, float | None]
+        | None = None,
+    ) -> None:
+        self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
+        self.positions, self.phi = positions, phi
+        self.warnings: list[str] = []
+        self.done: list[SegmentMetrics] = []
+        self._open: _Running | None = None
+        self._ticks = 0
+        self._last_tau: np.ndarray | None = None
+        self._last_t = 0.0
+
+    def add(self, rows: dict[str, np.ndarray]) -> None:
+        """Feed the next block of rows (``t``, ``law``, ``r``, ``tau``, ``v``, ``q``,
+        ``saturated`` and the mode errors ``e_im``, ``e_p``)."""
+        law = rows["law"]
+        n = len(law)
+        if n == 0:
+            return
+        tau = rows["tau"]
+        steps = np.abs(np.diff(tau, axis=0)).max(axis=1) if n > 1 else np.zeros(0)
+        joined = None
+        if self._last_tau is not None:
+            joined = float(np.abs(tau[0] - self._last_tau).max())
+        cuts = np.flatnonzero(np.diff(law)) + 1
+        for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]]), strict=True):
+            k = int(law[a])
+            seg = self._open
+            if seg is None or seg.law != k:
+                if seg is not None:
+                    self._close(seg)
+                step = (joined if a == 0 else float(steps[a - 1])) if self._ticks + a else None
+                seg = self._open = _Running(k, self._ticks + int(a), float(rows["t"][a]), step)
+                if step is not None and self.phi is not None:
+                    seg.phi0 = self.phi[0](rows["q"][a], rows["phi"][a])
+            elif a == 0 and joined is not None:  # the segment goes on from the last block
+                seg.max_step = np.maximum(seg.max_step, joined)
+            self._feed(seg, {name: x[a:b] for name, x in rows.items()}, steps[a : b - 1])
+        self._ticks += n
+        self._last_tau = tau[-1].copy()
+        self._last_t = float(rows["t"][-1])
+
+    def _feed(self, seg: _Running, rows: dict[str, np.ndarray], inside: np.ndarray) -> None:
+        t = rows["t"]
+        r_inf = np.abs(rows["r"]).max(axis=1)
+        above = np.flatnonzero(~(r_inf < self.tol))
+        if seg.pending:  # the previous block ended above tolerance: this block's first tick
+            seg.converged_at = float(t[0])
+        if len(above):
+            last = above[-1]
+            seg.pending = last == len(t) - 1
+            seg.converged_at = None if seg.pending else float(t[last + 1])
+        elif seg.pending:
+            seg.pending = False
+        err = rows[ERROR_NAME[self.modes[seg.law]]]
+        seg.final = float(np.abs(err[-1]).max())
+        seg.squares += float(np.sum(err**2))
+        seg.count += err.size
+        if len(inside):
+            seg.max_step = np.maximum(seg.max_step, inside.max())
+        seg.saturated += int(rows["saturated"].any(axis=1).sum()) if rows["saturated"].size else 0
+        size = np.abs(err).max(axis=1) if err.ndim == 2 else np.abs(err)
+        keep = round(1.0 / self.dt) + 1  # the ticks of the last second, and one more
+        seg.tail_t = np.concatenate([seg.tail_t, t])[-keep:]
+        seg.tail_e = np.concatenate([seg.tail_e, size])[-keep:]
+        seg.max_error = float(np.fmax(seg.max_error, np.nanmax(size, initial=-np.inf)))
+        if self.modes[seg.law] is Mode.SSM:
+            v = rows["v"]
+            d = joint_stopping_distance(v, self.dt)
+            seg.distance = d if seg.distance is None else seg.distance + d
+            seg.peak = max(seg.peak, peak_speed(v))
+            if seg.rows == 0:
+                seg.speed_at_command = float(np.abs(v[0]).max())
+            if self.positions is not None:
+                p = self.positions(rows["q"])
+                if seg.last_position is not None:
+                    p = np.concatenate([seg.last_position[None], p])
+                seg.path = (seg.path or 0.0) + path_length(p)
+                seg.last_position = p[-1]
+        if self.limits is not None:
+            q = rows["q"][:, self.limits.q_index]
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: no extreme
+                lo, hi = np.nanmin(q, axis=0), np.nanmax(q, axis=0)
+                vh = np.nanmax(np.abs(rows["v"]), axis=0)
+            seg.q_lo = lo if seg.q_lo is None else np.fmin(seg.q_lo, lo)
+            seg.q_hi = hi if seg.q_hi is None else np.fmax(seg.q_hi, hi)
+            seg.v_hi = vh if seg.v_hi is None else np.fmax(seg.v_hi, vh)
+        seg.rows += len(t)
+
+    def _close(self, seg: _Running, end: float | None = None) -> None:
+        stop = seg.first + seg.rows
+        end = stop * self.dt if end is None else end
+        limits = self.limits
+        conv = None if seg.converged_at is None else seg.converged_at - seg.start
+        figures = None
+        if seg.distance is not None:
+            figures = StopFigures(
+                start=seg.start,
+                forced=seg.law == self.forced,
+                stopping_time=conv,
+                joint_distance=[float(x) for x in seg.distance],
+                max_joint_distance=float(seg.distance.max()) if seg.distance.size else 0.0,
+                path_length=seg.path,
+                peak_speed=seg.peak,
+                speed_at_command=seg.speed_at_command,
+            ).to_dict()
+        settling = None
+        if seg.phi0 is not None and self.phi is not None:
+            _, k1, k2, settle = self.phi
+            settling = phi_settling(seg.phi0, k1, k2, settle)
+            self.warnings += phi_warnings([(seg.start, seg.phi0, end)], k1, k2, settle)
+        self.done.append(
+            SegmentMetrics(
+                mode=self.modes[seg.law].name,
+                start=seg.start,
+                end=end,
+                forced=seg.law == self.forced,
+                tolerance=self.tol,
+                convergence_time=None if seg.converged_at is None else seg.converged_at - seg.start,
+                error=ERROR_NAME[self.modes[seg.law]],
+                final_error=seg.final,
+                rms_error=float(np.sqrt(seg.squares / seg.count)) if seg.count else np.nan,
+                switch_torque_step=seg.switch_step,
+                max_torque_step=float(seg.max_step),
+                saturated_fraction=seg.saturated / seg.rows if seg.rows else 0.0,
+                position_excursion=None
+                if limits is None
+                else _beyond(seg.q_lo, seg.q_hi, limits.lower, limits.upper),
+                velocity_excursion=None
+                if limits is None
+                else _beyond(None, seg.v_hi, np.zeros_like(limits.velocity), limits.velocity),
+                max_error_last_second=last_second(seg.tail_t, seg.tail_e, end)["last_window"],
+                max_error=seg.max_error,
+                stop=figures,
+                phi_settling_time=settling,
+            )
+        )
+
+    def result(self) -> list[SegmentMetrics]:
+        """The metrics of every segment fed so far (the last one closed at the last row)."""
+        if self._open is not None:
+            self._close(self._open, self._last_t + self.dt)  # the run's last tick + dt
+            self._open = None
+        return self.done
+
+
+def _beyond(
+    lo: np.ndarray | None, hi: np.ndarray | None, lower: np.ndarray, upper: np.ndarray
+) -> list[float]:
+    """Per joint, how far the extremes ``lo``, ``hi`` lie outside ``[lower, upper]``."""
+    if hi is None:
+        return [0.0] * len(lower)
+    over = np.maximum(hi - upper, 0.0)
+    under = np.zeros_like(over) if lo is None else np.maximum(lower - lo, 0.0)
+    return [float(v) for v in np.nan_to_num(np.maximum(over, under))]
+
+
+def segment_metrics(
+    result: Result, tol: float = R_TOL, limits: Limits | None = None
+) -> list[SegmentMetrics]:
+    """Metrics of every segment of ``result`` (limit excursions if ``limits`` are given):
+    :class:`SegmentAccumulator` fed the whole run at once.
+
+    Raises:
+        ValueError: ``result`` holds an envelope (``bin > 1``), not every tick.
+    """
+    if result.bin != 1:
+        raise ValueError("metrics need every tick: feed a SegmentAccumulator from on_chunk")
+    laws = {seg.law: seg.mode for seg in result.segments}
+    modes = [laws.get(k, Mode.AIM) for k in range(max(laws, default=-1) + 1)]
+    forced = next((seg.law for seg in result.segments if seg.forced), -1)
+    acc = SegmentAccumulator(modes, forced, result.dt, tol, limits)
+    acc.add(result.arrays())
+    return acc.result()
+
+
+def window_max(result: Result, name: str, start: float, end: float) -> float:
+    """``max |x|`` of the logged array ``name`` over ticks in ``[start, end)`` (NaN ignored)."""
+    sel = (result.t >= start - 1e-9) & (result.t < end - 1e-9)
+    return float(np.nanmax(np.abs(getattr(result, name)[sel])))
+
+
+def save_metrics(
+    metrics: list[SegmentMetrics], path: Path, dt: float | None = None, **extra: object
+) -> None:
+    """Write ``metrics.json`` atomically: ``extra`` entries, the units of every field, and the
+    segments, with their numbers rounded to what they mean when the control period ``dt`` is
+    given (times to the tick; :func:`ftic.analysis.units.rounded`)."""
+
+    rows = [asdict(m) for m in metrics]
+    if dt is not None:
+        rows = [rounded_segment(row, dt) for row in rows]
+        extra = {"dt": dt, **extra}
+    doc = {**extra, "units": {"fields": UNITS, "stop": STOP_UNITS}, "segments": rows}
+    write_atomic(path, (json.dumps(doc, indent=2, ensure_ascii=False) + "\n").encode())
+
+
+def summary_table(metrics: list[SegmentMetrics]) -> str:
+    """A one-screen text table of the metrics, and a line per stop with its stop figures."""
+    head = (
+        f"{'mode':<5} {'start':>6} {'end':>6} {'t_conv':>8} {'error':>5} {'final':>10} "
+        f"{'max 1 s':>10} {'max':>10} {'rms':>10} {'switch Δτ':>10} {'max Δτ':>10}"
+    )
+    lines = [head, "-" * len(head)]
+    stops = []
+    for m in metrics:
+        conv = "never" if m.convergence_time is None else f"{m.convergence_time:.3f}"
+        switch = "-" if m.switch_torque_step is None else f"{m.switch_torque_step:.3g}"
+        mode = m.mode + ("*" if m.forced else "")
+        lines.append(
+            f"{mode:<5} {m.start:>6.2f} {m.end:>6.2f} {conv:>8} {m.error:>5} "
+            f"{m.final_error:>10.3e} {m.max_error_last_second:>10.3e} {m.max_error:>10.3e} "
+            f"{m.rms_error:>10.3e} {switch:>10} {m.max_torque_step:>10.3g}"
+        )
+        if m.stop is not None:
+            st = m.stop
+            took = (
+                "never stopped"
+                if st["stopping_time"] is None
+                else (f"stopped after {st['stopping_time']:.3f} s")
+            )
+            path = "" if st["path_length"] is None else f", tool path {st['path_length']:.3g} m"
+            stops.append(
+                f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} rad/s "
+                f"(from {st['speed_at_command']:.3g}), joint path up to "
+                f"{st['max_joint_distance']:.3g} (rad or m){path}"
+            )
+    tol = metrics[0].tolerance if metrics else R_TOL
+    lines.append(
+        f"t_conv: time [s] after which ‖r‖∞ stays below {tol:g}; max 1 s: over the segment's "
+        "last second; Δτ in N·m per tick"
+        + ("; * stop forced by ‖f_h‖ ≥ R" if any(m.forced for m in metrics) else "")
+    )
+    return "\n".join(lines + stops)

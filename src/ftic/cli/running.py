@@ -1,0 +1,197 @@
+"""The body of ``ftic run``, once its output worker is forked (:mod:`.run`): build the
+experiment, open the viewer, stream the run into its folder, write the outputs, print the
+summary."""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import sys
+from pathlib import Path
+from typing import Any
+
+from ftic.analysis.metrics import summary_table
+from ftic.cli.common import (
+    exit_code,
+    held_warnings,
+    print_error,
+    print_warning,
+    release,
+    show_viewer,
+    signal_name,
+    wait_then_close,
+)
+from ftic.errors import OutputExists, RunInterrupted, SimulationDiverged
+from ftic.files import show_path
+from ftic.outputs.extras import write_extras
+from ftic.outputs.run import (
+    OUTPUTS,
+    RunFolder,
+    StreamedRun,
+    extras,
+    stream_run,
+    write_outputs,
+)
+from ftic.scenario.schema import load_scenario
+from ftic.sim.builder import Experiment, build
+from ftic.viz.live import LiveViewer
+
+
+def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
+    """Run the scenario at ``path`` into its folder; the exit code (0, 1 diverged, 130/143)."""
+    with held_warnings() as caught:
+        scenario = load_scenario(path, overrides)
+        experiment = build(scenario)
+    release(caught)
+    if worker is not None:  # the figures' joints and span: it readies their sheet meanwhile
+        worker.prepare(experiment.robot.joint_names, scenario.duration)
+    # What is loaded now lives as long as this process, which makes one run: the garbage
+    # collector need not walk it again each time the run's outputs allocate (about 0.1 s).
+    gc.freeze()
+    out: Path = args.out if args.out is not None else Path("results") / scenario.name
+    if path.name in OUTPUTS and _same_file(path.parent, out):
+        raise OutputExists(
+            f"the scenario {show_path(path)} is an output of the run folder {show_path(out)}, "
+            "which this run would replace; copy it elsewhere or choose another --out"
+        )
+    viewer = None
+    if args.view:  # before touching any file: a viewer that cannot start costs nothing
+        viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+    status, written = "unfinished", False
+    try:
+        if viewer is not None:
+            show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
+        with RunFolder(out, args.overwrite) as folder:
+            run = _stream(experiment, folder, viewer)
+            status = run.status
+            outcome = _write(args, experiment, run, folder, out, worker)
+            if isinstance(outcome, int):  # interrupted while writing
+                return outcome
+        written = True
+    finally:
+        if viewer is not None and not (written and status == "complete"):
+            viewer.close()  # kept open only for a complete run, until its summary is printed
+    metrics, where = outcome
+    code = _report(experiment, run, metrics, where, folder.previous, out)
+    if code == 0 and viewer is not None and status == "complete":
+        wait_then_close(viewer)  # outputs written and summary printed: now the user may look
+    return code
+
+
+def _stream(experiment: Experiment, folder: RunFolder, viewer: LiveViewer | None) -> StreamedRun:
+    """The run, streamed into the folder's staging sibling (drawn live into ``viewer``)."""
+    scenario = experiment.scenario
+    kwargs: dict = {}
+    if viewer is not None:
+        kwargs = {
+            "on_frame": viewer.update,
+            "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
+        }
+    return stream_run(experiment, folder.staging, progress=_progress(scenario.name), **kwargs)
+
+
+def _write(
+    args: argparse.Namespace,
+    experiment: Experiment,
+    run: StreamedRun,
+    folder: RunFolder,
+    out: Path,
+    worker: Any,
+) -> tuple[list[Any], Path] | int:
+    """Write the run's outputs and swap them in: the metrics written, and where the outputs
+    are (``out``, or the staging folder if kept apart); or an exit code if interrupted
+    meanwhile. The worker, if any, draws the figures and writes nominal.urdf meanwhile."""
+    quick = run.status == "interrupted"  # the user wants out: no figures, no replay
+    figures = not (args.no_figures or quick)
+    fmt = args.figure_format
+    try:
+        job = None
+        if worker is not None:  # it draws while we write the log, metrics and replay
+            job = extras(run.result, experiment, figures=figures, urdf=True, fmt=fmt)
+            worker.submit(folder.staging, job)
+        metrics = write_outputs(
+            run.result,
+            experiment,
+            folder.staging,
+            figures=figures and worker is None,
+            replay=not (args.no_replay or quick),
+            metrics=run.metrics,
+            chunks=run.chunks.folder,
+            warnings=run.warnings,
+            urdf=worker is None,
+            fmt=fmt,
+            command=["ftic", *getattr(args, "argv", [])],
+        )
+        if job is not None and not worker.wait():  # it could not: here, then
+            write_extras(job, folder.staging)
+        run.chunks.remove()  # log.npz holds it all now
+        where = folder.finish(run.status)  # type: ignore[arg-type]
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", None)
+        print_error(
+            f"interrupted by {signal_name(signum)} while writing the outputs; "
+            f"partial outputs in {folder.staging}/"
+            + (f"; the previous run in {out}/ is kept" if folder.previous else "")
+        )
+        return exit_code(signum)
+    return metrics, where
+
+
+def _report(
+    experiment: Experiment,
+    run: StreamedRun,
+    metrics: list[Any],
+    where: Path,
+    previous: str | None,
+    out: Path,
+) -> int:
+    """Print how the run ended (a divergence or an interrupt as one ``error:`` line, else the
+    summary table and the timing line); the exit code."""
+    failure = run.failure
+    kept = f"; the previous run in {out}/ is kept" if where != out else ""
+    if isinstance(failure, SimulationDiverged):
+        print_error(f"{failure}; partial log written to {where}/log.npz{kept}")
+        return 1
+    if isinstance(failure, RunInterrupted):
+        print_error(
+            f"{failure} by {signal_name(failure.signum)}; partial log in {where}/log.npz{kept}"
+        )
+        return exit_code(failure.signum)
+    if previous is not None:
+        print(f"replaced the previous run in {out}/", file=sys.stderr)
+    if experiment.robot.fixed_base_welded:
+        print(
+            f"note: {experiment.robot.name}'s floating base was welded to the world "
+            "(robot.fixed_base: true)"
+        )
+    for text in run.warnings:
+        print_warning(text)
+    print(summary_table(metrics))
+    result, wall, name = run.result, run.wall, experiment.scenario.name
+    steps = result.ticks
+    simulated = steps * result.dt
+    print(
+        f"{name}: {simulated:g} s simulated in {wall:.2f} s "
+        f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"outputs in {out}/",
+        flush=True,
+    )
+    return 0
+
+
+def _progress(name: str) -> Any:
+    if not sys.stderr.isatty():
+        return None
+
+    def show(fraction: float) -> None:
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\rrunning {name}: {fraction:4.0%}", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except (OSError, RuntimeError, ValueError):
+        return False

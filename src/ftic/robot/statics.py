@@ -1,0 +1,85 @@
+"""Evaluations of a robot's models for choosing poses and judging gains: gravity and the
+interaction frame's Jacobian on the true model (:class:`Statics`), the diagonal of ``M(q)⁻¹``,
+and the nominal model's inverse dynamics over a log (:class:`NominalInverse`). Each owns its
+``pin.Data``; none of them runs in the control loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ftic.robot.model import Robot
+
+
+class Statics:
+    """Gravity and the interaction frame's Jacobian on the true model, for choosing poses
+    (a home the arm can hold, away from singularities). Owns its ``pin.Data``."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.data = robot.model.createData()
+
+    def linear_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The interaction frame's linear Jacobian in world axes, ``(3, nv)``."""
+        model, frame = self.robot.model, self.robot.frame_id
+        J = pin.computeFrameJacobian(
+            model, self.data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(J[:3])
+
+    def frame_positions(self, qs: np.ndarray) -> np.ndarray:
+        """The interaction frame's origin in the world [m] at each configuration of ``qs``
+        ``(N, nq)``: ``(N, 3)`` (for the Cartesian path length of :mod:`ftic.analysis.stops`)."""
+        model, data, frame = self.robot.model, self.data, self.robot.frame_id
+        out = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            pin.framesForwardKinematics(model, data, q)
+            out[k] = data.oMf[frame].translation
+        return out
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """``G(q)`` [N·m or N], ``(nv,)``."""
+        return np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q))
+
+    def gravity_derivative(self, q: np.ndarray) -> np.ndarray:
+        """``∂G/∂q`` (in velocity coordinates), ``(nv, nv)``."""
+        return np.array(pin.computeGeneralizedGravityDerivatives(self.robot.model, self.data, q))
+
+
+def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """The diagonal of ``M(q)⁻¹`` [1/(kg·m²) or 1/kg]: each joint's acceleration per unit of
+    its own torque."""
+    Minv = pin.computeMinverse(model, model.createData(), q)
+    return np.diag(np.triu(Minv) + np.triu(Minv, 1).T).copy()
+
+
+class NominalInverse:
+    """The nominal model's inverse dynamics over a log, for the gain theory
+    (:mod:`ftic.analysis.gains`).
+    Owns its ``pin.Data``.
+
+    The controller commands ``τ = M0 a + C0 q̇ + G0 − τ_h`` (``docs/paper-notes.md`` §1), so the
+    arm's acceleration is ``q̈ = a + d`` with the lumped disturbance
+    ``d = M0⁻¹(rnea0(q, q̇, q̈) − τ − τ_h)`` (acceleration units), everything the nominal model
+    gets wrong.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        self.model = robot.nominal
+        self.data = self.model.createData()
+
+    def disturbance(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray, tau_h: np.ndarray
+    ) -> np.ndarray:
+        """``d`` at each logged tick (rows of ``(N, ·)`` arrays), ``(N, nv)``."""
+        model, data = self.model, self.data
+        out = np.empty_like(np.asarray(v, dtype=float))
+        for k in range(len(out)):
+            M = pin.crba(model, data, q[k])
+            out[k] = np.linalg.solve(M, pin.rnea(model, data, q[k], v[k], a[k]) - tau[k] - tau_h[k])
+        return out
+
+    def acceleration_units(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``M0(q)⁻¹ x``: a logged ``M0 ϕ`` back to ϕ [rad/s²]."""
+        return np.linalg.solve(pin.crba(self.model, self.data, q), x)

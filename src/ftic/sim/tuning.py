@@ -1,0 +1,238 @@
+"""Robot-relative tuning (``controller.tuning: robot``): the units a scenario's
+robot-relative values are in (home, spans, weight), and the per-joint scales that fit the
+paper's gains and impedance to an arm's inertia, damping and effort limits.
+
+Each function reads the robot's models only; the builder (:mod:`ftic.sim.builder`) applies them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from ftic.robot.catalogue import home_configuration
+from ftic.robot.description import chain_mass
+from ftic.robot.model import Robot
+from ftic.robot.statics import Statics, inverse_inertia_diagonal
+from ftic.scenario.schema import Scenario
+from ftic.scenario.specs import RobotScale, spd_matrix
+from ftic.sim.plant import Plant
+
+
+def robot_scale(robot: Robot) -> RobotScale:
+    """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``).
+
+    A joint's span is a quarter of its range, at most 1 rad (0.1 m for a prismatic joint); the
+    home is moved, where it lies closer than a span to a limit (SRDF states often sit on one),
+    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits.
+    """
+    lower, upper = robot.position_limits
+    cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
+    with np.errstate(invalid="ignore"):
+        span = np.minimum(np.where(np.isfinite(upper - lower), (upper - lower) / 4, np.inf), cap)
+    home = np.clip(home_configuration(robot), lower + span, upper - span)
+    return RobotScale(home, span, robot_weight(robot, robot.to_configuration(home)))
+
+
+#: The largest push, in units of :func:`robot_weight`, that the weight unit guarantees every
+#: joint can hold at home on top of gravity: above ``generic_arm``'s peak push (0.14) and its
+#: stop threshold ``R`` (0.12).
+PUSH_HELD = 0.15
+
+
+def robot_weight(robot: Robot, q: np.ndarray | None = None) -> float:
+    """The unit of robot-relative forces [N]: the weight ``m·g`` of the links that carry the
+    interaction frame (true model; the arm the human holds, not a torso, a base or the other
+    arm), capped where the effort limits cannot hold a push of that size.
+
+    With ``q`` (the home, as a configuration), the unit is at most
+    ``min_j (τmax_j − |G_j(q)|) / (PUSH_HELD·‖J_j(q)‖)``: a push of :data:`PUSH_HELD` units at the
+    interaction frame, ``τ_h = Jᵀf``, then fits every joint's effort margin over gravity. The
+    controller cancels ``τ_h`` (its torque holds the push), so a push beyond that margin
+    saturates the joint whatever the gains: on PR2 ``m·g`` counts the torso and both arms
+    (761 N), while its left shoulder lift (30 N·m, 15 N·m of it holding gravity, 0.47 m of
+    reach) holds 0.15 units of at most 216 N, the unit it gets. No other catalogued arm
+    reaches the cap."""
+    weight = chain_mass(robot) * 9.81
+    if q is None:
+        return weight
+    statics = Statics(robot)
+    reach = np.linalg.norm(statics.linear_jacobian(q), axis=0)
+    margin = robot.effort_limit - np.abs(statics.gravity(q))
+    held = reach > 1e-9
+    if np.any(held):
+        weight = min(weight, float(np.min(np.maximum(margin[held], 0.0) / reach[held])) / PUSH_HELD)
+    return weight
+
+
+#: AIM's impedance of eq. (6), in the scenario's order.
+IMPEDANCE = ("M_d", "B_d", "K_d")
+#: ``controller.tuning: robot``: the largest static deflection of AIM's admittance (7), in
+#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units at home. Where the
+#: scenario leaves the impedance out and the paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a
+#: joint yield more, its ``M_d, B_d, K_d`` are multiplied by one factor (:func:`impedance_scale`):
+#: the deflection shrinks by it while the joint's natural frequency and damping ratio stay the
+#: paper's. On PR2 the paper's impedance let the torso lift yield 26 spans (2 m) to the push.
+MAX_DEFLECTION = 1.0
+
+
+def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray) -> np.ndarray:
+    """Per joint, ``max(1, δ / MAX_DEFLECTION)`` with ``δ = PUSH_HELD·weight·‖J_j‖ / K_d,jj``
+    in spans: the factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
+    q = robot.to_configuration(scale.home)
+    reach = np.linalg.norm(Statics(robot).linear_jacobian(q), axis=0)
+    deflection = PUSH_HELD * scale.weight * reach / np.diag(K_d) / scale.span
+    return np.maximum(1.0, deflection / MAX_DEFLECTION)
+
+
+#: ``controller.tuning: robot``: the rate [1/s] of a joint's damping up to which the paper's
+#: integral gains suffice, and the sliding-surface gain ``k`` of AIM and PIM.
+DAMPING_RATE_REF = 10.0
+#: ``controller.tuning: robot``: the stop's (SSM) integral gain is ``l4 = 4·max(1, λ_j /
+#: STOP_RATE_REF)``. A joint whose damping rate ``λ_j`` is far above the loop's bandwidth is
+#: moved by its friction, not its inertia: the commanded acceleration ``u`` sets its velocity
+#: almost statically, ``q̇ ≈ w − u/λ_j``, so the integral ``ż = l4·q̇`` settles at the rate
+#: ``l4/λ_j``. With the paper's ``l4 = 4`` that is ``4/λ_j`` (0.002 s⁻¹ on a wrist with
+#: ``λ = 2000 s⁻¹``): the stop drifts for seconds. ``l4 = 4·λ_j`` makes it 4 s⁻¹, the rate ``k``
+#: of AIM's and PIM's sliding surface.
+STOP_RATE_REF = 1.0
+ROBOT_K = 4.0
+#: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
+#: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
+FRICTION_TICK_LIMIT = 0.5
+
+
+def damping_rate(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``λ_j = D_j·(M0(q)⁻¹)_jj`` [1/s]: how fast the joint's URDF damping drags it,
+    as the nominal model sees it."""
+    return robot.friction * inverse_inertia_diagonal(robot.nominal, q)
+
+
+def damping_scale(robot: Robot, q: np.ndarray, ref: float = DAMPING_RATE_REF) -> np.ndarray:
+    """Per joint, ``max(1, λ_j / ref)`` (:func:`damping_rate`): how much faster than ``ref``
+    (default :data:`DAMPING_RATE_REF`, the paper's arm) the joint's friction drags it."""
+    return np.maximum(1.0, damping_rate(robot, q) / ref)
+
+
+def inverse_inertia(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """``M0(q)⁻¹`` of the nominal model, column by column from the plant's forward dynamics
+    (``q̈`` per unit torque at rest, friction aside)."""
+    plant = Plant(
+        SimpleNamespace(  # type: ignore[arg-type]  # what Plant reads of a robot
+            model=robot.nominal,
+            friction=np.zeros(robot.nv),
+            nv=robot.nv,
+            nq=robot.nq,
+            neutral=robot.neutral,
+        )
+    )
+    zero = np.zeros(robot.nv)
+    bias = plant.acceleration(q, zero, zero)
+    Minv = np.column_stack([plant.acceleration(q, zero, e) - bias for e in np.eye(robot.nv)])
+    return 0.5 * (Minv + Minv.T)
+
+
+def relay_coupling(robot: Robot, q: np.ndarray, dt: float, l3: np.ndarray) -> float:
+    """``κ = ρ(P·diag(l3)) / max_j P_jj·l3_j ≥ 1``: how much the coupling of ``M0⁻¹`` amplifies
+    the per-tick step that the relays ``l3·sgn(r)`` give the sliding variables.
+
+    ``P = h(M0 + hD)⁻¹M0 = h(I + h M0⁻¹D)⁻¹`` is the velocity change over one tick ``h`` per
+    unit of commanded acceleration, of the nominal model with the URDF damping ``D`` (``h`` on an
+    inertial joint, ``≈ 1/λ_j`` on a damping-dominated one). One tick of the relays moves ``r`` by
+    ``h·P·l3·sgn(r)``; a joint alone sees ``h·P_jj·l3_j``, but through the coupling the relays of
+    the joints around it add up along the eigenvector of ``P·diag(l3)``."""
+    Minv = inverse_inertia(robot, q)
+    n = robot.nv
+    P = dt * np.linalg.inv(np.eye(n) + dt * Minv * robot.friction)
+    step = P * l3
+    diagonal = float(np.max(np.diag(step)))
+    if not diagonal > 0.0:
+        return 1.0
+    return max(1.0, float(np.max(np.abs(np.linalg.eigvals(step)))) / diagonal)
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """What ``controller.tuning`` makes of one robot: the units of robot-relative values, and
+    the per-joint scales of the paper's gains (``None``: the paper's gains, unscaled).
+
+    Attributes:
+        robot: the robot.
+        scale: home, spans and weight (:func:`robot_scale`).
+        home_q: the home as a configuration.
+        robot_tuned: ``controller.tuning: robot``.
+        scale_j: the damping scale of AIM's and PIM's ``l4`` (:func:`damping_scale`).
+        relay_j: AIM's and PIM's ``l3`` scale: the damping scale over the relays' coupling
+            (:func:`relay_coupling`).
+        stop_l4: the stop's ``l4`` scale (:data:`STOP_RATE_REF`).
+        k_default: the sliding-surface gain ``k`` where the scenario gives none.
+        walls: the bounds AIM's reference bends within (a tenth of a span inside the limits),
+            or ``None`` with ``limits.position: ignore``.
+    """
+
+    robot: Robot
+    scale: RobotScale
+    home_q: np.ndarray
+    robot_tuned: bool
+    scale_j: np.ndarray | None
+    relay_j: np.ndarray | None
+    stop_l4: np.ndarray | None
+    k_default: float | None
+    walls: tuple[np.ndarray, np.ndarray] | None
+
+    def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
+        """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
+        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` (then
+        recorded in ``gains["aim"]``)."""
+        names = self.robot.joint_names
+        impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
+        if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
+            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2]))
+            impedance = [root[:, None] * m * root[None, :] for m in impedance]
+            gains.setdefault("aim", {}).update(
+                {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
+            )
+        return impedance
+
+    def friction(self, compensation: str, dt: float) -> np.ndarray | None:
+        """The damping the controller compensates (``controller.friction_compensation``):
+        ``urdf``, the URDF's, on the joints where one tick of it is at most
+        :data:`FRICTION_TICK_LIMIT`; ``implicit``, all of it; ``None``: none."""
+        if compensation == "urdf":
+            rate = damping_rate(self.robot, self.home_q)
+            return np.where(rate * dt <= FRICTION_TICK_LIMIT, self.robot.friction, 0.0)
+        if compensation == "implicit":
+            return self.robot.friction
+        return None
+
+
+def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
+    """The :class:`Tuning` of scenario ``s`` on ``robot``."""
+    scale = robot_scale(robot)
+    robot_tuned = s.controller.tuning == "robot"
+    home_q = robot.to_configuration(scale.home)
+    fitted = robot_tuned and s.controller.friction_compensation != "implicit"  # damping to fit
+    scale_j = damping_scale(robot, home_q) if fitted else None
+    relay_j = None
+    if scale_j is not None:
+        kappa = relay_coupling(robot, home_q, s.sim.dt, 8.0 * scale_j)
+        relay_j = np.maximum(1.0, damping_rate(robot, home_q) / (DAMPING_RATE_REF * kappa**2))
+    stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if fitted else None
+    walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
+    if s.limits.position != "ignore":
+        lower, upper = robot.position_limits
+        walls = (lower + 0.1 * scale.span, upper - 0.1 * scale.span)
+    return Tuning(
+        robot,
+        scale,
+        home_q,
+        robot_tuned,
+        scale_j,
+        relay_j,
+        stop_l4,
+        ROBOT_K if robot_tuned else None,
+        walls,
+    )
