@@ -47,12 +47,6 @@ import pinocchio as pin
 
 from ftic.errors import FrameNotFound, FticWarning, JointNotFound, RobotError
 from ftic.files import abridged, quoted
-from ftic.robot.description import (
-    chain_mass,
-    nominal_description,
-    nominal_urdf_text,
-    write_nominal_urdf,
-)
 from ftic.robot.example_data import loader_for
 from ftic.robot.inertia import (
     Perturbation,
@@ -60,17 +54,13 @@ from ftic.robot.inertia import (
     _link_names,
     _massless,
     _vec,
-    check_mass_matrix,
-    moving_links,
     perturbed,
 )
-from ftic.robot.model import Robot, _is_continuous, angle_map, joint_coordinates
+from ftic.robot.model import Robot, _is_continuous
 from ftic.robot.source import (
     _build_model,
     _check_arm,
-    example_robot_names,
     resolve_urdf,
-    shipped_robot,
 )
 from ftic.robot.urdf_text import (
     _FINGER_WORDS,
@@ -85,27 +75,7 @@ from ftic.robot.urdf_text import (
     urdf_info,
 )
 
-__all__ = [
-    "Perturbation",
-    "Robot",
-    "angle_map",
-    "chain_mass",
-    "check_mass_matrix",
-    "default_frame",
-    "default_locks",
-    "example_robot_names",
-    "find_frame",
-    "frame_names",
-    "joint_coordinates",
-    "load_robot",
-    "moving_links",
-    "nominal_description",
-    "nominal_urdf_text",
-    "perturbed",
-    "resolve_urdf",
-    "shipped_robot",
-    "write_nominal_urdf",
-]
+__all__ = ["default_frame", "default_locks", "find_frame", "frame_names", "load_robot"]
 
 
 _FRAME_ORDER = {
