@@ -18,6 +18,8 @@ controller:
   # segments last 7 s: the task is caught again in about 0.5 s after each release
   aim: {k: 4.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
   pim: {k: 4.0, l3: 30.0, l4: 40.0}
+  ssm: {l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}  # a stiffer stop: the shove meets the arm accelerating, and
+                                                # the nominal model has 0.3-0.5 of its inertia
 
 supervisor:
   type: intention

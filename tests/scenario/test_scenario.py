@@ -77,8 +77,8 @@ def test_unknown_top_level_key_lists_valid_keys(paper_data: dict) -> None:
 @pytest.mark.parametrize(
     ("dotted", "valid"),
     [
-        ("controller.aim.l5", "l1, l2, l3, l4, k, M_d, B_d, K_d"),
-        ("controller.phi.k3", "k1, k2, enabled, absorb, settle"),
+        ("controller.aim.l5", "l1, l2, l3, l4, handover, k, M_d, B_d, K_d"),
+        ("controller.phi.k3", "k1, k2, enabled, absorb, settle, force_ramp"),
         ("timeline.1.speed", "mode, start, end, reference, force"),
         ("sim.steps", "dt, substeps, integrator, duration, max_work"),
     ],

@@ -43,7 +43,16 @@ def test_paper_torque_is_continuous_across_switches(paper):
     for seg in paper.segments[1:]:
         k = seg.first
         assert np.abs((paper.tau[k] - paper.phi[k]) - paper.tau[k - 1]).max() > 1.0
-    assert inside < 0.6  # about 0.5 N·m per millisecond (issue 2)
+    # about 0.5 N·m per millisecond (issue 2), away from the 10 ms force ramps (issue 20), where
+    # the torque moves by the force's jump over 10 ticks
+    steps = np.abs(np.diff(paper.tau, axis=0)).max(axis=1)
+    ramps = np.zeros(len(steps), dtype=bool)
+    for seg in paper.segments[1:]:
+        k = seg.first
+        ramps[k - 1 : k + 10] = True
+        jump = np.abs(paper.tau_h[k] - paper.tau_h[k - 1]).max()
+        assert steps[k : k + 10].max() <= jump / 10 + 0.6
+    assert steps[~ramps].max() < 0.6
 
 
 def test_paper_log_shapes_and_nan_masks(paper):
@@ -150,7 +159,10 @@ def test_switches_stay_continuous_when_ticks_round_below_the_start(dt):
     metrics = segment_metrics(result)
     for m in metrics[1:]:
         assert m.switch_torque_step < 1e-9
-    assert max(m.max_torque_step for m in metrics) < 1.0
+    # the force's jump is carried on the 10 ms ramp (issue 20): N ticks of Δτ_h/N each
+    jump = max(np.abs(result.tau_h[s.first] - result.tau_h[s.first - 1]).max()
+               for s in result.segments[1:])  # fmt: skip
+    assert max(m.max_torque_step for m in metrics) < 1.0 + jump / round(0.01 / dt)
 
 
 def test_logged_acceleration_is_the_plant_at_the_logged_state(paper):

@@ -16,6 +16,8 @@ on light links it is large and the transition can outlast the next segment. With
 a transition whose ``ϕ0`` would need longer than ``T_s`` with ``k1`` runs with the smallest
 ``k1' ≥ k1`` that ends it within ``T_s`` (:func:`transition_gain`); ``k1' ≥ k1`` keeps the
 paper's condition on ``k1`` (a lower bound). Without it, every transition uses ``k1``.
+A switch may bound its own transition further (:meth:`Continuity.reset`; the controller's
+``stop_settle``, ``controller.ssm.settle``, on entry to the stop).
 """
 
 from __future__ import annotations
@@ -44,6 +46,11 @@ def settle(phi: np.ndarray, decay: float, drop: float) -> bool:
 def settling_time(phi0: ArrayLike, k1: float, k2: float) -> np.ndarray:
     """Time [s] for each component of ϕ to reach zero from ``phi0``: ``ln(1 + k1|ϕ0|/k2)/k1``."""
     return np.log1p(k1 * np.abs(np.asarray(phi0, dtype=float)) / k2) / k1
+
+
+def shorter(a: float | None, b: float | None) -> float | None:
+    """The smaller of two bounds on a transition's length, ``None`` for no bound."""
+    return b if a is None else a if b is None else min(a, b)
 
 
 def transition_gain(phi0: ArrayLike, k1: float, k2: float, settle: float | None = None) -> float:
@@ -102,11 +109,12 @@ class Continuity:
         self._decay = 1.0
         self._drop = 0.0
 
-    def reset(self, phi0: np.ndarray) -> None:
-        """Set ``ϕ(t_k) = phi0`` at a switch, and the transition's ``k1``."""
+    def reset(self, phi0: np.ndarray, settle: float | None = None) -> None:
+        """Set ``ϕ(t_k) = phi0`` at a switch, and the transition's ``k1``; ``settle``: a bound
+        on this transition's length [s] besides :attr:`settle` (the smaller one holds)."""
         self.phi[:] = phi0 if self.enabled else 0.0
         self.active = bool(np.any(self.phi != 0.0))
-        self.gain = transition_gain(self.phi, self.k1, self.k2, self.settle)
+        self.gain = transition_gain(self.phi, self.k1, self.k2, shorter(self.settle, settle))
 
     def step(self, dt: float) -> None:
         """Advance ϕ exactly by ``dt`` [s]."""

@@ -214,6 +214,9 @@ class ModeLaw(ABC):
 
     mode: Mode
     angles: AngleMap | None = None
+    #: how the STA term enters the acceleration: ``+STA(r)`` in eqs. (13)–(14), ``−STA(q̇)`` in
+    #: (15) (:func:`~ftic.control.super_twisting.hand_over`)
+    sign: float = 1.0
 
     def __init__(self, sta: SuperTwisting, dt: float) -> None:
         self.sta = sta
@@ -224,7 +227,8 @@ class ModeLaw(ABC):
         self.q_ref = np.full(sta.z.shape, np.nan)
 
     def enter(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        """Called once when the law becomes active: restart the STA integral at zero."""
+        """Called once when the law becomes active: restart the STA integral at zero (the
+        controller may then hand the last law's over, :mod:`ftic.control.multimodal`)."""
         self.sta.reset()
 
     @abstractmethod
@@ -400,6 +404,7 @@ class SafetyStop(ModeLaw):
     """
 
     mode = Mode.SSM
+    sign = -1.0
 
     def __init__(self, sta: SuperTwisting, dt: float) -> None:
         super().__init__(sta, dt)
@@ -434,7 +439,8 @@ class PostureStop(_Tracking):
     The super-twisting term brings the sliding variable ``r`` to zero in finite time (eqs.
     (18)–(19), as for PIM); on ``r = 0`` the posture error decays as ``e^(−k t)`` and the arm is
     at rest at the posture (``q̇ = −k·e → 0``). The switch into it, like any, is carried by ϕ.
-    The integral ``z`` restarts at zero on entry (§7), so the STA absorbs gravity afresh.
+    The integral ``z`` restarts at zero on entry (§7), so the STA absorbs gravity afresh, unless
+    the controller hands the last law's over (``controller.ssm.handover``).
 
     Args:
         posture: the posture, in angle coordinates ``(n,)``.

@@ -22,6 +22,34 @@ With ``absorb="feedback"`` (``controller.phi.absorb``) ϕ takes over only the fe
 force at once, so the joint torque steps by the force's jump while the net torque on the arm,
 ``τ + τ_h``, stays continuous; the old mode's feed-through no longer lingers while ϕ settles.
 
+**Integral hand-over** (``handover``, ``controller.<mode>.handover``, an extension; the paper
+restarts the integrals of (13)–(15) at zero). Closing (11) on the plant gives
+``q̈ = a + ϕ + δ``, with ``δ`` all the nominal model gets wrong. On a sliding surface of a
+tracking law, ``ṙ = −(l1|r|^½ sgn r + l2 r + z) − ϕ − δ`` (eqs. (13)–(14), (18)–(19) with
+``ρ = −z − δ``); in the stop, ``r = q̇`` and ``ṙ = −(l1|r|^½ sgn r + l2 r + z) + ϕ + δ``
+(eq. (15)). So the integral converges to the same plant quantity in every law, entering the
+acceleration as ``σ·z`` with ``σ = +1`` for (13)–(14) and ``σ = −1`` for (15)
+(:attr:`~ftic.control.modes.ModeLaw.sign`): ``σ z → −δ``. ``δ`` is continuous across a switch
+(``a + ϕ`` is, by the reset below, and ``q, q̇`` are), so on entry to a mode in ``handover`` the
+new integral starts at ``z_new = σ_new σ_old z_old``
+(:func:`~ftic.control.super_twisting.hand_over`) instead of 0: the new law's command already
+holds the learned compensation (mostly the gravity mismatch), ϕ carries only the rest of the
+jump, and nothing has to be learned again while ϕ fades open loop.
+
+**Force ramp** (``force_ramp``, ``controller.phi.force_ramp``, an extension). The reset's jump
+``τ_{k−1} − τ_S,k`` holds the feed-through's jump ``Δτ_h = τ_h,k − τ_h,k−1``; in ϕ it keeps the
+old mode's ``−τ_h`` acting for ϕ's whole transition while the new force acts, an uncompensated
+push of impulse ``≈ Δτ_h·T/2`` over ϕ's settling time ``T``. With ``force_ramp = T_r > 0`` it is
+taken out of ϕ and carried as a torque on a linear ramp of ``N = round(T_r/h)`` ticks::
+
+    M0(q_k) ϕ(t_k) = τ_{k−1} − τ_S,k − ρ_k ,   τ_ramp(t_{k+j}) = (1 − j/N) ρ_k ,  j = 0 … N
+
+with ``ρ_k = Δτ_h`` plus what an earlier ramp still carried at ``k − 1``. The torque at the
+switch tick still equals the previous tick's; it then moves by ``ρ_k/N`` a tick. For a given
+largest step a tick, the linear ramp is the one with the smallest impulse (``ρ_k T_r/2``): the
+part still carried can fall no faster than that step. ``force_ramp = 0``: ``Δτ_h`` stays in ϕ,
+eq. (17) as printed. With ``absorb="feedback"`` there is no force part in ϕ to ramp.
+
 **Continuous joints** (``nq ≠ nv``, an extension). With an
 :class:`~ftic.robot.angles.AngleMap` the controller converts ``q`` to joint angles once per
 tick for the laws (their position errors are wrapped, :mod:`ftic.control.modes`) and gives the
@@ -58,7 +86,7 @@ recorded in :attr:`MultiModalController.switches` (:class:`Switch`: time, laws, 
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,16 +95,18 @@ from numpy.typing import ArrayLike
 
 from ftic.control.continuity import Continuity
 from ftic.control.modes import Mode, ModeLaw
-from ftic.control.super_twisting import Z_PREV, Z
+from ftic.control.super_twisting import Z_PREV, Z, hand_over
 from ftic.control.supervisor import SupervisorBase
 from ftic.jit import kernel
 from ftic.robot.angles import AngleMap
 
-#: Rows of the controller's torque table (``(5, nv)``, :func:`compose`): the friction ``D_c`` it
+
+#: Rows of the controller's torque table (``(6, nv)``, :func:`compose`): the friction ``D_c`` it
 #: compensates (zero where none), the effort limit ``τ_max`` (``inf`` where none), the continuity
-#: torque ``M0 ϕ`` (zero while ϕ is), 1.0 where the STA integral is held while clamped, and
-#: ``h·D_c`` where the compensation is implicit (zero otherwise).
-FRICTION, LIMIT, PHI, ANTI_WINDUP, IMPLICIT = range(5)
+#: torque ``M0 ϕ`` plus the force ramp (zero while both are), 1.0 where the STA integral is held
+#: while clamped, ``h·D_c`` where the compensation is implicit (zero otherwise), and the ``τ_h``
+#: fed through at the last tick (written by :func:`compose`, read at a switch).
+FRICTION, LIMIT, PHI, ANTI_WINDUP, IMPLICIT, HUMAN = range(6)
 
 
 @kernel
@@ -98,9 +128,11 @@ def compose(
     compensation, else 0) from the controller's ``table`` (rows :data:`FRICTION` …). On a
     clamped joint (``saturated``) with excess ``x = τ − clip(τ)``, the tick's increment
     of the STA integral (rows ``Z``, ``Z_PREV`` of the active law's term ``sta``) is undone where
-    :data:`ANTI_WINDUP` is set and it has the sign of ``x``.
+    :data:`ANTI_WINDUP` is set and it has the sign of ``x``. ``τ_h`` is kept in row
+    :data:`HUMAN` (the force ramp's left limit at a switch).
     """
     for i in range(tau.size):
+        table[HUMAN, i] = tau_h[i]
         x = tau[i] - tau_h[i] + table[FRICTION, i] * v[i]
         if table[IMPLICIT, i] != 0.0:
             x += table[IMPLICIT, i] * a[i]
@@ -156,6 +188,12 @@ class MultiModalController:
             ``False`` only to show what windup does.
         absorb: ``"command"`` (ϕ takes over the whole previous command) or ``"feedback"`` (only
             its feedback part; module docstring).
+        handover: the modes on whose entry the super-twisting integral ``z`` is handed over
+            from the law before (module docstring); empty: it restarts at 0, the paper's law.
+        force_ramp: ``T_r`` [s], ``≥ 0``: the force's jump at a switch is carried on a linear
+            ramp this long instead of in ϕ (module docstring); 0: in ϕ, the paper's law.
+        stop_settle: the longest ϕ transition [s] on entry to the stop (module docstring);
+            ``None``: as any other switch's.
         admittance_components: ``None``: AIM's admittance model (7) is driven by ``τ_h = Jᵀ f_h``
             (ours). Indices into ``f_h``, ``n`` of them: (7) is driven by those components of
             the force itself, the paper's literal reading (``docs/paper-notes.md`` §2); then
@@ -197,8 +235,26 @@ class MultiModalController:
         absorb: str = "command",
         admittance_components: Sequence[int] | None = None,
         implicit_friction: bool | ArrayLike = False,
+        handover: Collection[Mode] = (),
+        force_ramp: float = 0.0,
+        stop_settle: float | None = None,
     ) -> None:
         nv = nominal.nv
+        if stop_settle is not None and not stop_settle > 0.0:
+            raise ValueError(f"stop_settle must be > 0 s, got {stop_settle}")
+        #: the longest ϕ transition on entry to the stop [s] (module docstring), or ``None``
+        self.stop_settle = stop_settle
+        #: the modes on whose entry ``z`` is handed over (module docstring)
+        self.handover = frozenset(Mode(m) for m in handover)
+        if not force_ramp >= 0.0:
+            raise ValueError(f"force_ramp must be >= 0 s, got {force_ramp}")
+        #: ticks of the force ramp (0: none; module docstring)
+        self.ramp_ticks = 0 if force_ramp == 0.0 else max(1, round(force_ramp / dt))
+        if absorb == "feedback" or not continuity.enabled:
+            self.ramp_ticks = 0  # the feed-through follows the force (ϕ off: at every switch)
+        self._ramp = np.zeros(nv)  # ρ_k, the torque the ramp carries from its switch
+        self._ramp_left = 0  # ticks of it still to apply, this one included
+        self._ramp_weight = 0.0  # the fraction of ρ_k applied at the last tick
         #: the components of ``f_h`` that drive AIM's admittance model (7) instead of ``τ_h``
         self.admittance_components = (
             None if admittance_components is None else np.array(admittance_components, dtype=int)
@@ -209,7 +265,7 @@ class MultiModalController:
         self._tau_h_prev = np.zeros(nv)
         #: what :func:`compose` reads (rows :data:`FRICTION` …); its reset twin has no limit, ϕ or
         #: anti-windup (the new law's command before ϕ at a switch)
-        self._table, self._plain = np.zeros((5, nv)), np.zeros((5, nv))
+        self._table, self._plain = np.zeros((6, nv)), np.zeros((6, nv))
         self._table[LIMIT] = self._plain[LIMIT] = np.inf
         self.friction = None
         if friction is not None and np.any(np.asarray(friction) != 0.0):
@@ -262,6 +318,7 @@ class MultiModalController:
         self.continuity.reset(self._zero)
         self.supervisor.reset()
         self.saturated[:] = False
+        self._ramp_left, self._ramp_weight = 0, 0.0
         self._requested = None
         self.switches = []
         self.steady = False
@@ -384,19 +441,29 @@ class MultiModalController:
             M0 = self._reset(k, t, q, v, a, tau, tau_h)
             feed_h = feed_v = feed_a = self._zero  # the feed-through is in tau already
         continuity = self.continuity
-        if continuity.active:
-            M0 = pin.crba(self.model, self.data, q) if M0 is None else M0
-            np.matmul(M0, continuity.phi, out=self.tau_phi)
-            continuity.step(self.dt)
+        self._ramp_weight = 0.0  # the fraction of ρ_k this tick applies
+        if continuity.active or self._ramp_left:
+            if continuity.active:
+                M0 = pin.crba(self.model, self.data, q) if M0 is None else M0
+                np.matmul(M0, continuity.phi, out=self.tau_phi)
+                continuity.step(self.dt)
+            else:
+                self.tau_phi[:] = 0.0
+            if self._ramp_left:  # (1 − j/N) ρ_k, j ticks after the switch
+                self._ramp_weight = self._ramp_left / self.ramp_ticks
+                self.tau_phi += self._ramp_weight * self._ramp
+                self._ramp_left -= 1
             self._phi_on = True
         elif self._phi_on:  # ϕ has settled
             self.tau_phi[:] = 0.0
             self._phi_on = False
         compose(tau, feed_h, feed_v, feed_a, self._table, current.sta_table, self.saturated)
+        if switched:
+            self._table[HUMAN] = tau_h  # compose had the feed-through in tau already
         self.tau = tau
         if self.absorb_feedback:
             self._tau_h_prev[:] = tau_h
-        self.steady = not (self._phi_on or continuity.active)
+        self.steady = not (self._phi_on or continuity.active or self._ramp_left)
         self._note_steady()
         return tau
 
@@ -432,6 +499,9 @@ class MultiModalController:
         switched = k != self.active
         if switched:
             current.enter(t, theta, v)
+            if self.active >= 0 and getattr(current, "mode", None) in self.handover:
+                old = self.laws[self.active]
+                hand_over(old.sta, current.sta, old.sign * current.sign)
         return current, theta, switched
 
     def _reset(
@@ -454,7 +524,13 @@ class MultiModalController:
             jump = self.tau - tau
             if self.absorb_feedback:  # the feed-through −τ_h follows the force at once
                 jump += self._tau_h_prev - tau_h
-            self.continuity.reset(np.linalg.solve(M0, jump))
+            elif self.ramp_ticks:  # ρ_k = Δτ_h + what the last ramp still carried, on a ramp
+                self._ramp *= self._ramp_weight
+                self._ramp += tau_h - self._table[HUMAN]
+                jump -= self._ramp
+                self._ramp_left = self.ramp_ticks
+            stop = getattr(law, "mode", None) == Mode.SSM
+            self.continuity.reset(np.linalg.solve(M0, jump), self.stop_settle if stop else None)
         previous, self.active = self.active, k
         c = self.continuity
         jumped = M0 @ c.phi if c.active else self._zero.copy()

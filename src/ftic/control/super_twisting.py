@@ -66,6 +66,16 @@ def twist_all(r: np.ndarray, table: np.ndarray, u: np.ndarray) -> None:
         u[i] = twist(r[i], table, i)
 
 
+def hand_over(old: SuperTwisting, new: SuperTwisting, sign: float) -> None:
+    """Start ``new``'s integral from ``old``'s at a switch: ``z_new = sign·z_old`` (and its
+    :data:`Z_PREV`), ``sign = σ_new σ_old`` with ``σ`` how ``z`` enters each law's acceleration
+    (``+1`` in eqs. (13)–(14), ``−1`` in (15)). Both integrals estimate ``−σ⁻¹δ`` for the same
+    plant disturbance ``δ`` (``q̈ = a + ϕ + δ``, eqs. (18)–(19));
+    :mod:`ftic.control.multimodal` has the derivation."""
+    new._table[Z] = sign * old.z
+    new._table[Z_PREV] = new._table[Z]
+
+
 class SuperTwisting:
     """State and gains of one modified super-twisting term.
 

@@ -26,7 +26,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from ftic.errors import ConfigError
 from ftic.files import FileError, brief, read_text
@@ -90,12 +97,16 @@ class RobotSpec(_Strict):
 
 
 class STASpec(_Strict):
-    """Gains of the modified super-twisting term, eqs. (13)–(15); scalars or per joint."""
+    """Gains of the modified super-twisting term, eqs. (13)–(15); scalars or per joint.
+    ``handover``: on entry to this mode the integral ``z`` starts from the last law's
+    (``integral``, :mod:`ftic.control.multimodal`) or at 0 (``none``, the paper's law); by
+    default ``integral`` for the stop only."""
 
     l1: PerJoint = 3.0
     l2: PerJoint = 5.0
     l3: PerJoint = 8.0
     l4: PerJoint = 4.0
+    handover: Literal["integral", "none"] = "none"
 
 
 class AIMSpec(STASpec):
@@ -118,6 +129,10 @@ class SSMSpec(STASpec):
 
     posture: PerJoint | Literal["home"] | None = None
     k: PerJoint = 2.0
+    handover: Literal["integral", "none"] = "integral"
+    #: the longest ϕ transition on entry to the stop [s] (a larger k1 where it would last
+    #: longer, :mod:`ftic.control.continuity`); ``None``: as at any switch, the paper's law
+    settle: float | None = Field(None, gt=0, allow_inf_nan=False)
 
 
 class SupervisorSpec(_Strict):
@@ -143,7 +158,9 @@ class PhiSpec(_Strict):
     ``phi: off`` (or ``enabled: false``) is the ablation of Fig. 6: the paper's law without ϕ.
     ``absorb``: what ϕ takes over at a switch, the whole ``command`` (the joint torque is
     continuous) or only its ``feedback`` part (the ``−τ_h`` feed-through follows the force; the
-    net torque on the arm is continuous)."""
+    net torque on the arm is continuous). ``force_ramp`` [s]: with ``absorb: command``, the
+    force's jump at a switch is carried on a linear ramp this long instead of in ϕ; ``0``: in ϕ,
+    the paper's law (:mod:`ftic.control.multimodal`)."""
 
     k1: float = Field(5.0, gt=0, allow_inf_nan=False)
     k2: float = Field(5.0, gt=0, allow_inf_nan=False)
@@ -152,6 +169,16 @@ class PhiSpec(_Strict):
     #: the longest transition [s]: a larger k1 for a switch whose ϕ would take longer
     #: (:mod:`ftic.control.continuity`); ``None``: k1 always, the paper's law
     settle: float | None = Field(None, gt=0, allow_inf_nan=False)
+    force_ramp: float = Field(0.01, ge=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ramp_needs_command(self) -> PhiSpec:
+        if self.absorb == "feedback" and "force_ramp" in self.model_fields_set and self.force_ramp:
+            raise ValueError(
+                "force_ramp: absorb: feedback passes the force's jump at once, there is nothing "
+                "to ramp; set force_ramp: 0 or absorb: command"
+            )
+        return self
 
 
 class BaselineSpec(_Strict):

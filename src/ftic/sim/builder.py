@@ -17,7 +17,7 @@ import numpy as np
 from ftic.control.baseline_controller import LAWS as BASELINE_LAWS
 from ftic.control.baseline_controller import BaselineController
 from ftic.control.continuity import Continuity
-from ftic.control.modes import ModeLaw
+from ftic.control.modes import Mode, ModeLaw
 from ftic.control.multimodal import MultiModalController
 from ftic.control.supervisor import IntentionSupervisor, Supervisor, SupervisorBase
 from ftic.errors import ConfigError, FrameNotFound, JointNotFound, PerturbationError, RobotError
@@ -25,7 +25,7 @@ from ftic.robot.angles import AngleMap
 from ftic.robot.inertia import Perturbation
 from ftic.robot.loading import load_robot
 from ftic.robot.model import Robot
-from ftic.scenario.schema import DEFAULT_DWELL_ENGAGE, DEFAULT_DWELL_RELEASE, Scenario
+from ftic.scenario.schema import DEFAULT_DWELL_ENGAGE, DEFAULT_DWELL_RELEASE, MODES, Scenario
 from ftic.scenario.signals import Constant, Piecewise, Signal
 from ftic.scenario.specs import per_joint
 from ftic.sim.checks import check_mass_matrices, check_position
@@ -214,6 +214,9 @@ def scenario_controller(
         supervisor,
         dt,
         absorb=c.phi.absorb,
+        handover=[Mode[m.upper()] for m in MODES if getattr(c, m).handover == "integral"],
+        force_ramp=c.phi.force_ramp,
+        stop_settle=c.ssm.settle,
         **common,
     )
 
