@@ -157,16 +157,20 @@ def test_what_a_long_run_keeps_does_not_grow_with_its_length(
 def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The paper's stop first drives the arm (ϕ carries the PIM force's feed-through): the
-    figures must say so, against the log itself; ϕ gains of 0.5 warn at both switches."""
+    """The paper's literal stop first drives the arm (ϕ carries the PIM force's feed-through and
+    the PIM's integral): the figures must say so, against the log itself, with a warning;
+    ϕ gains of 0.5 warn at both switches."""
     import json
 
     from ftic.cli import main
 
     args = ["run", "paper_two_link", "--no-figures", "--no-replay"]
-    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    literal = ["--set", "controller.ssm.handover=none", "--set", "controller.phi.force_ramp=0"]
+    assert main([*args, "--out", str(tmp_path / "a"), *literal]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: the stop at t = 15 s sped the arm up") == 1, err
     doc = json.loads((tmp_path / "a" / "metrics.json").read_text())
-    assert doc["warnings"] == []
+    assert len(doc["warnings"]) == 1 and "13.6×" in doc["warnings"][0]
     ssm = doc["segments"][2]
     log = read_log(tmp_path / "a" / "log.npz")
     sl = slice(15_000, 20_000)
@@ -174,6 +178,8 @@ def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
     digits = 1e-3  # metrics.json rounds to 4 significant digits (times to the tick)
     assert ssm["stop"]["peak_speed"] == pytest.approx(np.abs(v).max(), rel=digits)
     assert ssm["stop"]["peak_speed"] > 2.0  # the surge: 2.13 rad/s from 0.16 at the command
+    ratio = ssm["stop"]["peak_speed"] / ssm["stop"]["speed_at_command"]
+    assert ssm["stop"]["surge_ratio"] == pytest.approx(ratio, rel=digits)
     assert ssm["stop"]["joint_distance"] == pytest.approx(list(np.abs(v).sum(0) * 1e-3), rel=digits)
     assert ssm["stop"]["stopping_time"] == ssm["convergence_time"]
     assert 0.5 < ssm["stop"]["path_length"] < 2.0
@@ -182,7 +188,7 @@ def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
     assert doc["segments"][1]["phi_settling_time"] == pytest.approx(0.72, abs=0.01)
     capsys.readouterr()
     slow = ["--set", "controller.phi.k1=0.5", "--set", "controller.phi.k2=0.5"]
-    assert main([*args, "--out", str(tmp_path / "b"), *slow]) == 0
+    assert main([*args, "--out", str(tmp_path / "b"), *slow, *literal]) == 0
     err = capsys.readouterr().err
     assert err.count("warning: ϕ of the switch at t = ") == 2, err
-    assert len(json.loads((tmp_path / "b" / "metrics.json").read_text())["warnings"]) == 2
+    assert len(json.loads((tmp_path / "b" / "metrics.json").read_text())["warnings"]) == 3

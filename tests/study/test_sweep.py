@@ -143,7 +143,13 @@ def test_metrics_flatten_to_segment_columns() -> None:
     doc = {
         "segments": [
             {"mode": "AIM", "error": "e_im", "final_error": 1.0, "position_excursion": [0, 2.0]},
-            {"mode": "SSM", "error": "v", "final_error": 2.0, "convergence_time": None},
+            {
+                "mode": "SSM",
+                "error": "v",
+                "final_error": 2.0,
+                "convergence_time": None,
+                "stop": {"surge_ratio": 1.5, "joint_distance": [0.1, 0.3]},
+            },
             {"mode": "AIM", "error": "e_im", "final_error": 3.0},
         ]
     }
@@ -152,6 +158,8 @@ def test_metrics_flatten_to_segment_columns() -> None:
         "aim.position_excursion": 2.0,  # per joint: the largest
         "ssm.final_error": 2.0,
         "ssm.convergence_time": None,
+        "ssm.stop.surge_ratio": 1.5,  # a stop's figures, one column each
+        "ssm.stop.joint_distance": 0.3,  # the largest travel of a joint
         "aim_2.final_error": 3.0,
     }
 

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ftic.analysis.stops import phi_settling
+from ftic.control.continuity import shorter
 from ftic.robot.statics import NominalInverse
 from ftic.sim.loop import Result, find_segments
 
@@ -326,8 +327,14 @@ def check(
             d_c_window=est["window"],
         )
         if seg.first > 0:
-            phi0 = inv.acceleration_units(result.q[seg.first], result.phi[seg.first])
-            settle = phi_settling(phi0, k1, k2, s.controller.phi.settle)
+            phi = result.phi[seg.first]
+            if getattr(experiment.controller, "ramp_ticks", 0):  # the force's jump: on the ramp
+                phi = phi - (result.tau_h[seg.first] - result.tau_h[seg.first - 1])
+            phi0 = inv.acceleration_units(result.q[seg.first], phi)
+            bound = s.controller.phi.settle
+            if seg.mode.name == "SSM":
+                bound = shorter(bound, s.controller.ssm.settle)
+            settle = phi_settling(phi0, k1, k2, bound)
             rep["phi"] = {
                 "phi0": phi0.tolist(),
                 "transition_time": settle,

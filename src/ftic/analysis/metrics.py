@@ -23,10 +23,12 @@ from ftic.analysis.stops import (
     peak_speed,
     phi_settling,
     phi_warnings,
+    surge_warnings,
 )
 from ftic.analysis.stops import window_max as last_second
 from ftic.analysis.units import STOP_UNITS, UNITS, rounded_segment
 from ftic.control import Mode
+from ftic.control.continuity import shorter
 from ftic.files import write_atomic
 from ftic.sim.loop import Result
 
@@ -67,8 +69,10 @@ class SegmentMetrics:
             stop (:mod:`ftic.analysis.stops`): ``stopping_time`` [s] (as ``convergence_time``: in
             SSM
             ``r = q̇``), ``joint_distance`` [rad or m] per joint (``∫|q̇ᵢ|dt``) and its maximum
-            ``max_joint_distance``, ``path_length`` [m] of the interaction frame, ``peak_speed``
-            and ``speed_at_command`` (``‖q̇‖∞`` [rad/s]); ``None`` for AIM and PIM.
+            ``max_joint_distance`` (the travel per joint after the command, and the largest),
+            ``path_length`` [m] of the interaction frame, ``peak_speed`` and
+            ``speed_at_command`` (``‖q̇‖∞`` [rad/s]) and ``surge_ratio``, the one over the other
+            (above 1 is a warning); ``None`` for AIM and PIM.
         phi_settling_time: the time [s] ϕ (eq. (17)) needs to settle after the switch that
             starts the segment (``None`` for the first); longer than the segment is a warning.
         trigger: what started the segment (``start``, ``timeline``, ``force ≥ R``, ``engage``,
@@ -172,7 +176,14 @@ class SegmentAccumulator:
             ``controller.phi.settle``, for each switch's settling time; ``None``: not reported.
 
     Attributes:
-        warnings: one message per switch whose ϕ settles after its segment has ended.
+        stop_settle: ``controller.ssm.settle``, the bound on ϕ's transition into a stop.
+        ramp: the controller carries the force's jump at a switch on a ramp
+            (``controller.phi.force_ramp``): the logged ``M0ϕ`` then holds it too at the switch
+            tick, and ϕ's settling time is that of the rest (``phi − Δτ_h``).
+
+    Attributes:
+        warnings: one message per switch whose ϕ settles after its segment has ended, and per
+            stop that sped the arm up (:func:`~ftic.stops.surge_warnings`).
     """
 
     def __init__(
@@ -185,8 +196,12 @@ class SegmentAccumulator:
         positions: Callable[[np.ndarray], np.ndarray] | None = None,
         phi: tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], float, float, float | None]
         | None = None,
+        stop_settle: float | None = None,
+        ramp: bool = False,
     ) -> None:
         self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
+        self.stop_settle, self.ramp = stop_settle, ramp
+        self._last_tau_h: np.ndarray | None = None
         self.positions, self.phi = positions, phi
         self.warnings: list[str] = []
         self.done: list[SegmentMetrics] = []
@@ -217,12 +232,18 @@ class SegmentAccumulator:
                 step = (joined if a == 0 else float(steps[a - 1])) if self._ticks + a else None
                 seg = self._open = _Running(k, self._ticks + int(a), float(rows["t"][a]), step)
                 if step is not None and self.phi is not None:
-                    seg.phi0 = self.phi[0](rows["q"][a], rows["phi"][a])
+                    phi = rows["phi"][a]
+                    if self.ramp:  # the force's jump is on the ramp, not in ϕ
+                        before = rows["tau_h"][a - 1] if a else self._last_tau_h
+                        phi = phi if before is None else phi - (rows["tau_h"][a] - before)
+                    seg.phi0 = self.phi[0](rows["q"][a], phi)
             elif a == 0 and joined is not None:  # the segment goes on from the last block
                 seg.max_step = np.maximum(seg.max_step, joined)
             self._feed(seg, {name: x[a:b] for name, x in rows.items()}, steps[a : b - 1])
         self._ticks += n
         self._last_tau = tau[-1].copy()
+        if self.ramp:
+            self._last_tau_h = rows["tau_h"][-1].copy()
         self._last_t = float(rows["t"][-1])
 
     def _feed(self, seg: _Running, rows: dict[str, np.ndarray], inside: np.ndarray) -> None:
@@ -290,9 +311,12 @@ class SegmentAccumulator:
                 peak_speed=seg.peak,
                 speed_at_command=seg.speed_at_command,
             ).to_dict()
+            self.warnings += surge_warnings(figures)
         settling = None
         if seg.phi0 is not None and self.phi is not None:
             _, k1, k2, settle = self.phi
+            if self.modes[seg.law] is Mode.SSM:
+                settle = shorter(settle, self.stop_settle)
             settling = phi_settling(seg.phi0, k1, k2, settle)
             self.warnings += phi_warnings([(seg.start, seg.phi0, end)], k1, k2, settle)
         self.done.append(
@@ -406,9 +430,11 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
                 else (f"stopped after {st['stopping_time']:.3f} s")
             )
             path = "" if st["path_length"] is None else f", tool path {st['path_length']:.3g} m"
+            ratio = st.get("surge_ratio")
+            surge = "" if ratio is None else f", {ratio:.3g}×"
             stops.append(
                 f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} rad/s "
-                f"(from {st['speed_at_command']:.3g}), joint path up to "
+                f"(from {st['speed_at_command']:.3g}{surge}), joint path up to "
                 f"{st['max_joint_distance']:.3g} (rad or m){path}"
             )
     tol = metrics[0].tolerance if metrics else R_TOL

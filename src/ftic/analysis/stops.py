@@ -10,7 +10,8 @@ from :meth:`ftic.robot.statics.Statics.frame_positions`.
 * :func:`joint_stopping_distance`: ``∫|q̇ᵢ| dt`` per joint (a path length, not a displacement:
   a joint that swings out and back travels twice);
 * :func:`path_length`: ``Σ‖p_{k+1} − p_k‖`` of the interaction frame;
-* :func:`peak_speed`: ``max ‖q̇‖∞`` after the stop command;
+* :func:`peak_speed`: ``max ‖q̇‖∞`` after the stop command, and :func:`surge_ratio`, its ratio
+  to ``‖q̇‖∞`` at the command (above 1: the stop first sped the arm up; :func:`surge_warnings`);
 * :func:`window_max`: the maximum of an error over a segment's last second and over all of it;
 * :func:`phi_warnings`: the switches where ϕ (eq. (17)) settles after the segment has ended.
 """
@@ -69,6 +70,27 @@ def peak_speed(v: np.ndarray) -> float:
     return float(speed.max()) if len(speed) else 0.0
 
 
+def surge_ratio(peak: float, at_command: float) -> float | None:
+    """``peak / at_command``: how much a stop sped the arm up (1: not at all); ``None`` for a
+    stop commanded at rest."""
+    return float(peak / at_command) if at_command > 0.0 else None
+
+
+def surge_warnings(figures: dict) -> list[str]:
+    """A warning if a stop's :class:`StopFigures` (as a dict) peak after the command exceeds
+    the speed at the command: the stop first sped the arm up."""
+    peak, v0 = figures["peak_speed"], figures["speed_at_command"]
+    if not peak > v0:
+        return []
+    ratio = figures.get("surge_ratio")
+    times = "" if ratio is None else f" ({ratio:.3g}×)"
+    return [
+        f"the stop at t = {figures['start']:g} s sped the arm up: peak ‖q̇‖∞ {peak:.3g} rad/s "
+        f"after the command, from {v0:.3g} at it{times}; a joint travelled up to "
+        f"{figures['max_joint_distance']:.3g} (rad or m)"
+    ]
+
+
 def window_max(t: np.ndarray, err: np.ndarray, end: float, window: float = 1.0) -> dict:
     """The maximum of ``‖err‖∞`` over the segment's last ``window`` seconds
     (``t ≥ end − window``) and over all of it (NaN samples ignored).
@@ -103,6 +125,11 @@ class StopFigures:
     path_length: float | None
     peak_speed: float
     speed_at_command: float
+    #: ``peak_speed / speed_at_command`` (:func:`surge_ratio`)
+    surge_ratio: float | None = None
+
+    def __post_init__(self) -> None:
+        self.surge_ratio = surge_ratio(self.peak_speed, self.speed_at_command)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -68,6 +68,7 @@ STOP_UNITS: dict[str, str] = {
     "path_length": "m",
     "peak_speed": "rad/s or m/s",
     "speed_at_command": "rad/s or m/s",
+    "surge_ratio": "1 (peak_speed / speed_at_command)",
 }
 
 #: Fields that are times, rounded to the tick by :func:`rounded`.

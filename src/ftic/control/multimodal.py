@@ -100,7 +100,6 @@ from ftic.control.supervisor import SupervisorBase
 from ftic.jit import kernel
 from ftic.robot.angles import AngleMap
 
-
 #: Rows of the controller's torque table (``(6, nv)``, :func:`compose`): the friction ``D_c`` it
 #: compensates (zero where none), the effort limit ``τ_max`` (``inf`` where none), the continuity
 #: torque ``M0 ϕ`` plus the force ramp (zero while both are), 1.0 where the STA integral is held

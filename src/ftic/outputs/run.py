@@ -333,6 +333,8 @@ def metrics_accumulator(experiment: Any) -> Any:
         limits=run_limits(experiment),
         positions=Statics(experiment.robot).frame_positions,
         phi=phi,
+        stop_settle=s.controller.ssm.settle,
+        ramp=getattr(ctrl, "ramp_ticks", 0) > 0,
     )
 
 

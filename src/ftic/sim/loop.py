@@ -94,7 +94,8 @@ class Result:
         tau_h: human torque ``Jᵀ f_h`` [N·m], ``(N, nv)``.
         f_h: human force or wrench in the world frame, ``(N, k)``.
         r: unified error of the active mode (Remark 1), ``(N, nv)``.
-        phi: continuity term in joint-torque units ``M0 ϕ`` [N·m], ``(N, nv)``.
+        phi: continuity term in joint-torque units ``M0 ϕ`` [N·m], plus the force ramp
+            (``controller.phi.force_ramp``) while it lasts, ``(N, nv)``.
         e_im: impedance error of Fig. 2, NaN outside AIM, ``(N, nv)``.
         e_p: PIM tracking error ``q̄_r − q`` [rad], NaN outside PIM, ``(N, nv)``.
         q_ref: position reference of the active law (AIM ``q_r``, PIM ``q̄_r``; NaN in SSM),

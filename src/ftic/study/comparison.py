@@ -13,7 +13,9 @@ reference), PIM ``e_p = q̄_r − q``, SSM ``q̇``, as ``‖·‖∞`` per tick;
   tick; ``max_step`` the largest ``‖Δτ‖∞`` of one tick inside it;
 * ``chattering``: total variation of the torque per second, ``Σ_k Σ_i |Δτ_i| / duration``;
 * ``effort``: ``∫‖τ‖² dt``;
-* ``stop`` (SSM segments): the figures of :func:`ftic.analysis.stops.stop_figures`.
+* ``stop`` (SSM segments): the figures of :func:`ftic.analysis.stops.stop_figures`, with the surge
+  ratio (peak over speed at the command) and the travel per joint; the table shows the surge
+  ratio and the largest travel (``surge``, ``travel``).
 """
 
 from __future__ import annotations
@@ -186,16 +188,20 @@ def table(runs: Sequence[Run]) -> str:
     """A text table: one row per controller and segment."""
     head = (
         f"{'controller':<12} {'mode':<4} {'t_conv':>7} {'final':>9} {'rms':>9} {'win max':>9} "
-        f"{'switch Δτ':>9} {'max Δτ':>8} {'chatter':>9} {'∫τ²dt':>9}"
+        f"{'switch Δτ':>9} {'max Δτ':>8} {'chatter':>9} {'∫τ²dt':>9} {'surge':>6} {'travel':>7}"
     )
     lines = [head, "-" * len(head)]
     for r in runs:
         for s in r.segments:
             sw = "-" if s["switch_step"] is None else f"{s['switch_step']:.3g}"
+            stop = s.get("stop") or {}
+            ratio = stop.get("surge_ratio")
+            surge = "-" if ratio is None else f"{ratio:.3g}"
+            travel = "-" if not stop else f"{stop['max_joint_distance']:.3g}"
             lines.append(
                 f"{r.name:<12} {s['mode']:<4} {_g(s['convergence_time']):>7} {s['final']:9.2e} "
                 f"{s['rms']:9.2e} {s['window_max']:9.2e} {sw:>9} {s['max_step']:8.3g} "
-                f"{s['chattering']:9.3g} {s['effort']:9.3g}"
+                f"{s['chattering']:9.3g} {s['effort']:9.3g} {surge:>6} {travel:>7}"
             )
     lines.append(
         f"t_conv: s until ‖e‖∞ stays below {TOLERANCE:g} (AIM e_a = q_r − q, PIM e_p, SSM q̇); "

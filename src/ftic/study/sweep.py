@@ -177,18 +177,28 @@ def segment_labels(segments: list[dict[str, Any]]) -> list[str]:
 
 
 def flatten(metrics: dict[str, Any] | None) -> dict[str, Any]:
-    """``metrics.json`` as columns ``<segment>.<metric>`` (per-joint lists: their maximum)."""
+    """``metrics.json`` as columns ``<segment>.<metric>`` (per-joint lists: their maximum); a
+    stop's figures as ``<segment>.stop.<figure>`` (``ssm.stop.surge_ratio``,
+    ``ssm.stop.joint_distance``: the largest travel of a joint)."""
     if not metrics:
         return {}
     segments = metrics.get("segments") or []
     out: dict[str, Any] = {}
+
+    def put(key: str, value: Any) -> None:
+        if isinstance(value, list):
+            value = max(value) if value else None
+        out[key] = value
+
     for label, seg in zip(segment_labels(segments), segments, strict=True):
         for name, value in seg.items():
             if name in _NOT_COLUMNS:
                 continue
-            if isinstance(value, list):
-                value = max(value) if value else None
-            out[f"{label}.{name}"] = value
+            if isinstance(value, dict):
+                for figure, x in value.items():
+                    put(f"{label}.{name}.{figure}", x)
+            else:
+                put(f"{label}.{name}", value)
     return out
 
 
