@@ -23,7 +23,9 @@ def test_example_runs(path, capsys):
         speed = float(re.search(r"\|q̇\| = (\S+) rad/s", out).group(1))
         step = float(re.search(r"largest torque step between ticks: (\S+) N·m", out).group(1))
         assert "final mode SSM" in out
-        assert speed < 1e-4 and step < 0.6
+        # 0.6 N·m a tick (issue 2), but over the 10 ms force ramp at 15 s a tenth of the force's
+        # 25.5 N·m jump (issue 20): 2.55 N·m
+        assert speed < 1e-4 and step < 2.6
     elif path.name == "button_loop.py":
         across = float(re.search(r"across switches: (\S+) N·m", out).group(1))
         inside = float(re.search(r"inside segments: (\S+) N·m", out).group(1))

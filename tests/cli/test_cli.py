@@ -185,7 +185,7 @@ def test_every_shipped_config_runs(name: str, tmp_path: Path) -> None:
         (
             ["--set", "controller.aim.colour=red"],
             "error: controller.aim.colour: unknown key 'colour'; valid keys here: "
-            "l1, l2, l3, l4, k, M_d, B_d, K_d",
+            "l1, l2, l3, l4, handover, k, M_d, B_d, K_d",
         ),
         (
             ["--set", "timeline.4.end=1"],

@@ -46,7 +46,9 @@ def test_tuned_gains_satisfy_16_and_the_proof_with_the_margin(dc: float, margin:
 
 def test_the_paper_scenario_has_no_self_consistent_gains() -> None:
     path = config_path("paper_two_link")
-    out = search(load_scenario(path).to_dict(), path.parent, 1.1, rounds=2)
+    # the paper's law as printed: the force ramp of issue 20 adds its own fast ḋ to SSM's d_c
+    literal = ["controller.ssm.handover=none", "controller.phi.force_ramp=0"]
+    out = search(load_scenario(path, literal).to_dict(), path.parent, 1.1, rounds=2)
     first, second = out["rounds"]
     assert not out["consistent"]
     assert not first["holds"]  # the paper's own gains violate (16)
