@@ -183,7 +183,7 @@ class SegmentAccumulator:
 
     Attributes:
         warnings: one message per switch whose ϕ settles after its segment has ended, and per
-            stop that sped the arm up (:func:`~ftic.stops.surge_warnings`).
+            stop that sped the arm up (:func:`~ftic.analysis.stops.surge_warnings`).
     """
 
     def __init__(

@@ -239,21 +239,9 @@ class MultiModalController:
         stop_settle: float | None = None,
     ) -> None:
         nv = nominal.nv
-        if stop_settle is not None and not stop_settle > 0.0:
-            raise ValueError(f"stop_settle must be > 0 s, got {stop_settle}")
-        #: the longest ϕ transition on entry to the stop [s] (module docstring), or ``None``
-        self.stop_settle = stop_settle
-        #: the modes on whose entry ``z`` is handed over (module docstring)
-        self.handover = frozenset(Mode(m) for m in handover)
-        if not force_ramp >= 0.0:
-            raise ValueError(f"force_ramp must be >= 0 s, got {force_ramp}")
-        #: ticks of the force ramp (0: none; module docstring)
-        self.ramp_ticks = 0 if force_ramp == 0.0 else max(1, round(force_ramp / dt))
+        self._switching(handover, force_ramp, stop_settle, dt, nv)
         if absorb == "feedback" or not continuity.enabled:
             self.ramp_ticks = 0  # the feed-through follows the force (ϕ off: at every switch)
-        self._ramp = np.zeros(nv)  # ρ_k, the torque the ramp carries from its switch
-        self._ramp_left = 0  # ticks of it still to apply, this one included
-        self._ramp_weight = 0.0  # the fraction of ρ_k applied at the last tick
         #: the components of ``f_h`` that drive AIM's admittance model (7) instead of ``τ_h``
         self.admittance_components = (
             None if admittance_components is None else np.array(admittance_components, dtype=int)
@@ -308,6 +296,30 @@ class MultiModalController:
         self.steady_law = -1
         #: every switch made, in order (:class:`Switch`)
         self.switches: list[Switch] = []
+
+    def _switching(
+        self,
+        handover: Collection[Mode],
+        force_ramp: float,
+        stop_settle: float | None,
+        dt: float,
+        nv: int,
+    ) -> None:
+        """The options of the switches beyond eq. (17): the integral hand-over, the force ramp,
+        the stop's ϕ transition (module docstring)."""
+        if stop_settle is not None and not stop_settle > 0.0:
+            raise ValueError(f"stop_settle must be > 0 s, got {stop_settle}")
+        #: the longest ϕ transition on entry to the stop [s] (module docstring), or ``None``
+        self.stop_settle = stop_settle
+        #: the modes on whose entry ``z`` is handed over (module docstring)
+        self.handover = frozenset(Mode(m) for m in handover)
+        if not force_ramp >= 0.0:
+            raise ValueError(f"force_ramp must be >= 0 s, got {force_ramp}")
+        #: ticks of the force ramp (0: none; module docstring)
+        self.ramp_ticks = 0 if force_ramp == 0.0 else max(1, round(force_ramp / dt))
+        self._ramp = np.zeros(nv)  # ρ_k, the torque the ramp carries from its switch
+        self._ramp_left = 0  # ticks of it still to apply, this one included
+        self._ramp_weight = 0.0  # the fraction of ρ_k applied at the last tick
 
     def reset(self) -> None:
         """Forget the state: the next :meth:`step` starts afresh (no ϕ, no latched stop)."""

@@ -12,11 +12,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from ftic.analysis.metrics import segment_metrics
 from ftic.control import Mode
-from ftic.experiment import build
-from ftic.metrics import segment_metrics
 from ftic.resources import shipped_configs
 from ftic.scenario import load_scenario, robot_overrides
+from ftic.sim.builder import build
 
 #: ``--set`` overrides of the paper's literal law (eqs. (13)–(17) as printed).
 LITERAL = ["controller.ssm.handover=none", "controller.phi.force_ramp=0"]
