@@ -14,7 +14,7 @@ import ftic
 from fresh import fresh
 
 #: Modules that cost tens to hundreds of milliseconds to import.
-HEAVY = ("pinocchio", "pydantic", "matplotlib", "meshcat", "numpy")
+HEAVY = ("pinocchio", "pydantic", "matplotlib", "meshcat", "numpy", "cvxpy", "scipy")
 
 
 def _fresh(code: str) -> dict[str, object]:

@@ -76,6 +76,8 @@ def test_tune_cli_says_so_in_one_line_and_writes_the_scenario(tmp_path) -> None:
         "ftic.cli",
         "tune",
         "paper_two_link",
+        "--target",
+        "16",
         "--rounds",
         "2",
         "-o",

@@ -13,14 +13,17 @@ from ftic.cli.common import checked
 
 #: ``ftic export``'s formats (:data:`ftic.outputs.export.FORMATS`, here without NumPy)
 FORMATS = ("csv", "hdf5", "parquet")
-#: Rounds of run → estimate → tune.
+#: ``ftic tune``: rounds of run → estimate → tune.
 ROUNDS = 5
+#: ``ftic tune --target certificate``: the default margin over the ``C`` a run needs.
+MARGIN = 1.5
 
 _positive = checked(float, lambda x: x > 0, "a number > 0")
 _count = checked(int, lambda n: n >= 1, "a whole number ≥ 1")
 _dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")
 _margin = checked(float, lambda x: 1 < x <= 100, "a number in (1, 100]")
 _rounds = checked(int, lambda n: n >= 2, "an integer ≥ 2")
+_after = checked(float, lambda x: 0 <= x < 1e6, "a number ≥ 0")
 
 
 def add_run_parser(sub: Any) -> argparse.ArgumentParser:
@@ -179,23 +182,60 @@ def add_compare_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def add_check_gains_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser("check-gains", help="check a scenario's gains against eqs. (16)-(32)")
+    p = sub.add_parser(
+        "check-gains", help="check a scenario's gains against eqs. (16)-(32) and the certificate"
+    )
     p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
     p.add_argument("--dc", type=_dc, help="bound d_c on |ḋ| [rad/s³] (default: estimated)")
     p.add_argument("--from-run", type=Path, help="estimate d_c from this run folder's log.npz")
+    p.add_argument(
+        "--after",
+        type=_dc,
+        default=None,
+        help="the certificate covers each segment from S s after its start, or from when ϕ "
+        "has settled if later (default 0.5)",
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument(
+        "--strict", action="store_true", help="exit 1 when the certificate does not hold"
+    )
     override_option(p)
     return p
 
 
 def add_tune_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser("tune", help="write a scenario whose gains satisfy eq. (16)")
+    p = sub.add_parser(
+        "tune", help="write a scenario whose gains the certificate (or eq. (16)) holds for"
+    )
     p.add_argument("config", help="scenario YAML file or the name of a shipped scenario")
     p.add_argument(
-        "--margin", type=_margin, default=1.1, help="factor over each bound (default 1.1)"
+        "--target",
+        choices=("certificate", "16"),
+        default="certificate",
+        help="what the gains must satisfy: the certificate (default) or the paper's (16)",
+    )
+    p.add_argument(
+        "--margin",
+        type=_margin,
+        default=None,
+        help=f"factor over the needed C (certificate, default {MARGIN:g}) or over each bound of "
+        "(16) (default 1.1)",
+    )
+    p.add_argument(
+        "--after",
+        type=_after,
+        default=None,
+        help="the certificate covers each segment from S s after its start (default 0.5)",
     )
     p.add_argument(
         "--rounds", type=_rounds, default=ROUNDS, help=f"run/tune rounds (default {ROUNDS})"
+    )
+    p.add_argument(
+        "--min-scale",
+        type=_after,
+        default=1.0,
+        help="certificate: the smallest factor on the scenario's gains (default 1: tune only "
+        "raises them; below 1 the certified gains may track worse, as on UR5)",
     )
     p.add_argument("-o", "--output", type=Path, help="write the scenario here (default: stdout)")
     return p

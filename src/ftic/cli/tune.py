@@ -1,32 +1,63 @@
-"""``ftic tune CONFIG [--margin M] [--rounds N] [-o FILE]``: gains that satisfy (16) with a margin.
+"""``ftic tune CONFIG [--target certificate|16] [--margin M] [--rounds N] [--after S] [-o FILE]``.
 
-Estimates d_c per mode from a run, chooses the smallest STA gains of
-:func:`ftic.analysis.gains.tuned`
-for it ((16) with the margin, and ``Q``, ``A − E``, ``B`` positive definite), re-runs with them
-and repeats, with ``d_c`` never lowered, until (16) and the proof's matrices hold for the d_c of
-the tuned run itself. The lumped disturbance contains ``(M⁻¹M0 − I)(a + ϕ)``, the model's error
-times the command, so d_c grows with the gains; when it outgrows them in every round the
-scenario has no self-consistent gains (``docs/controllers.md``, "Tuning to (16)"): tune says so
-in one line, still writes the first round's gains (the smallest that satisfy (16) for the d_c
-of the scenario's own gains) with the facts in the header, and exits with status 1.
+**Target ``certificate``** (the default; :mod:`ftic.analysis.certificate`). Runs the scenario,
+measures
+per mode and joint the range of ``G_jj`` and the ``C`` the run needs
+(:func:`ftic.analysis.gains.certificate`), and scales each joint's four STA gains of the scenario
+by the
+smallest factor that the certificate certifies for ``margin × C`` on that range
+(:func:`ftic.analysis.certificate.smallest_scale`), at least ``--min-scale`` (default 1: the
+certificate promises convergence in some time, not good tracking at 1 kHz; on UR5 the smallest
+certified gains, 0.05 times the scenario's, tracked 30 times worse) and never lower than the
+round before (a lower scale
+raised the ``C`` needed: on Panda the rounds otherwise alternate); re-runs with them and repeats
+until the run is certified and the ``C`` it needs moved by less than :data:`STILL` since the
+round before. Writes the scenario (``-o FILE`` or stdout; per-joint gains as lists) and exits 0
+when it ends certified, 1 otherwise (with the last round written).
+
+**Target ``16``**, the paper's conditions: estimates d_c per mode from a run, chooses the
+smallest STA gains of :func:`ftic.analysis.gains.tuned` for it ((16) with the margin, and ``Q``,
+``A −
+E``, ``B`` positive definite), re-runs with them and repeats, with ``d_c`` never lowered, until
+(16) and the proof's matrices hold for the d_c of the tuned run itself. The lumped disturbance
+contains ``(M⁻¹M0 − I)(a + ϕ)``, the model's error times the command, so d_c grows with the
+gains; when it outgrows them in every round the scenario has no self-consistent gains
+(``docs/controllers.md``, "Tuning to (16)"): tune says so in one line, still writes the first
+round's gains (the smallest that satisfy (16) for the d_c of the scenario's own gains) with the
+facts in the header, and exits with status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 from pathlib import Path
 from typing import Any
 
-from ftic.analysis.gains import MODE_KEY, check, tuned
-from ftic.analysis.metrics import window_max
+import numpy as np
+import yaml
 
-#: Rounds of run → estimate → tune.
-from ftic.cli.common import held_warnings, release
-from ftic.cli.run import config_path
+from ftic.analysis.certificate import smallest_scale
+from ftic.analysis.gains import (
+    GAIN_KEYS,
+    MODE_KEY,
+    TRANSIENT,
+    certificate,
+    check,
+    joint_gains,
+    tuned,
+)
+from ftic.analysis.metrics import window_max
+from ftic.cli.arguments import MARGIN
+from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
 from ftic.scenario.schema import load_scenario, validate
 from ftic.sim.builder import build
+
+#: ``--target certificate``: the run's needed ``C`` has stopped moving when every joint's moved
+#: by less than this fraction since the round before.
+STILL = 0.1
 
 #: The error judged over the last second of each mode (``tests/sim/test_simulation.py``).
 JUDGED = {"AIM": "e_im", "PIM": "e_p", "SSM": "v"}
@@ -34,7 +65,6 @@ JUDGED = {"AIM": "e_im", "PIM": "e_p", "SSM": "v"}
 
 def judged(result: Any) -> dict[str, float]:
     """Per segment ``MODE@start``: the judged error's maximum over the segment's last second."""
-
     return {
         f"{seg.mode.name}@{seg.start:g}": float(
             window_max(result, JUDGED[seg.mode.name], seg.end - 1.0, seg.end + 1e-9)
@@ -46,8 +76,6 @@ def judged(result: Any) -> dict[str, float]:
 def search(data: dict, base: Path, margin: float, rounds: int) -> dict[str, Any]:
     """The rounds of tuning: ``{"consistent", "data", "rounds"}``, each round with the gains it
     ran, the d_c per mode its run gives, the check's verdicts and the judged errors."""
-    import copy
-
     data = copy.deepcopy(data)
     dcs: dict[str, float] = {}
     history: list[dict[str, Any]] = []
@@ -81,6 +109,129 @@ def search(data: dict, base: Path, margin: float, rounds: int) -> dict[str, Any]
     return {"consistent": False, "data": best, "rounds": history}
 
 
+def _per_joint(values: list[float]) -> float | list[float]:
+    """One number when every joint has it, else the list (the scenario's per-joint form)."""
+    rounded = [float(f"{v:.6g}") for v in values]
+    return rounded[0] if len(set(rounded)) == 1 else rounded
+
+
+def search_certificate(
+    data: dict, base: Path, margin: float, rounds: int, after: float, min_scale: float = 1.0
+) -> dict[str, Any]:
+    """The rounds of tuning to the certificate: ``{"certified", "data", "rounds"}``, each round
+    with the gains it ran, per mode the needed ``C`` and the certified ``C`` per joint, the
+    verdicts, the scales chosen for the next round and the judged errors."""
+    data = copy.deepcopy(data)
+    history: list[dict[str, Any]] = []
+    base_gains: dict[str, dict[str, np.ndarray]] | None = None
+    for _ in range(rounds):
+        experiment = build(validate(data, base))
+        n = experiment.robot.nv
+        if base_gains is None:  # the scenario's own gains: the scale is relative to them
+            base_gains = {
+                key: {k: np.broadcast_to(np.asarray(g[k], float), (n,)).copy() for k in GAIN_KEYS}
+                for key, g in experiment.gains.items()
+            }
+        try:
+            result = experiment.run()
+        except SimulationDiverged as exc:
+            result = exc.result
+        cert = certificate(experiment, result, after)
+        needs = {mode: [x["C_needed"] for x in m["joints"]] for mode, m in cert["modes"].items()}
+        entry: dict[str, Any] = {
+            "gains": {k: dict(data["controller"].get(k, {})) for k in ("aim", "pim", "ssm")},
+            "C_needed": needs,
+            "C_certified": {
+                mode: [x["C_certified"] for x in m["joints"]] for mode, m in cert["modes"].items()
+            },
+            "holds": bool(cert["holds"] and result.complete),
+            "complete": bool(result.complete),
+            "judged": judged(result),
+            "data": copy.deepcopy(data),
+        }
+        history.append(entry)
+        if entry["holds"] and len(history) > 1:
+            before = history[-2]["C_needed"]
+            moved = [
+                abs(c - b) / b
+                for mode, cs in needs.items()
+                for c, b in zip(cs, before.get(mode, cs), strict=True)
+                if b > 0 and np.isfinite(b) and np.isfinite(c)
+            ]
+            if moved and max(moved) < STILL:
+                return {"certified": True, "data": data, "rounds": history}
+        scales: dict[str, list[float]] = {}
+        for mode, m in cert["modes"].items():
+            key = MODE_KEY[mode]
+            spec = data["controller"].setdefault(key, {})
+            new: dict[str, list[float]] = {k: [] for k in GAIN_KEYS}
+            scales[mode] = []
+            for j, x in enumerate(m["joints"]):
+                base_j = joint_gains(base_gains[key], j, n)
+                need = x["C_needed"]
+                found = None
+                if np.isfinite(need):
+                    found = smallest_scale(base_j, x["g_min"], x["g_max"], margin * need)
+                s = found[0] if found is not None else float("nan")
+                s = max(s, min_scale)  # the certificate is slow to promise: keep the user's
+                if history[0] is not entry:  # never lowered: a lower scale raised the C needed
+                    s = max(s, history[-2]["scales"][mode][j])
+                scales[mode].append(s)
+                chosen = base_j.scaled(s) if np.isfinite(s) else joint_gains(spec, j, n)
+                for k in GAIN_KEYS:
+                    new[k].append(getattr(chosen, k))
+            for k in GAIN_KEYS:
+                spec[k] = _per_joint(new[k])
+        entry["scales"] = scales
+    done = [h for h in history if h["holds"]]
+    if done:
+        return {"certified": True, "data": done[-1]["data"], "rounds": history}
+    return {"certified": False, "data": history[-1]["data"], "rounds": history}
+
+
+def _needs(entry: dict[str, Any]) -> str:
+    return "; ".join(
+        f"{mode} C needed {', '.join(f'{c:.3g}' for c in cs)} vs certified "
+        f"{', '.join(f'{c:.3g}' for c in entry['C_certified'][mode])}"
+        for mode, cs in entry["C_needed"].items()
+    )
+
+
+def main_certificate(args: argparse.Namespace, scenario: Any, path: Path) -> int:
+    margin = MARGIN if args.margin is None else args.margin
+    after = TRANSIENT if args.after is None else args.after
+    out = search_certificate(
+        scenario.to_dict(), path.parent, margin, args.rounds, after, args.min_scale
+    )
+    hist = out["rounds"]
+    last = next(h for h in reversed(hist) if h["data"] == out["data"])
+    errs = ", ".join(f"{k}: {v:.3g}" for k, v in last["judged"].items())
+    trail = " → ".join("/".join(f"{max(cs):.3g}" for cs in h["C_needed"].values()) for h in hist)
+    if out["certified"]:
+        line = (
+            f"the certificate holds for the tuned run after {len(hist)} rounds "
+            f"({_needs(last)}); largest C needed per mode over the rounds {trail}; last-second "
+            f"errors {errs}"
+        )
+        status = 0
+    else:
+        line = (
+            f"no certified gains after {len(hist)} rounds ({_needs(last)}); largest C needed "
+            f"per mode over the rounds {trail}; last-second errors {errs}"
+        )
+        status = 1
+    header = f"# 'ftic tune' (certificate, margin {margin:g}, after {after:g} s): {line}\n"
+    text = yaml.safe_dump(out["data"], sort_keys=False, allow_unicode=True)
+    if args.output is None:
+        sys.stdout.write(header + text)
+    else:
+        args.output.write_text(header + text)
+    print(
+        f"ftic tune: {line}" + (f" (wrote {args.output})" if args.output else ""), file=sys.stderr
+    )
+    return status
+
+
 def _dc_trail(history: list[dict[str, Any]]) -> str:
     modes = list(history[0]["d_c"])
     return "; ".join(
@@ -90,12 +241,13 @@ def _dc_trail(history: list[dict[str, Any]]) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
-    import yaml
-
     path = config_path(args.config)
     with held_warnings() as caught:
         scenario = load_scenario(path)
     release(caught)
+    if args.target == "certificate":
+        return main_certificate(args, scenario, path)
+    args.margin = 1.1 if args.margin is None else args.margin
     out = search(scenario.to_dict(), path.parent, args.margin, args.rounds)
     hist = out["rounds"]
     text = yaml.safe_dump(out["data"], sort_keys=False, allow_unicode=True)

@@ -83,3 +83,28 @@ class NominalInverse:
     def acceleration_units(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``M0(q)⁻¹ x``: a logged ``M0 ϕ`` back to ϕ [rad/s²]."""
         return np.linalg.solve(pin.crba(self.model, self.data, q), x)
+
+    def model_error(
+        self, robot: Robot, q: np.ndarray, v: np.ndarray, compensated: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Over logged ticks (rows), for the certificate
+        (:func:`ftic.analysis.gains.sliding_data`): the
+        true and nominal inertia ``M(q)``, ``M0(q)`` (full symmetric matrices, ``(N, nv, nv)``)
+        and ``Δh = h − h0`` (``(N, nv)``) with ``h = C q̇ + G + F q̇`` of the true model and
+        ``h0 = C0 q̇ + G0 + D_c q̇``, ``D_c`` the friction the controller compensates."""
+        model, data = robot.model, robot.model.createData()
+        nom, ndata = self.model, self.data
+        F = np.asarray(robot.friction, dtype=float)
+        D_c = np.asarray(compensated, dtype=float)
+        N, n = np.shape(v)
+        zero = np.zeros(n)
+        M, M0, dh = np.empty((N, n, n)), np.empty((N, n, n)), np.empty((N, n))
+        for i in range(N):
+            A = pin.crba(model, data, q[i])
+            B = pin.crba(nom, ndata, q[i])
+            M[i] = np.triu(A) + np.triu(A, 1).T  # CRBA fills the upper triangle
+            M0[i] = np.triu(B) + np.triu(B, 1).T
+            dh[i] = (pin.rnea(model, data, q[i], v[i], zero) + F * v[i]) - (
+                pin.rnea(nom, ndata, q[i], v[i], zero) + D_c * v[i]
+            )
+        return M, M0, dh
