@@ -107,3 +107,17 @@ def test_phi_warning_when_settling_outlasts_the_segment() -> None:
     warn = stops.phi_warnings([(15.0, np.array([-2.9, 94.4]), 20.0)], 0.5, 0.5)
     assert len(warn) == 1 and "t = 15 s" in warn[0]
     assert stops.phi_warnings([(15.0, np.array([-2.9, 94.4]), 20.0)], 5.0, 5.0) == []
+
+
+def test_a_surge_warns_beyond_the_noise_of_the_command_tick() -> None:
+    SURGE_NOISE, surge_warnings = stops.SURGE_NOISE, stops.surge_warnings
+    figures = {"start": 6.0, "speed_at_command": 0.2942, "max_joint_distance": 0.05}
+    # Panda's stop: 2e-4 rad/s over the tick the command lands in is not a surge
+    assert surge_warnings({**figures, "peak_speed": 0.2944, "surge_ratio": 1.001}) == []
+    assert surge_warnings({**figures, "peak_speed": 0.2942 + SURGE_NOISE}) == []
+    # recorded_push's: 0.231 -> 0.246 rad/s is one
+    (line,) = surge_warnings(
+        {**figures, "speed_at_command": 0.2313, "peak_speed": 0.2464, "surge_ratio": 1.065}
+    )
+    assert line.startswith("the stop at t = 6 s sped the arm up: peak ‖q̇‖∞ 0.246 rad/s")
+    assert "(1.06×)" in line

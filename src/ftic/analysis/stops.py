@@ -76,11 +76,18 @@ def surge_ratio(peak: float, at_command: float) -> float | None:
     return float(peak / at_command) if at_command > 0.0 else None
 
 
+#: [rad/s or m/s] How far a stop's peak ‖q̇‖∞ may exceed the speed at its command before
+#: :func:`surge_warnings` calls it a surge: the arm's speed still changes over the tick the
+#: command lands in (on Panda's stop, 2e-4 rad/s over 0.29).
+SURGE_NOISE = 1e-3
+
+
 def surge_warnings(figures: dict) -> list[str]:
     """A warning if a stop's :class:`StopFigures` (as a dict) peak after the command exceeds
-    the speed at the command: the stop first sped the arm up."""
+    the speed at the command by more than :data:`SURGE_NOISE`: the stop first sped the arm
+    up."""
     peak, v0 = figures["peak_speed"], figures["speed_at_command"]
-    if not peak > v0:
+    if not peak > v0 + SURGE_NOISE:
         return []
     ratio = figures.get("surge_ratio")
     times = "" if ratio is None else f" ({ratio:.3g}×)"
