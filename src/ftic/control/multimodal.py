@@ -86,6 +86,7 @@ recorded in :attr:`MultiModalController.switches` (:class:`Switch`: time, laws, 
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
@@ -214,6 +215,16 @@ class MultiModalController:
     Raises:
         ValueError: ``nq ≠ nv`` without ``angles``, an ``angles`` map of the wrong size, or an
             effort limit that is not ``> 0`` (NaN included) or of the wrong shape.
+
+    Bad samples (:meth:`step`, the API for a real loop): a NaN or infinite value in ``t``,
+    ``q``, ``v``, ``tau_h`` or ``force``, or an array of the wrong shape or a non-real dtype,
+    raises :class:`ValueError` naming the input, before any state is touched, so one bad
+    sample never poisons ϕ, the super-twisting integrals or the supervisor: the next clean
+    sample gets a finite torque as if the bad one never came (hold or stop the arm on the
+    exception yourself). A NaN or infinite ``force_norm`` is fail-safe instead: it counts as
+    ``‖f_h‖ = +∞``, which latches the stop whatever ``R`` (a failed force sensor stops the
+    arm; unless ``law=`` bypasses the supervisor). :meth:`choose` and :meth:`command`, the
+    simulator's halves of :meth:`step`, check nothing.
 
     Example:
         >>> tau = controller.step(t, q, v, tau_h, force_norm=np.linalg.norm(f_h))
@@ -407,7 +418,26 @@ class MultiModalController:
         Returns:
             ``τ_joint`` of eq. (11) in torque units, clamped to ``effort_limit`` if there is one,
             shape ``(nv,)`` (a new array).
+
+        Raises:
+            ValueError: ``t``, ``q``, ``v``, ``tau_h`` (or ``force``) is not finite, or an array
+                is not real or not of its shape; the message names the input. The sample is
+                refused before anything is touched: the controller's state is as before the
+                call, and the next clean sample is served as if this one never came.
+
+        A non-finite ``force_norm`` (a failed force sensor) is taken as ``‖f_h‖ = +∞``: the
+        supervisor latches the stop (the class docstring's fail-safe).
         """
+        nv = self.model.nv
+        if not math.isfinite(t):
+            raise ValueError(f"t must be a finite time [s], got {t}")
+        q = checked_vector("q", q, self.model.nq)
+        v = checked_vector("v", v, nv)
+        tau_h = checked_vector("tau_h", tau_h, nv)
+        if force is not None:
+            force = _checked_force(force, self.admittance_components)
+        if force_norm is not None and not math.isfinite(force_norm):
+            force_norm = math.inf  # fail-safe: a failed force sensor stops the arm
         return self.command(self.choose(t, force_norm, law), t, q, v, tau_h, force)
 
     def choose(self, t: float, force_norm: float | None = None, law: int | None = None) -> int:
@@ -586,3 +616,38 @@ def _effort_limit(effort_limit: ArrayLike | None, nv: int) -> np.ndarray | None:
     if not np.all(limit > 0.0):
         raise ValueError(f"effort_limit must be > 0 (inf for none), got {limit}")
     return None if np.all(np.isinf(limit)) else limit
+
+
+def checked_vector(name: str, x: object, n: int, *, finite: bool = True) -> np.ndarray:
+    """``x`` as the C-contiguous ``(n,)`` float64 array the kernels read, checked once at an API
+    boundary (the loop's ticks call the unchecked halves): an array of that type passes as is,
+    other real arrays of the shape are converted.
+
+    Raises:
+        ValueError: ``x`` is not a real array of shape ``(n,)``, or (``finite``) has a NaN or an
+            infinite entry; the message names ``name``.
+    """
+    a = x if type(x) is np.ndarray else np.asarray(x)
+    if a.shape != (n,) or a.dtype.kind not in "fiu":
+        got = f"shape {a.shape}" if a.dtype.kind in "fiu" else f"dtype {a.dtype}"
+        raise ValueError(f"{name} must be a real array of shape ({n},), got {got}")
+    if a.dtype != np.float64 or not a.flags.c_contiguous:
+        a = np.ascontiguousarray(a, dtype=np.float64)
+    if finite and not np.isfinite(a).all():
+        bad = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise ValueError(f"{name}[{bad}] = {a[bad]} is not finite: the sample is refused")
+    return a
+
+
+def _checked_force(force: object, components: np.ndarray | None) -> np.ndarray:
+    """``force`` of :meth:`MultiModalController.step`: a finite real vector holding every
+    component of ``components`` (``None``: any length).
+
+    Raises:
+        ValueError: it is not, naming ``force``.
+    """
+    f = np.asarray(force)
+    need = 0 if components is None or components.size == 0 else int(components.max()) + 1
+    if f.ndim != 1 or f.size < need:
+        raise ValueError(f"force must be a real array of shape (n,), n ≥ {need}, got {f.shape}")
+    return checked_vector("force", f, f.size)

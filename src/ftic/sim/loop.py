@@ -304,7 +304,7 @@ class _Tick:
     def modular(self, k: int, t: float, j: int, f: np.ndarray) -> float:
         controller, plant, tau_h = self.controller, self.plant, self.tau_h
         tau = controller.command(k, t, self.q, self.v, tau_h, f)
-        plant.step(tau, self.dt, tau_h)
+        plant.advance(tau, self.dt, tau_h)
         law = controller.law
         self.laws[j] = controller.active
         if self.clamps:

@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from ftic.control.multimodal import checked_vector
 from ftic.errors import ConfigError
 from ftic.jit import bound, kernel
 from ftic.robot.model import Robot
@@ -272,7 +273,24 @@ class Plant:
         eq. (1) at the state before the step; for ``implicit`` the realised mean acceleration
         ``(v⁺ − v)/dt`` (with stiff damping the explicit acceleration at the start, ``−D v/M``
         for a light link, says nothing about the motion).
+
+        Raises:
+            ValueError: ``tau`` or ``tau_h`` is not a real array of shape ``(nv,)``, or ``dt``
+                is not a finite number > 0 (checked here once; :meth:`advance` checks nothing).
         """
+        nv = self.model.nv
+        if not 0.0 < dt < math.inf:
+            raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+        tau = checked_vector("tau", tau, nv, finite=False)
+        self.advance(
+            tau,
+            float(dt),
+            None if tau_h is None else checked_vector("tau_h", tau_h, nv, finite=False),
+        )
+
+    def advance(self, tau: np.ndarray, dt: float, tau_h: np.ndarray | None = None) -> None:
+        """:meth:`step` without its checks, for a loop whose buffers are the plant's types:
+        ``tau``, ``tau_h`` C-contiguous float64 ``(nv,)``, ``dt > 0``."""
         hold(self._Q, self._X, tau, self._zero if tau_h is None else tau_h)
         h = dt / self.substeps
         self.a = self._advance(h)
