@@ -63,6 +63,30 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
 
+def open_regular(path: Path, flags: int, mode: int = 0o666) -> int:
+    """``os.open(path, flags, mode)`` for a file ftic owns beside its outputs (a lock, a
+    journal), never through a symbolic link (``O_NOFOLLOW``: in a shared folder another user
+    can plant one to make ftic truncate or append to their victim) and never a FIFO or device
+    (opened non-blocking, then checked). Returns the descriptor.
+
+    Raises:
+        FileError: ``path`` is a symbolic link, or not a regular file.
+        OSError: it cannot be opened otherwise.
+    """
+    flags |= os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags, mode)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP or (exc.errno == errno.ENXIO and path.is_fifo()):
+            what = "a symbolic link" if path.is_symlink() else "not a regular file"
+            raise FileError(f"{show_path(path)} is {what}: refused") from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise FileError(f"{show_path(path)} is not a regular file: refused")
+    return fd
+
+
 def read_regular(path: Path, cap: int, *, nofollow: bool = False) -> bytes:
     """The bytes of the regular file at ``path``, at most ``cap`` of them (``nofollow``: a
     symbolic link is refused, for callers that pass a path already resolved).
@@ -186,7 +210,7 @@ class FolderLock:
 
     Raises:
         FileError: another process holds the lock (naming its pid), or the lock file cannot be
-            created.
+            created, or is a symbolic link or not a regular file (:func:`open_regular`).
     """
 
     def __init__(self, folder: Path) -> None:
@@ -197,7 +221,9 @@ class FolderLock:
     def __enter__(self) -> FolderLock:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+            fd = open_regular(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        except FileError:
+            raise
         except (OSError, ValueError) as exc:
             reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
             if isinstance(exc, FileExistsError):  # a file where a parent folder should be

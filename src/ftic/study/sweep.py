@@ -34,7 +34,7 @@ from typing import Any, Literal
 import yaml
 
 from ftic.errors import ConfigError, FticError, OutputExists
-from ftic.files import FileError, FolderLock, brief, show_path, write_atomic
+from ftic.files import FileError, FolderLock, brief, open_regular, show_path, write_atomic
 from ftic.outputs.run import RunFolder, stream_run, write_outputs
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
@@ -324,9 +324,9 @@ class SweepFolder:
         points lost with their worker are left out, to run again)."""
         entries: dict[str, dict[str, Any]] = {}
         path = self.out / JOURNAL
-        if not path.is_file():
+        if not os.path.lexists(path):
             return entries
-        with path.open("rb") as f:
+        with os.fdopen(open_regular(path, os.O_RDONLY), "rb") as f:
             for line in f:
                 try:
                     e = json.loads(line)
@@ -342,7 +342,7 @@ class SweepFolder:
     def record(self, entry: dict[str, Any]) -> None:
         """Append one finished point to the journal (flushed to disk before returning)."""
         line = json.dumps(entry, allow_nan=True, separators=(",", ":")) + "\n"
-        fd = os.open(self.out / JOURNAL, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        fd = open_regular(self.out / JOURNAL, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
         try:
             os.write(fd, line.encode())
             os.fsync(fd)
