@@ -10,6 +10,8 @@ import pytest
 
 from ftic.cli import main
 from ftic.files import FileError, FolderLock
+from ftic.resources import shipped_configs
+from ftic.sim.logfile import read_log
 from ftic.study.sweep import JOURNAL, SWEEP_MARKER, SweepFolder
 
 SHORT = ["--set", "sim.duration=0.05", "--no-figures", "--no-replay"]
@@ -87,3 +89,87 @@ def test_a_fifo_journal_is_refused_when_read_before_any_point(tmp_path):
     os.mkfifo(out / JOURNAL)
     with SweepFolder(out) as folder, pytest.raises(FileError, match="is not a regular file"):
         folder.journal()  # at once: a FIFO never blocks
+
+
+# --------------------------------------------------------------------------- 4. output paths
+
+
+@pytest.mark.parametrize("name", ["log.npz", "scenario.yaml", "metrics.json", ".ftic-run"])
+def test_export_never_replaces_the_runs_own_files(run_folder, capsys, name):
+    before = (run_folder / name).read_bytes()
+    line = refused(
+        capsys, "export", str(run_folder), "--to", "csv", "--out", str(run_folder / name)
+    )
+    assert "is an input of this command" in line
+    assert (run_folder / name).read_bytes() == before
+    assert "q" in read_log(run_folder / "log.npz")  # the run's log still reads back
+
+
+def test_export_refuses_a_link_a_fifo_and_a_path_under_a_file(run_folder, tmp_path, victim, capsys):
+    link = tmp_path / "table.csv"
+    link.symlink_to(victim)
+    assert "is a symbolic link: refused" in refused(
+        capsys, "export", str(run_folder), "--to", "csv", "--out", str(link)
+    )
+    assert victim.read_bytes() == VICTIM
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    assert "is not a regular file: refused" in refused(
+        capsys, "export", str(run_folder), "--to", "csv", "--out", str(fifo)
+    )
+    line = refused(capsys, "export", str(run_folder), "--to", "csv", "--out", str(victim / "t.csv"))
+    assert "is not a folder" in line
+    out = tmp_path / "new" / "table.csv"  # and a plain new path still works
+    assert main(["export", str(run_folder), "--to", "csv", "--out", str(out)]) == 0
+    assert out.read_text().splitlines()[1].startswith("t,mode,law,")
+
+
+def test_compare_refuses_a_folder_it_did_not_make_before_any_run(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    out.mkdir()
+    (out / "comparison.json").write_text("the user's\n")
+    line = refused(capsys, *_compare_args(out))
+    assert "is not empty and was not written by ftic compare" in line
+    assert (out / "comparison.json").read_text() == "the user's\n"
+    assert sorted(p.name for p in out.iterdir()) == ["comparison.json"]  # no run was made
+
+
+def _compare_args(out: Path, *extra: str) -> list[str]:
+    return ["compare", "paper_two_link", "--controllers", "ftic", "--out", str(out),
+            "--set", "sim.duration=0.05", *extra]  # fmt: skip
+
+
+def test_compare_refuses_links_and_writes_again_into_its_own_folder(tmp_path, victim, capsys):
+    out = tmp_path / "cmp"
+    assert main(_compare_args(out)) == 0
+    first = (out / "comparison.json").read_bytes()
+    assert (out / ".ftic-compare").is_file() and (out / "ftic" / "log.npz").is_file()
+    assert main(_compare_args(out)) == 0  # its own folder: no --overwrite needed
+    assert (out / "comparison.json").read_bytes() == first
+    (out / "comparison.json").unlink()
+    (out / "comparison.json").symlink_to(victim)
+    capsys.readouterr()
+    line = refused(capsys, *_compare_args(out))
+    assert "comparison.json" in line and "is a symbolic link: refused" in line
+    assert victim.read_bytes() == VICTIM
+    link = tmp_path / "cmp_link"
+    link.symlink_to(out)
+    assert "is a symbolic link: refused" in refused(capsys, *_compare_args(link))
+
+
+def test_tune_checks_its_output_before_any_round(tmp_path, victim, capsys):
+    link = tmp_path / "tuned.yaml"
+    link.symlink_to(victim)
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    config = shipped_configs()["paper_two_link"]
+    cases = {
+        str(link): "is a symbolic link: refused",
+        str(fifo): "is not a regular file: refused",  # and does not hang
+        str(victim / "tuned.yaml"): "is not a folder",
+        str(config): "is an input of this command",
+    }
+    for out, message in cases.items():
+        line = refused(capsys, "tune", str(config), "--rounds", "2", "-o", out)
+        assert message in line, line
+    assert victim.read_bytes() == VICTIM

@@ -15,11 +15,11 @@ import os
 import reprlib
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from ftic.errors import FticError
+from ftic.errors import FticError, OutputExists
 
 _repr = reprlib.Repr()
 _repr.maxstring = _repr.maxother = 80
@@ -168,6 +168,41 @@ def read_text(path: Path, limit: int, what: str = "file") -> str:
         raise FileError(
             f"cannot read {what} {show_path(path)}: not UTF-8 text (byte {exc.start})"
         ) from None
+
+
+def check_output_file(path: Path, inputs: Collection[Path] = (), what: str = "output") -> None:
+    """Refuse, before any work starts, an output file that writing would destroy or hang on (the
+    rules of ``ftic run``'s folder, for one file): a symbolic link (never written through, nor
+    silently replaced), anything but a regular file (a FIFO, a folder, a device), one of
+    ``inputs`` (a file the command reads, or a run's own outputs), or a place that cannot be
+    written (found now, not after the work).
+
+    Raises:
+        OutputExists: a link, not a regular file, or one of ``inputs``.
+        FileError: its folder cannot be created or written.
+    """
+    shown = show_path(path)
+    if path.is_symlink():
+        raise OutputExists(f"{what} {shown} is a symbolic link: refused; choose another path")
+    if os.path.lexists(path) and not path.is_file():
+        raise OutputExists(f"{what} {shown} exists and is not a regular file: refused")
+    try:
+        target = path.parent.resolve() / path.name
+        clash = any(target == Path(p).resolve() for p in inputs)
+    except (OSError, RuntimeError) as exc:
+        raise FileError(f"cannot write {what} {shown}: {exc}") from None
+    if clash:
+        raise OutputExists(
+            f"{what} {shown} is an input of this command, which writing it would destroy; "
+            "choose another path"
+        )
+    folder = target.parent
+    while not os.path.lexists(folder) and folder != folder.parent:
+        folder = folder.parent  # atomic_file makes the missing folders
+    if not folder.is_dir():
+        raise FileError(f"cannot write {what} {shown}: {show_path(folder)} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise FileError(f"cannot write {what} {shown}: {os.strerror(errno.EACCES)}")
 
 
 def _umask() -> int:

@@ -52,6 +52,7 @@ from ftic.analysis.metrics import window_max
 from ftic.cli.arguments import MARGIN
 from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
+from ftic.files import check_output_file, write_atomic
 from ftic.scenario.schema import load_scenario, validate
 from ftic.sim.builder import build
 
@@ -225,7 +226,7 @@ def main_certificate(args: argparse.Namespace, scenario: Any, path: Path) -> int
     if args.output is None:
         sys.stdout.write(header + text)
     else:
-        args.output.write_text(header + text)
+        write_atomic(args.output, (header + text).encode())
     print(
         f"ftic tune: {line}" + (f" (wrote {args.output})" if args.output else ""), file=sys.stderr
     )
@@ -242,6 +243,8 @@ def _dc_trail(history: list[dict[str, Any]]) -> str:
 
 def main(args: argparse.Namespace) -> int:
     path = config_path(args.config)
+    if args.output is not None:  # before any round: a link, a FIFO, the config, no write access
+        check_output_file(args.output, [path], "output")
     with held_warnings() as caught:
         scenario = load_scenario(path)
     release(caught)
@@ -280,7 +283,7 @@ def main(args: argparse.Namespace) -> int:
     if args.output is None:
         sys.stdout.write(header + text)
     else:
-        args.output.write_text(header + text)
+        write_atomic(args.output, (header + text).encode())
     print(
         f"ftic tune: {line}" + (f" (wrote {args.output})" if args.output else ""), file=sys.stderr
     )

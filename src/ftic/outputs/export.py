@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from ftic.errors import ConfigError
-from ftic.files import atomic_file, show_path
+from ftic.files import atomic_file, check_output_file, show_path
+from ftic.outputs.run import MARKER, OUTPUTS
 from ftic.sim.logfile import read_log
 
 __all__ = ["FORMATS", "SUFFIXES", "export_log", "read_csv_units", "table"]
@@ -167,15 +169,19 @@ def export_log(
     Raises:
         ConfigError: an unknown format, or the optional package it needs is missing.
         ftic.sim.logfile.LogError: the log is not a valid ftic log.
+        OutputExists: the target is a symbolic link, not a regular file, or one of the run's
+            own files (``log.npz``, ``scenario.yaml``, …: :func:`~ftic.files.check_output_file`).
+        FileError: the target's folder cannot be written.
     """
 
     if fmt not in FORMATS:
         raise ConfigError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
     lib: Any = _optional(fmt) if fmt in _EXTRAS else None  # before reading anything
     folder = Path(folder)
+    target = Path(out) if out is not None else folder / f"log{SUFFIXES[fmt]}"
+    check_output_file(target, _run_files(folder), "export")  # before any work
     log = read_log(folder / "log.npz")
     columns, units = table(log, joint_types)
-    target = Path(out) if out is not None else folder / f"log{SUFFIXES[fmt]}"
     with atomic_file(target) as f:
         if fmt == "csv":
             f.write(_csv_bytes(columns, units))
@@ -199,3 +205,13 @@ def export_log(
             arrays = [pa.array(c) for c in columns.values()]
             pq.write_table(pa.Table.from_arrays(arrays, schema=pa.schema(fields)), f)
     return target
+
+
+def _run_files(folder: Path) -> list[Path]:
+    """The files of the run folder ``folder`` that an export must never replace: what the run
+    wrote (its figures included) and its marker."""
+    files = [folder / name for name in (*OUTPUTS, MARKER)]
+    figures = folder / "figures"
+    if figures.is_dir() and not figures.is_symlink():
+        files += list(itertools.islice(figures.iterdir(), 10_000))
+    return files

@@ -20,7 +20,9 @@ reference), PIM ``e_p = q̄_r − q``, SSM ``q̇``, as ``‖·‖∞`` per tick;
 
 from __future__ import annotations
 
+import io
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,8 +32,9 @@ import numpy as np
 
 from ftic.analysis.metrics import convergence_time
 from ftic.analysis.stops import stop_figures, window_max
-from ftic.errors import ConfigError, SimulationDiverged
-from ftic.outputs.run import RunFolder, write_outputs
+from ftic.errors import ConfigError, OutputExists, SimulationDiverged
+from ftic.files import FileError, check_output_file, show_path, write_atomic
+from ftic.outputs.run import RunFolder, read_status, write_outputs
 from ftic.robot.statics import Statics
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
@@ -49,6 +52,8 @@ CONTROLLERS: dict[str, list[str]] = {
 
 #: ``‖e‖∞`` [rad, rad/s in SSM] below which a segment's error counts as converged.
 TOLERANCE = 1e-3
+#: The file that marks a folder as one ``ftic compare`` made (it may write into it again).
+COMPARE_MARKER = ".ftic-compare"
 
 
 def parse_controllers(text: str | None) -> list[str]:
@@ -166,7 +171,16 @@ def compare(
     overwrite: bool = False,
 ) -> list[Run]:
     """Run every controller of ``names``; write ``comparison.json`` and ``comparison.png``
-    into ``out`` (nothing for ``None``)."""
+    into ``out`` (nothing for ``None``).
+
+    Raises:
+        OutputExists: ``out`` is a link or a file, a non-empty folder ``compare`` did not make
+            (without ``overwrite``), or one of its outputs is a link or not a regular file:
+            all checked before the first run (:func:`check_output_folder`).
+        FileError: ``out`` cannot be created or written.
+    """
+    if out is not None:
+        check_output_folder(out, names, overwrite)
     runs = [run_one(config, name, overrides, out, overwrite) for name in names]
     if out is not None:
         doc = {
@@ -174,10 +188,48 @@ def compare(
             "tolerance": TOLERANCE,
             "controllers": {r.name: {"status": r.status, "segments": r.segments} for r in runs},
         }
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
+        write_atomic(out / "comparison.json", (json.dumps(doc, indent=2) + "\n").encode())
         plot(runs, out / "comparison.png")
     return runs
+
+
+def check_output_folder(out: Path, names: Sequence[str], overwrite: bool = False) -> None:
+    """Check ``out`` as :func:`compare` would write it, before any run (the rules of ``ftic
+    run``'s folder), then make it, with :data:`COMPARE_MARKER` in it.
+
+    Raises:
+        OutputExists: ``out`` is a symbolic link or not a folder; a non-empty folder without
+            the marker (not made by ``compare``) and no ``overwrite``; ``comparison.json`` or
+            ``.png`` a link or not a regular file; a run's folder a link, a file, or a non-empty
+            folder ftic did not write (without ``overwrite``).
+        FileError: ``out`` cannot be created or written.
+    """
+    shown = show_path(out)
+    if out.is_symlink() or (os.path.lexists(out) and not out.is_dir()):
+        what = "a symbolic link" if out.is_symlink() else "not a folder"
+        raise OutputExists(f"output {shown} is {what}: refused; choose another --out")
+    if out.is_dir() and any(out.iterdir()) and not (out / COMPARE_MARKER).is_file():
+        if not overwrite:
+            raise OutputExists(
+                f"output folder {shown} is not empty and was not written by ftic compare; "
+                "choose another --out or pass --overwrite"
+            )
+    for name in ("comparison.json", "comparison.png", COMPARE_MARKER):
+        check_output_file(out / name)
+    for name in names:
+        run = out / name
+        if run.is_symlink() or (os.path.lexists(run) and not run.is_dir()):
+            raise OutputExists(f"output {show_path(run)} exists and is not a folder: refused")
+        if run.is_dir() and any(run.iterdir()) and read_status(run) is None and not overwrite:
+            raise OutputExists(
+                f"output folder {show_path(run)} is not empty and was not written by ftic; "
+                "choose another --out or pass --overwrite"
+            )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_atomic(out / COMPARE_MARKER, b'{"kind": "comparison"}\n')
+    except OSError as exc:
+        raise FileError(f"cannot create output folder {shown}: {exc.strerror or exc}") from None
 
 
 def _g(x: float | None) -> str:
@@ -250,5 +302,7 @@ def plot(runs: Sequence[Run], path: Path) -> None:
             ax.set_title(f"‖τ‖∞ [N·m] around the switch at {seg.start:g} s")
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
-    fig.savefig(path, dpi=100)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, dpi=100, format="png")
     plt.close(fig)
+    write_atomic(path, buffer.getvalue())  # replaces the file, never writes through it
