@@ -26,6 +26,22 @@ from ftic.errors import FticError
 SERVER_START_TIMEOUT = 30.0
 
 
+#: The environment variable naming the interface the meshcat server's web page listens on
+#: (default :data:`DEFAULT_HOST`; ``0.0.0.0`` to serve other machines, at your own risk).
+HOST_VARIABLE = "FTIC_VIEWER_HOST"
+#: Where the web page listens unless :data:`HOST_VARIABLE` asks otherwise: this machine only.
+DEFAULT_HOST = "127.0.0.1"
+#: The server, started as ``python -m meshcat.servers.zmqserver`` with one change: its web
+#: page listens on ``argv[1]`` (meshcat's own binds every interface; its ZeroMQ socket is
+#: already on 127.0.0.1).
+LAUNCH = (
+    "import runpy, sys, tornado.web as w; listen, host = w.Application.listen, sys.argv.pop(1)\n"
+    "w.Application.listen = lambda app, port, address=None, **kw: "
+    "listen(app, port, address or host, **kw)\n"
+    "runpy.run_module('meshcat.servers.zmqserver', run_name='__main__', alter_sys=True)"
+)
+
+
 class ViewerError(FticError, RuntimeError):
     """The viewer cannot be started, reached or fed (no server, bad log)."""
 
@@ -63,7 +79,8 @@ def stop_server(proc: subprocess.Popen[bytes]) -> None:
 
 
 class SpawnedServer:
-    """``python -m meshcat.servers.zmqserver``, started as meshcat does but tied to this process.
+    """``python -m meshcat.servers.zmqserver``, started as meshcat does but tied to this process,
+    its web page on 127.0.0.1 only (unless :data:`HOST_VARIABLE` says otherwise).
 
     It runs in its own session (process group, so that :func:`stop_server` kills all of it), and
     gets SIGKILL when this process dies (:func:`die_with_parent`). Its output goes to an
@@ -82,7 +99,8 @@ class SpawnedServer:
             **os.environ,
             "PYTHONPATH": os.pathsep.join(filter(None, [site, os.getenv("PYTHONPATH")])),
         }
-        args = [sys.executable, "-u", "-m", "meshcat.servers.zmqserver"]
+        host = os.environ.get(HOST_VARIABLE) or DEFAULT_HOST
+        args = [sys.executable, "-u", "-c", LAUNCH, host]
         self._log: IO[bytes] = tempfile.TemporaryFile(mode="a+b")
         try:
             self.proc = subprocess.Popen(
