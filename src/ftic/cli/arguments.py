@@ -20,6 +20,9 @@ MARGIN = 1.5
 
 _positive = checked(float, lambda x: x > 0, "a number > 0")
 _count = checked(int, lambda n: n >= 1, "a whole number ≥ 1")
+#: ``ftic sweep --workers``: at most this many processes of a local cluster.
+MAX_WORKERS = 256
+_workers = checked(int, lambda n: 1 <= n <= MAX_WORKERS, f"a whole number in [1, {MAX_WORKERS}]")
 _dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")
 _margin = checked(float, lambda x: 1 < x <= 100, "a number in (1, 100]")
 _rounds = checked(int, lambda n: n >= 2, "an integer ≥ 2")
@@ -144,7 +147,7 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--workers",
-        type=_count,
+        type=_workers,
         metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )

@@ -319,6 +319,8 @@ def _check_draw(draw: Any, path: str) -> None:
     if kind == "uniform":
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ConfigError(f"expected finite lo < hi, got {brief(body)}", where)
+        if not math.isfinite(hi - lo):
+            raise ConfigError(f"hi − lo overflows to infinity, got {brief(body)}", where)
     elif not (isinstance(lo, int) and isinstance(hi, int) and -(2**63) <= lo <= hi < 2**63):
         raise ConfigError(f"expected integers lo ≤ hi (64-bit), got {brief(body)}", where)
 
