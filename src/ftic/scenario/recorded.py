@@ -39,7 +39,8 @@ from ftic.files import FileError, brief, read_bytes, show_path
 
 #: Largest recording file [bytes] (a 1 kHz, 7-column CSV of an hour is about 250 MB: cut it).
 MAX_FILE_BYTES = 50_000_000
-#: Most uncompressed bytes of the arrays of an NPZ recording.
+#: Most uncompressed bytes of the arrays of an NPZ recording, and most bytes reading it may
+#: allocate: the arrays used as float64 (the value arrays twice, joined), from their headers.
 MAX_ARRAY_BYTES = 400_000_000
 #: Most rows (samples) of a recording.
 MAX_ROWS = 2_000_000
@@ -175,12 +176,35 @@ def _csv(
     return out[:, 0], out[:, 1:], lambda r: f"line {int(line_numbers[r])}"
 
 
+def _headers(z: zipfile.ZipFile) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """The shape and dtype of each ``.npy`` member of an NPZ archive, read from its header
+    alone (nothing allocated from it); a member without an npy header is left out."""
+    out = {}
+    readers = {
+        (1, 0): np.lib.format.read_array_header_1_0,
+        (2, 0): np.lib.format.read_array_header_2_0,
+    }
+    for info in z.infolist()[:10_000]:
+        if not info.filename.endswith(".npy"):
+            continue
+        try:
+            with z.open(info) as f:
+                read = readers.get(np.lib.format.read_magic(f))
+                if read is not None:
+                    shape, _, dtype = read(f)
+                    out[info.filename[:-4]] = (tuple(int(n) for n in shape), np.dtype(dtype))
+        except (OSError, ValueError, TypeError, EOFError, zipfile.BadZipFile, RuntimeError):
+            continue
+    return out
+
+
 def _npz(
     data: bytes, name: str, time: Column, columns: Column | Sequence[Column]
 ) -> tuple[np.ndarray, np.ndarray, Any]:
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as z:
             total = sum(info.file_size for info in z.infolist())
+            headers = _headers(z) if total <= MAX_ARRAY_BYTES else {}
         if total > MAX_ARRAY_BYTES:
             raise RecordingError(
                 f"recording {name}: its arrays take {total:,} bytes, more than the "
@@ -194,11 +218,29 @@ def _npz(
             f"recording {name}: not a readable .npz archive ({type(exc).__name__})"
         ) from None
 
-    def array(key: Column) -> np.ndarray:
+    budget = [MAX_ARRAY_BYTES]  # bytes the arrays asked for may still allocate
+
+    def array(key: Column, copies: int = 2) -> np.ndarray:
         if not isinstance(key, str) or key not in archive.files:
             raise RecordingError(
                 f"recording {name}: no array {brief(key)}; its arrays are "
                 f"{', '.join(archive.files)}"
+            )
+        header = headers.get(key)
+        if header is None:
+            raise RecordingError(f"recording {name}: array {key} is not a .npy array")
+        shape, dtype = header
+        if dtype.kind not in "iuf":
+            raise RecordingError(f"recording {name}: array {key} holds {dtype}, expected numbers")
+        if len(shape) > 2:
+            raise RecordingError(
+                f"recording {name}: array {key} has shape {brief(shape)}, expected (N,) or (N, k)"
+            )
+        budget[0] -= 8 * copies * math.prod(shape)  # as float64, before anything is allocated
+        if budget[0] < 0:
+            raise RecordingError(
+                f"recording {name}: array {key} has shape {brief(shape)}; as float64 the arrays "
+                f"read take more than the {MAX_ARRAY_BYTES:,} bytes allowed"
             )
         try:
             a = archive[key]
@@ -208,10 +250,10 @@ def _npz(
             ) from None
         if a.dtype.kind not in "iuf":
             raise RecordingError(f"recording {name}: array {key} holds {a.dtype}, expected numbers")
-        return a.astype(float)
+        return a.astype(float, copy=False)
 
     with archive:
-        t = array(time)
+        t = array(time, copies=1)
         if t.ndim != 1:
             raise RecordingError(f"recording {name}: {time} has shape {t.shape}, expected (N,)")
         if len(t) > MAX_ROWS:
