@@ -40,8 +40,17 @@ def checked(
     return parse
 
 
+#: The longest message an ``error:`` or ``warning:`` line shows whole [characters]; a longer
+#: one keeps its start and its end (a 40 MB CSV cell, a 2 MB header quoted in a message).
+MAX_LINE = 1000
+
+
 def one_line(text: str) -> str:
-    """``text`` as one printable line: control characters and line breaks escaped."""
+    """``text`` as one printable line: control characters and line breaks escaped, and cut to
+    about :data:`MAX_LINE` characters (its start and end kept, the cut counted)."""
+    if len(text) > MAX_LINE:
+        head, tail = MAX_LINE * 2 // 3, MAX_LINE // 4
+        text = f"{text[:head]} … [{len(text) - head - tail:,} characters cut] … {text[-tail:]}"
     return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
 
 
