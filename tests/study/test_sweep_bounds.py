@@ -1,14 +1,18 @@
-"""Issue 25, item 7 (sweeps): arguments that used to end in a traceback give one line, exit 2,
-before any folder is made."""
+"""Issue 25, items 7 and 12 (sweeps): arguments that used to end in a traceback give one line,
+exit 2, before any folder is made; string values cannot become spreadsheet formulas."""
 
 from __future__ import annotations
 
+import csv
+import io
 from pathlib import Path
 
 import pytest
 import yaml
 
 from ftic.cli import main
+from ftic.study.sweep import Table
+from ftic.study.sweep_file import Point
 
 
 def _one_line(capsys: pytest.CaptureFixture[str]) -> str:
@@ -45,3 +49,14 @@ def test_an_absurd_number_of_workers_is_a_usage_error(tmp_path, capsys, workers)
     assert info.value.code == 2
     assert "argument --workers: expected a whole number in [1, 256]" in _one_line(capsys)
     assert not (tmp_path / "out").exists()
+
+
+def test_string_values_cannot_become_spreadsheet_formulas():
+    values = {"robot.interaction_frame": '=HYPERLINK("http://x","y")', "name": "@cmd", "k": -1.5}
+    point = Point(0, values, (), digest="ab" * 32)
+    entry = {"status": "complete", "message": "", "wall_time": 1.0, "metrics": None}
+    text = Table([point], {point.digest: entry}).csv_text(list(values))
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert rows[0]["robot.interaction_frame"] == "'" + values["robot.interaction_frame"]
+    assert rows[0]["name"] == "'@cmd"
+    assert rows[0]["k"] == "-1.5"  # a number is not quoted

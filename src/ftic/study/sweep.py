@@ -241,7 +241,7 @@ class Table:
         cols = self.columns(axes, rows)
         writer.writerow(cols)
         for row in rows:
-            writer.writerow([cell_text(row.get(c)) for c in cols])
+            writer.writerow([_csv_cell(row.get(c)) for c in cols])
         return buf.getvalue()
 
     def write(self, out: Path, axes: list[str], parquet: bool = False) -> None:
@@ -275,6 +275,17 @@ def write_parquet(path: Path, rows: list[dict[str, Any]], columns: list[str]) ->
     pq.write_table(pa.table(data), buf)
     write_atomic(path, buf.getvalue())
     return True
+
+
+#: A spreadsheet reads a cell starting with one of these as a formula (CSV injection).
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def _csv_cell(value: Any) -> str:
+    """:func:`cell_text` for ``results.csv``: a string value a spreadsheet would run as a
+    formula (``=HYPERLINK(…)``) is quoted with a leading ``'``; numbers are left as they are."""
+    text = cell_text(value)
+    return "'" + text if isinstance(value, str) and text.startswith(FORMULA_STARTS) else text
 
 
 # --------------------------------------------------------------------------- the output folder
