@@ -5,7 +5,6 @@ nothing else (:mod:`ftic.cli` imports a command's module only once its arguments
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,10 @@ _count = checked(int, lambda n: n >= 1, "a whole number ≥ 1")
 #: ``ftic sweep --workers``: at most this many processes of a local cluster.
 MAX_WORKERS = 256
 _workers = checked(int, lambda n: 1 <= n <= MAX_WORKERS, f"a whole number in [1, {MAX_WORKERS}]")
-_dc = checked(float, lambda x: x >= 0 and math.isfinite(x), "a number ≥ 0")
+#: ``ftic check-gains --dc``: the largest bound on ``|ḋ|`` [rad/s³] it takes (the gain theory's
+#: arithmetic on ``d_c²`` and beyond overflows long before 1e308; no arm needs near this).
+MAX_DC = 1e12
+_dc = checked(float, lambda x: 0 <= x <= MAX_DC, f"a number in [0, {MAX_DC:g}]")
 _margin = checked(float, lambda x: 1 < x <= 100, "a number in (1, 100]")
 _rounds = checked(int, lambda n: n >= 2, "an integer ≥ 2")
 _after = checked(float, lambda x: 0 <= x < 1e6, "a number ≥ 0")
