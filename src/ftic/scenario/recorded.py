@@ -198,6 +198,24 @@ def _headers(z: zipfile.ZipFile) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     return out
 
 
+def _float_bytes(name: str, key: str, header: tuple[tuple[int, ...], np.dtype] | None) -> int:
+    """The bytes array ``key`` takes as float64, from its npy ``header`` (:func:`_headers`).
+
+    Raises:
+        RecordingError: it has no header, holds no numbers, or has more than 2 dimensions.
+    """
+    if header is None:
+        raise RecordingError(f"recording {name}: array {key} is not a .npy array")
+    shape, dtype = header
+    if dtype.kind not in "iuf":
+        raise RecordingError(f"recording {name}: array {key} holds {dtype}, expected numbers")
+    if len(shape) > 2:
+        raise RecordingError(
+            f"recording {name}: array {key} has shape {brief(shape)}, expected (N,) or (N, k)"
+        )
+    return 8 * math.prod(shape)
+
+
 def _npz(
     data: bytes, name: str, time: Column, columns: Column | Sequence[Column]
 ) -> tuple[np.ndarray, np.ndarray, Any]:
@@ -226,21 +244,11 @@ def _npz(
                 f"recording {name}: no array {brief(key)}; its arrays are "
                 f"{', '.join(archive.files)}"
             )
-        header = headers.get(key)
-        if header is None:
-            raise RecordingError(f"recording {name}: array {key} is not a .npy array")
-        shape, dtype = header
-        if dtype.kind not in "iuf":
-            raise RecordingError(f"recording {name}: array {key} holds {dtype}, expected numbers")
-        if len(shape) > 2:
-            raise RecordingError(
-                f"recording {name}: array {key} has shape {brief(shape)}, expected (N,) or (N, k)"
-            )
-        budget[0] -= 8 * copies * math.prod(shape)  # as float64, before anything is allocated
+        budget[0] -= copies * _float_bytes(name, key, headers.get(key))
         if budget[0] < 0:
             raise RecordingError(
-                f"recording {name}: array {key} has shape {brief(shape)}; as float64 the arrays "
-                f"read take more than the {MAX_ARRAY_BYTES:,} bytes allowed"
+                f"recording {name}: array {key} has shape {brief(headers[key][0])}; as float64 "
+                f"the arrays read take more than the {MAX_ARRAY_BYTES:,} bytes allowed"
             )
         try:
             a = archive[key]
