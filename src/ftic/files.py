@@ -15,11 +15,11 @@ import os
 import reprlib
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from ftic.errors import FticError
+from ftic.errors import FticError, OutputExists
 
 _repr = reprlib.Repr()
 _repr.maxstring = _repr.maxother = 80
@@ -61,6 +61,30 @@ class FileError(FticError, OSError):
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
+
+
+def open_regular(path: Path, flags: int, mode: int = 0o666) -> int:
+    """``os.open(path, flags, mode)`` for a file ftic owns beside its outputs (a lock, a
+    journal), never through a symbolic link (``O_NOFOLLOW``: in a shared folder another user
+    can plant one to make ftic truncate or append to their victim) and never a FIFO or device
+    (opened non-blocking, then checked). Returns the descriptor.
+
+    Raises:
+        FileError: ``path`` is a symbolic link, or not a regular file.
+        OSError: it cannot be opened otherwise.
+    """
+    flags |= os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags, mode)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP or (exc.errno == errno.ENXIO and path.is_fifo()):
+            what = "a symbolic link" if path.is_symlink() else "not a regular file"
+            raise FileError(f"{show_path(path)} is {what}: refused") from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise FileError(f"{show_path(path)} is not a regular file: refused")
+    return fd
 
 
 def read_regular(path: Path, cap: int, *, nofollow: bool = False) -> bytes:
@@ -146,6 +170,41 @@ def read_text(path: Path, limit: int, what: str = "file") -> str:
         ) from None
 
 
+def check_output_file(path: Path, inputs: Collection[Path] = (), what: str = "output") -> None:
+    """Refuse, before any work starts, an output file that writing would destroy or hang on (the
+    rules of ``ftic run``'s folder, for one file): a symbolic link (never written through, nor
+    silently replaced), anything but a regular file (a FIFO, a folder, a device), one of
+    ``inputs`` (a file the command reads, or a run's own outputs), or a place that cannot be
+    written (found now, not after the work).
+
+    Raises:
+        OutputExists: a link, not a regular file, or one of ``inputs``.
+        FileError: its folder cannot be created or written.
+    """
+    shown = show_path(path)
+    if path.is_symlink():
+        raise OutputExists(f"{what} {shown} is a symbolic link: refused; choose another path")
+    if os.path.lexists(path) and not path.is_file():
+        raise OutputExists(f"{what} {shown} exists and is not a regular file: refused")
+    try:
+        target = path.parent.resolve() / path.name
+        clash = any(target == Path(p).resolve() for p in inputs)
+    except (OSError, RuntimeError) as exc:
+        raise FileError(f"cannot write {what} {shown}: {exc}") from None
+    if clash:
+        raise OutputExists(
+            f"{what} {shown} is an input of this command, which writing it would destroy; "
+            "choose another path"
+        )
+    folder = target.parent
+    while not os.path.lexists(folder) and folder != folder.parent:
+        folder = folder.parent  # atomic_file makes the missing folders
+    if not folder.is_dir():
+        raise FileError(f"cannot write {what} {shown}: {show_path(folder)} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise FileError(f"cannot write {what} {shown}: {os.strerror(errno.EACCES)}")
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -186,7 +245,7 @@ class FolderLock:
 
     Raises:
         FileError: another process holds the lock (naming its pid), or the lock file cannot be
-            created.
+            created, or is a symbolic link or not a regular file (:func:`open_regular`).
     """
 
     def __init__(self, folder: Path) -> None:
@@ -197,7 +256,9 @@ class FolderLock:
     def __enter__(self) -> FolderLock:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+            fd = open_regular(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        except FileError:
+            raise
         except (OSError, ValueError) as exc:
             reason = _reason(exc) if isinstance(exc, OSError) else "invalid path"
             if isinstance(exc, FileExistsError):  # a file where a parent folder should be

@@ -34,7 +34,7 @@ from typing import Any, Literal
 import yaml
 
 from ftic.errors import ConfigError, FticError, OutputExists
-from ftic.files import FileError, FolderLock, brief, show_path, write_atomic
+from ftic.files import FileError, FolderLock, brief, open_regular, show_path, write_atomic
 from ftic.outputs.run import RunFolder, stream_run, write_outputs
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
@@ -241,7 +241,7 @@ class Table:
         cols = self.columns(axes, rows)
         writer.writerow(cols)
         for row in rows:
-            writer.writerow([cell_text(row.get(c)) for c in cols])
+            writer.writerow([_csv_cell(row.get(c)) for c in cols])
         return buf.getvalue()
 
     def write(self, out: Path, axes: list[str], parquet: bool = False) -> None:
@@ -275,6 +275,17 @@ def write_parquet(path: Path, rows: list[dict[str, Any]], columns: list[str]) ->
     pq.write_table(pa.table(data), buf)
     write_atomic(path, buf.getvalue())
     return True
+
+
+#: A spreadsheet reads a cell starting with one of these as a formula (CSV injection).
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def _csv_cell(value: Any) -> str:
+    """:func:`cell_text` for ``results.csv``: a string value a spreadsheet would run as a
+    formula (``=HYPERLINK(…)``) is quoted with a leading ``'``; numbers are left as they are."""
+    text = cell_text(value)
+    return "'" + text if isinstance(value, str) and text.startswith(FORMULA_STARTS) else text
 
 
 # --------------------------------------------------------------------------- the output folder
@@ -324,9 +335,9 @@ class SweepFolder:
         points lost with their worker are left out, to run again)."""
         entries: dict[str, dict[str, Any]] = {}
         path = self.out / JOURNAL
-        if not path.is_file():
+        if not os.path.lexists(path):
             return entries
-        with path.open("rb") as f:
+        with os.fdopen(open_regular(path, os.O_RDONLY), "rb") as f:
             for line in f:
                 try:
                     e = json.loads(line)
@@ -342,7 +353,7 @@ class SweepFolder:
     def record(self, entry: dict[str, Any]) -> None:
         """Append one finished point to the journal (flushed to disk before returning)."""
         line = json.dumps(entry, allow_nan=True, separators=(",", ":")) + "\n"
-        fd = os.open(self.out / JOURNAL, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        fd = open_regular(self.out / JOURNAL, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
         try:
             os.write(fd, line.encode())
             os.fsync(fd)
