@@ -13,6 +13,7 @@ from ftic.resources import default_scenario
 
 experiment = build(load_scenario(default_scenario()))
 controller, plant = experiment.controller, experiment.plant
+controller.warm_up(plant.q, plant.v)  # before a real-time loop: no first-use stalls in it
 largest_step = 0.0
 previous = None
 for k in range(round(experiment.scenario.duration / controller.dt)):

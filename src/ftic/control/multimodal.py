@@ -335,6 +335,60 @@ class MultiModalController:
         self.steady = False
         self.steady_law = -1
 
+    def warm_up(
+        self,
+        q: ArrayLike,
+        v: ArrayLike,
+        tau_h: ArrayLike | None = None,
+        *,
+        t: float = 0.0,
+        force: ArrayLike | None = None,
+    ) -> None:
+        """Run every law and every switch path once at the state ``(q, v)``, then :meth:`reset`.
+
+        Call it once before a real-time loop. A law's compiled kernels load (from numba's disk
+        cache, or compile) on their first call, and a switch's first CRBA, solve and ϕ kernels
+        cost more than later ones: without it, the first tick and the first switch into each
+        law take milliseconds (measured on the paper arm: about 20 ms at 0 s, 12 ms at 8 s and
+        8 ms at 15 s; ``benchmarks/realtime.py``), missed deadlines of a 1 kHz loop exactly when
+        the human pushes or the stop fires.
+
+        What runs: each law in turn, entered from the one before (its switch, ϕ's reset and the
+        force ramp's), for as many ticks as the ramp lasts and two more; then every law into the
+        stop law (the integral hand-over); then the supervisor, once with no force and once with
+        one at ``R`` (its latch). ``q`` and ``v`` are not advanced: no plant is involved.
+        Afterwards the controller is as :meth:`reset` leaves it (each law is entered afresh on
+        the next :meth:`step`), so the loop's torques are those of a controller that was never
+        warmed up, to the bit.
+
+        Args:
+            q, v: a configuration ``(nq,)`` and joint velocities ``(nv,)``, best the robot's.
+            tau_h: a human torque ``(nv,)`` [N·m]; default zero.
+            t: the time [s] the ticks are given.
+            force: ``f_h`` for a controller with ``admittance_components``; default zero.
+        """
+        q, v = np.array(q, dtype=float), np.array(v, dtype=float)
+        tau_h = np.zeros(self.model.nv) if tau_h is None else np.array(tau_h, dtype=float)
+        if force is None and self.admittance_components is not None:
+            force = np.zeros(int(self.admittance_components.max(initial=0)) + 1)
+        f = None if force is None else np.array(force, dtype=float)
+        stop = self.supervisor.stop
+        for k in range(len(self.laws)):
+            for _ in range(max(self.ramp_ticks, 1) + 2):
+                self.step(t, q, v, tau_h, law=k, force=f)
+        for k in range(len(self.laws)):
+            self.step(t, q, v, tau_h, law=k, force=f)
+            self.step(t, q, v, tau_h, law=stop, force=f)
+        self.step(t, q, v, tau_h, force_norm=0.0, force=f)
+        if np.isfinite(self.supervisor.R):
+            self.step(t, q, v, tau_h, force_norm=self.supervisor.R, force=f)
+        self.reset()
+        self._tau_h_prev[:] = 0.0
+        self._ramp[:] = 0.0
+        self._table[HUMAN] = 0.0
+        self._phi_on = False
+        self._trigger = "start"
+
     def request(self, law: int | Mode | None) -> None:
         """Use ``law`` from the next :meth:`step` on, in place of the supervisor's choice.
 
