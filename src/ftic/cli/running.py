@@ -34,7 +34,7 @@ from ftic.outputs.run import (
 )
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import Experiment, build
-from ftic.viz.live import LiveViewer
+from ftic.viz.live import LiveViewer, ViewerError
 
 
 def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
@@ -54,15 +54,16 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
             f"the scenario {show_path(path)} is an output of the run folder {show_path(out)}, "
             "which this run would replace; copy it elsewhere or choose another --out"
         )
-    viewer = None
+    viewer = frames = None
     if args.view:  # before touching any file: a viewer that cannot start costs nothing
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+        frames = _Frames(viewer)  # a viewer failure stops the viewer, never the run
     status, written = "unfinished", False
     try:
         if viewer is not None:
             show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
         with RunFolder(out, args.overwrite) as folder:
-            run = _stream(experiment, folder, viewer)
+            run = _stream(experiment, folder, frames)
             status = run.status
             outcome = _write(args, experiment, run, folder, out, worker)
             if isinstance(outcome, int):  # interrupted while writing
@@ -73,20 +74,39 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
             viewer.close()  # kept open only for a complete run, until its summary is printed
     metrics, where = outcome
     code = _report(experiment, run, metrics, where, folder.previous, out)
-    if code == 0 and viewer is not None and status == "complete":
-        wait_then_close(viewer)  # outputs written and summary printed: now the user may look
+    if code == 0 and frames is not None and frames.alive and status == "complete":
+        wait_then_close(frames.viewer)  # outputs written and summary printed: now the user may look
     return code
 
 
-def _stream(experiment: Experiment, folder: RunFolder, viewer: LiveViewer | None) -> StreamedRun:
-    """The run, streamed into the folder's staging sibling (drawn live into ``viewer``)."""
+class _Frames:
+    """The live viewer's ``on_frame``: a viewer that fails (its browser closed mid-message,
+    its server gone) is stopped with one warning line, and the run goes on without it."""
+
+    def __init__(self, viewer: LiveViewer) -> None:
+        self.viewer = viewer
+        self.alive = True
+
+    def __call__(self, *frame: Any) -> bool:
+        if not self.alive:
+            return False
+        try:
+            return self.viewer.update(*frame)
+        except (ViewerError, OSError) as exc:
+            self.alive = False
+            self.viewer.close()
+            if sys.stderr.isatty():
+                print(file=sys.stderr)  # off the progress line
+            print_warning(f"the live viewer stopped ({exc}); the run goes on without it")
+            return False
+
+
+def _stream(experiment: Experiment, folder: RunFolder, frames: _Frames | None) -> StreamedRun:
+    """The run, streamed into the folder's staging sibling (drawn live through ``frames``)."""
     scenario = experiment.scenario
     kwargs: dict = {}
-    if viewer is not None:
-        kwargs = {
-            "on_frame": viewer.update,
-            "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
-        }
+    if frames is not None:
+        kwargs = {"on_frame": frames, "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1)}
     return stream_run(experiment, folder.staging, progress=_progress(scenario.name), **kwargs)
 
 
