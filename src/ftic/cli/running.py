@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -48,7 +49,11 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
     # What is loaded now lives as long as this process, which makes one run: the garbage
     # collector need not walk it again each time the run's outputs allocate (about 0.1 s).
     gc.freeze()
-    out: Path = args.out if args.out is not None else Path("results") / scenario.name
+    # with --robot the folder, like the summary, names the arm: runs on two arms keep apart
+    label = (
+        scenario.name if args.robot is None else f"{scenario.name}_{_safe(experiment.robot.name)}"
+    )
+    out: Path = args.out if args.out is not None else Path("results") / label
     if path.name in OUTPUTS and _same_file(path.parent, out):
         raise OutputExists(
             f"the scenario {show_path(path)} is an output of the run folder {show_path(out)}, "
@@ -73,7 +78,8 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
         if viewer is not None and not (written and status == "complete"):
             viewer.close()  # kept open only for a complete run, until its summary is printed
     metrics, where = outcome
-    code = _report(experiment, run, metrics, where, folder.previous, out)
+    name = scenario.name if args.robot is None else f"{scenario.name} on {experiment.robot.name}"
+    code = _report(experiment, run, metrics, where, folder.previous, out, name)
     if code == 0 and frames is not None and frames.alive and status == "complete":
         wait_then_close(frames.viewer)  # outputs written and summary printed: now the user may look
     return code
@@ -164,9 +170,10 @@ def _report(
     where: Path,
     previous: str | None,
     out: Path,
+    name: str,
 ) -> int:
     """Print how the run ended (a divergence or an interrupt as one ``error:`` line, else the
-    summary table and the timing line); the exit code."""
+    summary table and the timing line, which starts with ``name``); the exit code."""
     failure = run.failure
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
@@ -187,7 +194,7 @@ def _report(
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
-    result, wall, name = run.result, run.wall, experiment.scenario.name
+    result, wall = run.result, run.wall
     steps = result.ticks
     simulated = steps * result.dt
     print(
@@ -208,6 +215,11 @@ def _progress(name: str) -> Any:
         print(f"\rrunning {name}: {fraction:4.0%}", end=end, file=sys.stderr, flush=True)
 
     return show
+
+
+def _safe(name: str) -> str:
+    """``name`` as one folder name: runs of letters, digits, ``.``, ``-``, ``_``."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "robot"
 
 
 def _same_file(a: Path, b: Path) -> bool:

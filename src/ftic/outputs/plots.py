@@ -107,18 +107,27 @@ class FigureData:
     e_p: np.ndarray
     joint_names: list[str]
     segments: list[FigureSegment]
+    #: the arm's name, which the titles end with (``""``: none)
+    robot: str = ""
 
 
-def figure_data(result: Any) -> FigureData:
+def figure_data(result: Any, robot: str = "") -> FigureData:
     """The arrays and segments of ``result`` (a :class:`~ftic.sim.loop.Result`) the figures
-    draw."""
+    draw; ``robot``, the arm's name, goes into their titles."""
     names = ("t", "mode", "v", "tau", "phi", "f_h", "e_im", "e_p")
     arrays = {k: np.asarray(getattr(result, k)) for k in names}
     segments = [
         FigureSegment(float(s.start), float(s.end), ModeCode(int(s.mode)), bool(s.forced))
         for s in result.segments
     ]
-    return FigureData(**arrays, joint_names=list(result.joint_names), segments=segments)
+    joints = list(result.joint_names)
+    return FigureData(**arrays, joint_names=joints, segments=segments, robot=robot)
+
+
+def _titled(title: str, result: Any) -> str:
+    """``title``, naming the arm of ``result`` if it knows it (:attr:`FigureData.robot`)."""
+    robot = getattr(result, "robot", "")
+    return f"{title}: {robot}" if robot else title
 
 
 def decimate(
@@ -298,7 +307,8 @@ def _draw(
         _plot(ax2, *_select(t, np.asarray(result.tau), sel, max_points), names)
         ax1.set_ylabel(ylabel)
         ax2.set_ylabel(_TORQUE)
-        ax1.set_title(title, y=1.0)  # placed, not searched for (an auto title costs a layout)
+        # placed, not searched for (an auto title costs a layout)
+        ax1.set_title(_titled(title, result), y=1.0)
         _legend(ax1, names)
         yield stem, fig
     sheet.clear()
@@ -312,7 +322,7 @@ def _draw(
     ax1.set_ylabel(_TORQUE)
     ax2.set_ylabel("continuity term M₀ϕ [N·m]")
     _legend(ax1, names)
-    fig.suptitle("Control inputs over the run, switches dashed (cf. Fig. 5)")
+    fig.suptitle(_titled("Control inputs over the run, switches dashed (cf. Fig. 5)", result))
     yield "torque", fig
     yield "force", _force(sheet, result, max_points, R, stop)
 
@@ -345,7 +355,7 @@ def _force(
     ax2.set_ylabel("components of fₕ [N" + (", N·m]" if f.shape[1] == 6 else "]"))
     _legend(ax1, lines)
     _legend(ax2, parts)
-    fig.suptitle("Human force and the stop threshold R")
+    fig.suptitle(_titled("Human force and the stop threshold R", result))
     return fig
 
 

@@ -351,7 +351,7 @@ def extras(result: Any, experiment: Any, *, figures: bool, urdf: bool, fmt: str 
     draw = figures and len(result.t) > 1
     return Extras(
         description=nominal_description(experiment.robot) if urdf else None,
-        data=figure_data(result) if draw else None,
+        data=figure_data(result, experiment.robot.name) if draw else None,
         limits=thresholds(experiment.controller),
         intention=experiment.scenario.supervisor.type == "intention",
         fmt=fmt,
