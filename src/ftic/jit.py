@@ -37,11 +37,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numba
+from numba.core import event
 from numba.core.caching import FunctionCache
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -89,3 +91,41 @@ def bound(fn: F, *example: Any) -> F:
     if not isinstance(fn, numba.core.registry.CPUDispatcher):
         return fn
     return fn.compile(tuple(numba.typeof(a) for a in example))  # type: ignore[return-value]
+
+
+class CompileClock(event.Listener):
+    """The seconds numba spends compiling while this is entered (``with``): cache misses only,
+    since a kernel loaded from the disk cache fires no ``numba:compile`` event.
+
+    Args:
+        on_first: called once, when the first compilation starts (to say it is happening).
+
+    Attributes:
+        seconds: compilation time [s] so far (nested compilations counted once).
+    """
+
+    def __init__(self, on_first: Callable[[], object] | None = None) -> None:
+        self.seconds = 0.0
+        self._on_first = on_first
+        self._depth = 0
+        self._start = 0.0
+
+    def on_start(self, event: Any) -> None:
+        if self._depth == 0:
+            if self._on_first is not None:
+                self._on_first()
+                self._on_first = None
+            self._start = time.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event: Any) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._start
+
+    def __enter__(self) -> CompileClock:
+        event.register("numba:compile", self)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        event.unregister("numba:compile", self)

@@ -24,6 +24,7 @@ from ftic.cli.common import (
 )
 from ftic.errors import OutputExists, RunInterrupted, SimulationDiverged
 from ftic.files import show_path
+from ftic.jit import CompileClock
 from ftic.outputs.extras import write_extras
 from ftic.outputs.run import (
     OUTPUTS,
@@ -39,7 +40,27 @@ from ftic.viz.live import LiveViewer, ViewerError
 
 
 def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
-    """Run the scenario at ``path`` into its folder; the exit code (0, 1 diverged, 130/143)."""
+    """Run the scenario at ``path`` into its folder; the exit code (0, 1 diverged, 130/143).
+
+    The kernels a machine's first run compiles (:mod:`ftic.jit`) are announced as the
+    compilation starts (in a terminal), and timed apart from the simulation."""
+    with CompileClock(_compiling if sys.stderr.isatty() else None) as clock:
+        return _run_into_folder(args, path, overrides, worker, clock)
+
+
+def _compiling() -> None:
+    print(
+        "compiling the controller's and the plant's kernels (once: later runs load them from "
+        "the disk cache)…",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _run_into_folder(
+    args: argparse.Namespace, path: Path, overrides: list[str], worker: Any, clock: CompileClock
+) -> int:
+    """:func:`run_into_folder`, the compilation timed by ``clock``."""
     with held_warnings() as caught:
         scenario = load_scenario(path, overrides)
         experiment = build(scenario)
@@ -68,7 +89,9 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
         if viewer is not None:
             show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
         with RunFolder(out, args.overwrite) as folder:
+            compiled = clock.seconds
             run = _stream(experiment, folder, frames)
+            compiled = clock.seconds - compiled  # within the simulation's wall time
             status = run.status
             outcome = _write(args, experiment, run, folder, out, worker)
             if isinstance(outcome, int):  # interrupted while writing
@@ -79,7 +102,8 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
             viewer.close()  # kept open only for a complete run, until its summary is printed
     metrics, where = outcome
     name = scenario.name if args.robot is None else f"{scenario.name} on {experiment.robot.name}"
-    code = _report(experiment, run, metrics, where, folder.previous, out, name)
+    timing = (compiled, clock.seconds)
+    code = _report(experiment, run, metrics, where, folder.previous, out, name, timing)
     if code == 0 and frames is not None and frames.alive and status == "complete":
         wait_then_close(frames.viewer)  # outputs written and summary printed: now the user may look
     return code
@@ -171,9 +195,11 @@ def _report(
     previous: str | None,
     out: Path,
     name: str,
+    compiled: tuple[float, float] = (0.0, 0.0),
 ) -> int:
     """Print how the run ended (a divergence or an interrupt as one ``error:`` line, else the
-    summary table and the timing line, which starts with ``name``); the exit code."""
+    summary table and the timing line, which starts with ``name``); the exit code.
+    ``compiled``: the seconds spent compiling kernels during the simulation, and in all."""
     failure = run.failure
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
@@ -194,16 +220,23 @@ def _report(
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
-    result, wall = run.result, run.wall
-    steps = result.ticks
+    result, steps = run.result, run.result.ticks
+    wall = max(run.wall - compiled[0], 1e-9)  # the simulation, its compilation apart
     simulated = steps * result.dt
+    once = f", after {compiled[1]:.1f} s compiling the kernels (once)" if compiled[1] > 0.0 else ""
     print(
         f"{name}: {simulated:g} s simulated in {wall:.2f} s "
-        f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"({speed(simulated / wall)} real time, {1e6 * wall / steps:.0f} µs per tick){once}; "
         f"outputs in {out}/",
         flush=True,
     )
     return 0
+
+
+def speed(ratio: float) -> str:
+    """A speed ratio to real time, ``36×``, ``2.4×`` or ``0.31×``: two significant digits below
+    10× (never ``0×``)."""
+    return f"{ratio:.0f}×" if ratio >= 10.0 else f"{ratio:.2g}×"
 
 
 def _progress(name: str) -> Any:
