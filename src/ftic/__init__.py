@@ -20,6 +20,7 @@ from ftic.errors import ConfigError, FticError, RobotError, SimulationDiverged
 
 if TYPE_CHECKING:
     from ftic.control import Mode, MultiModalController
+    from ftic.outputs.export import load_log
     from ftic.robot import Perturbation, Robot, load_robot
     from ftic.scenario.schema import Scenario, load_scenario
     from ftic.sim.builder import Experiment, build
@@ -38,6 +39,7 @@ _LAZY = {
     "load_robot": "robot",
     "Scenario": "scenario.schema",
     "load_scenario": "scenario.schema",
+    "load_log": "outputs.export",
     "Result": "sim.loop",
     "simulate": "sim.loop",
 }
@@ -55,6 +57,7 @@ __all__ = [
     "Scenario",
     "SimulationDiverged",
     "build",
+    "load_log",
     "load_robot",
     "load_scenario",
     "simulate",

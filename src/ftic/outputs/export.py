@@ -23,17 +23,20 @@ from __future__ import annotations
 
 import csv
 import io
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ftic.errors import ConfigError
+from ftic.errors import ConfigError, FticError
 from ftic.files import atomic_file, show_path
+from ftic.scenario.schema import load_scenario
+from ftic.sim.builder import scenario_robot
 from ftic.sim.logfile import read_log
 
-__all__ = ["FORMATS", "SUFFIXES", "export_log", "read_csv_units", "table"]
+__all__ = ["FORMATS", "SUFFIXES", "export_log", "load_log", "read_csv_units", "table"]
 
 #: Output formats, and the file suffix of each.
 FORMATS = ("csv", "hdf5", "parquet")
@@ -199,3 +202,58 @@ def export_log(
             arrays = [pa.array(c) for c in columns.values()]
             pq.write_table(pa.Table.from_arrays(arrays, schema=pa.schema(fields)), f)
     return target
+
+
+#: The categories of :func:`load_log`'s ``mode`` column, in the log's codes (``ftic.Mode``).
+MODES = ("AIM", "PIM", "SSM")
+
+
+def load_log(folder: str | Path, joint_types: Sequence[str] | None = None) -> Any:
+    """A run's ``log.npz`` as a pandas DataFrame (``pip install 'ftic[pandas]'``).
+
+    One row per tick, the columns of :func:`table` (``t``, ``mode``, ``law``, ``q.<joint>``…);
+    ``mode`` is a categorical of :data:`MODES`. ``df.attrs`` holds ``units`` (column → unit,
+    ``""`` for none), ``dt`` [s] and ``joint_names``.
+
+    Args:
+        folder: a run folder (or its ``log.npz``).
+        joint_types: as for :func:`table`; default: from the folder's ``scenario.yaml`` (its
+            robot loaded), else units that depend on the joint are ``"rad or m"``.
+
+    Raises:
+        ConfigError: pandas is missing.
+        ftic.sim.logfile.LogError: the log is not a valid ftic log.
+
+    Example:
+        >>> df = ftic.load_log("results/paper_two_link")
+        >>> df[df["mode"] == "PIM"]["e_p.joint1"].abs().max()
+    """
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ConfigError("load_log needs pandas: pip install 'ftic[pandas]'") from None
+    path = Path(folder)
+    if path.name == "log.npz":
+        path = path.parent
+    log = read_log(path / "log.npz")
+    if joint_types is None:
+        joint_types = _joint_types(path)
+    columns, units = table(log, joint_types)
+    data: dict[str, Any] = dict(columns)
+    data["mode"] = pd.Categorical.from_codes(np.asarray(columns["mode"], dtype=int), MODES)
+    frame = pd.DataFrame(data)
+    frame.attrs["units"] = units
+    frame.attrs["dt"] = float(log["dt"]) if "dt" in log else float("nan")
+    frame.attrs["joint_names"] = [str(n) for n in np.asarray(log["joint_names"]).tolist()]
+    return frame
+
+
+def _joint_types(folder: Path) -> list[str] | None:
+    """The kinds of the run's joints, from its ``scenario.yaml``; ``None`` if it cannot be
+    built (a file that is gone, a robot not on this machine)."""
+    try:
+        with warnings.catch_warnings():  # the run's own warnings, said when it ran
+            warnings.simplefilter("ignore")
+            return list(scenario_robot(load_scenario(folder / "scenario.yaml")).joint_types)
+    except (FticError, OSError, ValueError):
+        return None
