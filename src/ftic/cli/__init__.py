@@ -3,7 +3,8 @@ this one for the parser and the exit codes.
 
 ``ftic run [CONFIG]`` runs a scenario (default: the paper's Section 4) into a folder;
 ``ftic view DIR`` replays a finished run in a live viewer; ``ftic robots`` lists the arms,
-``ftic list`` the shipped scenarios, ``ftic show NAME`` prints one; ``ftic sweep FILE`` runs a
+``ftic list`` the shipped scenarios, ``ftic show NAME`` prints one, ``ftic schema`` the JSON
+Schema of a scenario file; ``ftic sweep FILE`` runs a
 sweep of many points on a Dask cluster; ``ftic compare CONFIG`` runs a scenario with several
 controllers; ``ftic check-gains`` / ``ftic tune`` check and fit gains against eq. (16);
 ``ftic --version``.
@@ -88,6 +89,7 @@ COMMANDS = (
     (arguments.add_tune_parser, "tune:main"),
     (arguments.add_list_parser, "listing:list_main"),
     (arguments.add_show_parser, "listing:show_main"),
+    (arguments.add_schema_parser, "schema:main"),
 )
 
 

@@ -249,6 +249,17 @@ def add_list_parser(sub: Any) -> argparse.ArgumentParser:
     )
 
 
+def add_schema_parser(sub: Any) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "schema",
+        help="print the scenario file's JSON Schema (for editor completion and checks)",
+        description="Print the JSON Schema of a scenario file, generated from its pydantic "
+        "model: point your editor's YAML support at it for completion and checks as you type.",
+    )
+    p.add_argument("-o", "--output", type=Path, help="write the schema here (default: stdout)")
+    return p
+
+
 def add_show_parser(sub: Any) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "show",
