@@ -77,6 +77,8 @@ GHOST_MAX_MESH_BYTES = 2_000_000
 URDF_MAX_BYTES = 16_000_000
 PLACEHOLDER_COLOR = 0x8C8C8C  # the grey box drawn for a mesh that is not read
 FLOOR_COLOR = 0xC8BFA8  # a warm light grey, unlike any mode's colour or the default grey
+#: the reference's ghost robot: a violet that stands out on the floor, the sky and the links
+GHOST_COLOR = 0x9B30FF
 _FOV = 75.0  # vertical field of view of meshcat's camera [deg]
 _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -330,10 +332,12 @@ class Scene:
             for m, name in enumerate(MODE_NAMES)
             for part in ("force/shaft", "force/head", "mode")
         ]
-        self.reach = max(float(np.linalg.norm(self.samples(), axis=1).max()), 0.05)
-        # the floor: at the base, or under the robot's lowest point at rest (a hanging arm)
-        rest = float(self.positions(pin.neutral(self.model))[:, 2].min())
-        self.floor = min(0.0, rest) - (0.02 * self.reach if rest < -1e-9 else 0.0)
+        samples = self.samples()
+        self.reach = max(float(np.linalg.norm(samples, axis=1).max()), 0.05)
+        # the floor: at the base, or below the lowest point the robot reaches (at rest and over
+        # its sampled workspace), so that no link of a run sinks into it
+        low = float(samples[:, 2].min())
+        self.floor = min(0.0, low) - (0.05 * self.reach if low < -1e-9 else 0.0)
         self.force_scale = 0.5 * self.reach / 20 if force_scale is None else float(force_scale)
         size = sum(m.size for m in self.meshes if m is not None)
         self.ghost = size <= GHOST_MAX_MESH_BYTES if ghost is None else ghost
@@ -373,7 +377,7 @@ class Scene:
                     geometry, mg.MeshPhongMaterial(color=color, opacity=rgba[3])
                 )
             if self.ghost:
-                ghost = mg.MeshPhongMaterial(color=0xFFFFFF, opacity=0.3, depthWrite=False)
+                ghost = mg.MeshPhongMaterial(color=GHOST_COLOR, opacity=0.45, depthWrite=False)
                 vis["ghost"][node].set_object(geometry, ghost)
         s = self.reach
         # a floor under the robot: meshcat's grid fades out near the camera in software rendering
