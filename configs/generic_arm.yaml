@@ -1,7 +1,7 @@
 # A robot-independent scenario: the paper's three modes on any arm ftic can load.
 #   ftic run generic_arm --robot ur5        (any name `ftic robots` lists, or a URDF path)
 # Everything is relative to the robot: the initial state and the references are its home
-# configuration plus offsets in units of each joint's span (half its range, at most 1 rad or
+# configuration plus offsets in units of each joint's span (a quarter of its range, at most 1 rad or
 # 0.1 m), the human force is in units of the robot's weight m·g, and so is the threshold R.
 # The interaction frame and the locked joints (gripper, mimic) are the catalogue's defaults.
 name: generic_arm

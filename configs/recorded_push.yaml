@@ -15,7 +15,9 @@ controller:
   convention: compliant   # the arm yields with the push
   # ours: each PIM stretch lasts 1-2.7 s between pushes, so PIM and AIM get a faster sliding
   # surface (k = 4) and integral (l3 = 30, l4 = 40) than the paper's Section 4 (2, 8, 4), whose
-  # segments last 7 s: the task is caught again in about 0.5 s after each release
+  # segments last 7 s: after three of the four releases the task error e_p is below 1e-2
+  # within 0.85-0.98 s and below 1e-3 by the stretch's end; the last stretch (1.45 s, before the
+  # shove at 19 s) ends at 6.8e-2
   aim: {k: 4.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
   pim: {k: 4.0, l3: 30.0, l4: 40.0}
   ssm: {l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}  # a stiffer stop: the shove meets the arm accelerating, and
