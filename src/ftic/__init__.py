@@ -20,6 +20,7 @@ from ftic.errors import ConfigError, FticError, RobotError, SimulationDiverged
 
 if TYPE_CHECKING:
     from ftic.control import Mode, MultiModalController
+    from ftic.control.factory import controller_for
     from ftic.outputs.export import load_log
     from ftic.robot import Perturbation, Robot, load_robot
     from ftic.scenario.schema import Scenario, load_scenario
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
 _LAZY = {
     "Mode": "control",
     "MultiModalController": "control",
+    "controller_for": "control.factory",
     "Experiment": "sim.builder",
     "build": "sim.builder",
     "Perturbation": "robot",
@@ -57,6 +59,7 @@ __all__ = [
     "Scenario",
     "SimulationDiverged",
     "build",
+    "controller_for",
     "load_log",
     "load_robot",
     "load_scenario",

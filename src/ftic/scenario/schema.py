@@ -18,10 +18,12 @@ estimated cost (:func:`estimated_work`) must stay under ``sim.max_work``.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import re
 import unicodedata
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -681,24 +683,33 @@ def _check_work(s: Scenario, signal_terms: int) -> None:
         )
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(
+    path: str | Path | Mapping[str, Any], overrides: list[str] | None = None
+) -> Scenario:
     """Read, override and validate a scenario file.
 
     Args:
         path: the YAML file, or the name of a shipped scenario (``"paper_two_link"``; see
-            :func:`ftic.resources.shipped_configs` and ``ftic list``), as on the command line.
+            :func:`ftic.resources.shipped_configs` and ``ftic list``), as on the command line;
+            or the scenario itself as a dict, as the YAML would read (relative paths in it are
+            relative to the working directory; the dict is not changed).
         overrides: ``key.path=value`` assignments applied before validation.
     """
 
-    try:
-        path = scenario_path(path)
-    except FileNotFoundError as exc:
-        raise ConfigError(str(exc)) from None
-    data = read_yaml(path)
+    if isinstance(path, Mapping):
+        data: Any = copy.deepcopy(dict(path))
+        base = Path.cwd()
+    else:
+        try:
+            path = scenario_path(path)
+        except FileNotFoundError as exc:
+            raise ConfigError(str(exc)) from None
+        data = read_yaml(path)
+        base = path.resolve().parent
     if data is None:
         data = {}
     for assignment in overrides or []:
         if not isinstance(data, dict):
             break
         apply_override(data, assignment)
-    return validate(data, base=path.resolve().parent)
+    return validate(data, base=base)
