@@ -10,7 +10,7 @@ import yaml
 
 from ftic.cli import main
 from ftic.errors import ConfigError
-from ftic.resources import shipped_configs
+from ftic.resources import shipped_configs, shipped_sweeps
 from ftic.scenario.schema import load_scenario
 
 
@@ -24,9 +24,16 @@ def test_version_comes_from_the_package_metadata(capsys) -> None:
 def test_list_names_every_shipped_scenario_with_its_description(capsys) -> None:
     assert main(["list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    shipped = shipped_configs()
-    assert [line.split()[0] for line in lines[:-1]] == list(shipped)
-    for line, path in zip(lines, shipped.values(), strict=False):
+    shipped, sweeps = shipped_configs(), shipped_sweeps()
+    assert [line.split()[0] for line in lines[: len(shipped)]] == list(shipped)
+    # then the sweeps, under their own heading
+    assert lines[len(shipped)] == "sweeps (ftic sweep NAME):"
+    assert [line.split()[0] for line in lines[len(shipped) + 1 : -1]] == list(sweeps) != []
+    for line, path in zip(
+        [*lines[: len(shipped)], *lines[len(shipped) + 1 :]],
+        [*shipped.values(), *sweeps.values()],
+        strict=False,
+    ):
         description = yaml.safe_load(path.read_text())["description"]
         assert line.split(None, 1)[1] == " ".join(description.split())
     assert lines[-1] == "robots: see 'ftic robots'"

@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 
 from ftic.errors import ConfigError
-from ftic.resources import shipped_configs
+from ftic.resources import shipped_configs, shipped_sweeps
 from ftic.scenario.schema import read_yaml
 
 
@@ -26,10 +26,14 @@ def _description(path: Path) -> str:
 
 def list_main(args: argparse.Namespace) -> int:
 
-    shipped = shipped_configs()
-    width = max(len(name) for name in shipped)
+    shipped, sweeps = shipped_configs(), shipped_sweeps()
+    width = max(len(name) for name in [*shipped, *sweeps])
     for name, path in shipped.items():
         print(f"{name:<{width}}  {_description(path)}")
+    if sweeps:
+        print("sweeps (ftic sweep NAME):")
+        for name, path in sweeps.items():
+            print(f"{name:<{width}}  {_description(path)}")
     print("robots: see 'ftic robots'")
     return 0
 
