@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,7 @@ from ftic.cli.common import (
 )
 from ftic.errors import OutputExists, RunInterrupted, SimulationDiverged
 from ftic.files import show_path
+from ftic.jit import CompileClock
 from ftic.outputs.extras import write_extras
 from ftic.outputs.run import (
     OUTPUTS,
@@ -34,11 +36,31 @@ from ftic.outputs.run import (
 )
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import Experiment, build
-from ftic.viz.live import LiveViewer
+from ftic.viz.live import LiveViewer, ViewerError
 
 
 def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], worker: Any) -> int:
-    """Run the scenario at ``path`` into its folder; the exit code (0, 1 diverged, 130/143)."""
+    """Run the scenario at ``path`` into its folder; the exit code (0, 1 diverged, 130/143).
+
+    The kernels a machine's first run compiles (:mod:`ftic.jit`) are announced as the
+    compilation starts (in a terminal), and timed apart from the simulation."""
+    with CompileClock(_compiling if sys.stderr.isatty() else None) as clock:
+        return _run_into_folder(args, path, overrides, worker, clock)
+
+
+def _compiling() -> None:
+    print(
+        "compiling the controller's and the plant's kernels (once: later runs load them from "
+        "the disk cache)…",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _run_into_folder(
+    args: argparse.Namespace, path: Path, overrides: list[str], worker: Any, clock: CompileClock
+) -> int:
+    """:func:`run_into_folder`, the compilation timed by ``clock``."""
     with held_warnings() as caught:
         scenario = load_scenario(path, overrides)
         experiment = build(scenario)
@@ -48,21 +70,28 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
     # What is loaded now lives as long as this process, which makes one run: the garbage
     # collector need not walk it again each time the run's outputs allocate (about 0.1 s).
     gc.freeze()
-    out: Path = args.out if args.out is not None else Path("results") / scenario.name
+    # with --robot the folder, like the summary, names the arm: runs on two arms keep apart
+    label = (
+        scenario.name if args.robot is None else f"{scenario.name}_{_safe(experiment.robot.name)}"
+    )
+    out: Path = args.out if args.out is not None else Path("results") / label
     if path.name in OUTPUTS and _same_file(path.parent, out):
         raise OutputExists(
             f"the scenario {show_path(path)} is an output of the run folder {show_path(out)}, "
             "which this run would replace; copy it elsewhere or choose another --out"
         )
-    viewer = None
+    viewer = frames = None
     if args.view:  # before touching any file: a viewer that cannot start costs nothing
         viewer = LiveViewer(experiment.robot, args.zmq_url, args.rate)
+        frames = _Frames(viewer)  # a viewer failure stops the viewer, never the run
     status, written = "unfinished", False
     try:
         if viewer is not None:
             show_viewer(viewer, args.wait)  # the URL first; then, maybe, wait for a browser
         with RunFolder(out, args.overwrite) as folder:
-            run = _stream(experiment, folder, viewer)
+            compiled = clock.seconds
+            run = _stream(experiment, folder, frames)
+            compiled = clock.seconds - compiled  # within the simulation's wall time
             status = run.status
             outcome = _write(args, experiment, run, folder, out, worker)
             if isinstance(outcome, int):  # interrupted while writing
@@ -72,21 +101,42 @@ def run_into_folder(args: argparse.Namespace, path: Path, overrides: list[str], 
         if viewer is not None and not (written and status == "complete"):
             viewer.close()  # kept open only for a complete run, until its summary is printed
     metrics, where = outcome
-    code = _report(experiment, run, metrics, where, folder.previous, out)
-    if code == 0 and viewer is not None and status == "complete":
-        wait_then_close(viewer)  # outputs written and summary printed: now the user may look
+    name = scenario.name if args.robot is None else f"{scenario.name} on {experiment.robot.name}"
+    timing = (compiled, clock.seconds)
+    code = _report(experiment, run, metrics, where, folder.previous, out, name, timing)
+    if code == 0 and frames is not None and frames.alive and status == "complete":
+        wait_then_close(frames.viewer)  # outputs written and summary printed: now the user may look
     return code
 
 
-def _stream(experiment: Experiment, folder: RunFolder, viewer: LiveViewer | None) -> StreamedRun:
-    """The run, streamed into the folder's staging sibling (drawn live into ``viewer``)."""
+class _Frames:
+    """The live viewer's ``on_frame``: a viewer that fails (its browser closed mid-message,
+    its server gone) is stopped with one warning line, and the run goes on without it."""
+
+    def __init__(self, viewer: LiveViewer) -> None:
+        self.viewer = viewer
+        self.alive = True
+
+    def __call__(self, *frame: Any) -> bool:
+        if not self.alive:
+            return False
+        try:
+            return self.viewer.update(*frame)
+        except (ViewerError, OSError) as exc:
+            self.alive = False
+            self.viewer.close()
+            if sys.stderr.isatty():
+                print(file=sys.stderr)  # off the progress line
+            print_warning(f"the live viewer stopped ({exc}); the run goes on without it")
+            return False
+
+
+def _stream(experiment: Experiment, folder: RunFolder, frames: _Frames | None) -> StreamedRun:
+    """The run, streamed into the folder's staging sibling (drawn live through ``frames``)."""
     scenario = experiment.scenario
     kwargs: dict = {}
-    if viewer is not None:
-        kwargs = {
-            "on_frame": viewer.update,
-            "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1),
-        }
+    if frames is not None:
+        kwargs = {"on_frame": frames, "frame_every": max(round(1 / (30 * scenario.sim.dt)), 1)}
     return stream_run(experiment, folder.staging, progress=_progress(scenario.name), **kwargs)
 
 
@@ -144,9 +194,12 @@ def _report(
     where: Path,
     previous: str | None,
     out: Path,
+    name: str,
+    compiled: tuple[float, float] = (0.0, 0.0),
 ) -> int:
     """Print how the run ended (a divergence or an interrupt as one ``error:`` line, else the
-    summary table and the timing line); the exit code."""
+    summary table and the timing line, which starts with ``name``); the exit code.
+    ``compiled``: the seconds spent compiling kernels during the simulation, and in all."""
     failure = run.failure
     kept = f"; the previous run in {out}/ is kept" if where != out else ""
     if isinstance(failure, SimulationDiverged):
@@ -167,16 +220,23 @@ def _report(
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
-    result, wall, name = run.result, run.wall, experiment.scenario.name
-    steps = result.ticks
+    result, steps = run.result, run.result.ticks
+    wall = max(run.wall - compiled[0], 1e-9)  # the simulation, its compilation apart
     simulated = steps * result.dt
+    once = f", after {compiled[1]:.1f} s compiling the kernels (once)" if compiled[1] > 0.0 else ""
     print(
         f"{name}: {simulated:g} s simulated in {wall:.2f} s "
-        f"({simulated / wall:.0f}× real time, {1e6 * wall / steps:.0f} µs per tick); "
+        f"({speed(simulated / wall)} real time, {1e6 * wall / steps:.0f} µs per tick){once}; "
         f"outputs in {out}/",
         flush=True,
     )
     return 0
+
+
+def speed(ratio: float) -> str:
+    """A speed ratio to real time, ``36×``, ``2.4×`` or ``0.31×``: two significant digits below
+    10× (never ``0×``)."""
+    return f"{ratio:.0f}×" if ratio >= 10.0 else f"{ratio:.2g}×"
 
 
 def _progress(name: str) -> Any:
@@ -188,6 +248,11 @@ def _progress(name: str) -> Any:
         print(f"\rrunning {name}: {fraction:4.0%}", end=end, file=sys.stderr, flush=True)
 
     return show
+
+
+def _safe(name: str) -> str:
+    """``name`` as one folder name: runs of letters, digits, ``.``, ``-``, ``_``."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "robot"
 
 
 def _same_file(a: Path, b: Path) -> bool:
