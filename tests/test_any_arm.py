@@ -234,3 +234,36 @@ def test_implicitly_compensated_damping_leaves_the_papers_sta_gains(tmp_path: Pa
     for mode in ("aim", "pim", "ssm"):
         for gain, value in paper.items():
             np.testing.assert_array_equal(exp.gains[mode][gain], value, err_msg=f"{mode}.{gain}")
+
+
+def test_a_one_joint_pendulum_runs_and_converges(tmp_path: Path) -> None:
+    """``nv = 1``: Pinocchio's frame Jacobian is a ``(6,)`` array there. A pendulum swinging in
+    gravity builds, runs all three modes to convergence, and its ``τ_h = Jᵀ f_h`` is the
+    lever arm's, computed here by hand."""
+    from ftic.robot.statics import Statics
+
+    path = tmp_path / "pendulum.urdf"
+    path.write_text(chain_urdf(["revolute"], axes=["0 1 0"], mass=1.0, damping=0.05))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    assert exp.robot.nv == 1
+    q = exp.plant.q.copy()
+    # the tool sits 0.5 m along the link's x axis, which the hinge about y turns by q:
+    # p = 0.5·(cos q, 0, −sin q), so ∂p/∂q = 0.5·(−sin q, 0, −cos q)
+    dp = 0.5 * np.array([-np.sin(q[0]), 0.0, -np.cos(q[0])])
+    np.testing.assert_allclose(Statics(exp.robot).linear_jacobian(q), dp[:, None], atol=1e-12)
+    f = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(exp.interaction.torque(q, f), [dp @ f], atol=1e-12)
+    result = exp.run()
+    assert result.complete
+    assert [s.mode.name for s in result.segments] == ["AIM", "PIM", "SSM", "AIM", "SSM"]
+    assert result.segments[-1].forced
+    pim, stop = result.segments[1], result.segments[-1]
+    assert np.max(np.abs(result.e_p[pim.stop - 1])) < 1e-3  # PIM tracks its reference
+    assert np.max(np.abs(result.v[stop.stop - 1])) < 1e-3  # the forced stop holds the arm
+    assert np.any(np.abs(result.tau_h) > 0.1)  # the push acted on the joint
+    np.testing.assert_allclose(
+        result.tau_h[:, 0],
+        0.5
+        * (-np.sin(result.q[:, 0]) * result.f_h[:, 0] - np.cos(result.q[:, 0]) * result.f_h[:, 2]),
+        atol=1e-9,
+    )

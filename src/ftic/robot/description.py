@@ -37,7 +37,8 @@ def _axis(joint: pin.JointModel, model: pin.Model, j: int) -> np.ndarray:
     # Jacobian column (angular part, in the joint frame)
     data = model.createData()
     pin.computeJointJacobians(model, data, pin.neutral(model))
-    column = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)[:, joint.idx_v]
+    J = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)
+    column = np.reshape(J, (6, model.nv))[:, joint.idx_v]  # nv = 1: Pinocchio gives (6,)
     return np.array(column[3:] if "P" not in kind else column[:3], dtype=float)
 
 

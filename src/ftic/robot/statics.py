@@ -21,12 +21,13 @@ class Statics:
         self.data = robot.model.createData()
 
     def linear_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """The interaction frame's linear Jacobian in world axes, ``(3, nv)``."""
+        """The interaction frame's linear Jacobian in world axes, ``(3, nv)`` (also for
+        ``nv = 1``, where Pinocchio returns a ``(6,)`` array)."""
         model, frame = self.robot.model, self.robot.frame_id
         J = pin.computeFrameJacobian(
             model, self.data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        return np.array(J[:3])
+        return np.array(np.reshape(J, (6, model.nv))[:3])
 
     def frame_positions(self, qs: np.ndarray) -> np.ndarray:
         """The interaction frame's origin in the world [m] at each configuration of ``qs``

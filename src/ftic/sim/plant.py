@@ -451,15 +451,18 @@ class InteractionJacobian:
         def frame_jacobian(q: np.ndarray) -> np.ndarray:
             return pin.computeFrameJacobian(model, data, q, frame_id, _WORLD_ALIGNED)
 
+        if model.nv == 1:  # Pinocchio returns a (6,) array for one degree of freedom
+
+            def frame_jacobian(q: np.ndarray) -> np.ndarray:
+                J = pin.computeFrameJacobian(model, data, q, frame_id, _WORLD_ALIGNED)
+                return np.reshape(J, (6, 1))
+
         #: ``q ↦`` the frame's whole ``(6, nv)`` Jacobian (one Pinocchio call)
         self.frame_jacobian = frame_jacobian
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The frame Jacobian rows that ``f_h`` acts through, shape ``(dim, nv)``."""
-        J = pin.computeFrameJacobian(
-            self.model, self.data, q, self.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        return J[: self.dim]
+        return self.frame_jacobian(q)[: self.dim]
 
     def torque(self, q: np.ndarray, f_h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``τ_h = Jᵀ f_h`` [N·m], shape ``(nv,)``, written into ``out`` if given (a float
