@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ftic.cli import main
@@ -25,7 +26,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf
+from urdf_chains import chain_urdf, drake_gripper_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -267,3 +268,28 @@ def test_a_one_joint_pendulum_runs_and_converges(tmp_path: Path) -> None:
         * (-np.sin(result.q[:, 0]) * result.f_h[:, 0] - np.cos(result.q[:, 0]) * result.f_h[:, 2]),
         atol=1e-9,
     )
+
+
+def test_a_drake_gripper_runs_with_its_mimic_finger_where_its_leader_puts_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Undeclared ``drake:`` attributes and a ``<mimic>``: the run says where the follower is
+    locked, and its finger sits there, 0.01 m past its leader's, all run long."""
+    path = tmp_path / "drake.urdf"
+    path.write_text(drake_gripper_urdf())
+    out = tmp_path / "run"
+    argv = ["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--no-replay"]) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "note: joint 'jaw_b' mimics joint 'jaw_a' (a <mimic> in its URDF): it is locked at 0.01,"
+        in printed
+    )
+    exp = build(load_scenario(out / "scenario.yaml"))
+    model, data = exp.robot.model, exp.robot.model.createData()
+    a, b = model.getFrameId("finger_a"), model.getFrameId("finger_b")
+    for q in read_log(out / "log.npz")["q"][::500]:
+        pin.framesForwardKinematics(model, data, q)
+        # the fingers open along ∓y of link2 from the same origin: 0.01 m apart
+        gap = data.oMf[b].translation - data.oMf[a].translation
+        np.testing.assert_allclose(data.oMf[a].rotation.T @ gap, [0, -0.01, 0], atol=1e-12)

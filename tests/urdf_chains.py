@@ -130,3 +130,27 @@ def random_chain(n: int, seed: int) -> str:
         "</robot>",
     ]
     return "\n".join(parts)
+
+
+def drake_gripper_urdf(leader: str = "jaw_a", follower: str = "jaw_b") -> str:
+    """A 3-joint arm (:func:`chain_urdf`) with Drake's undeclared ``drake:`` prefix on an element
+    and an attribute, and two prismatic fingers, ``follower = leader + 0.01`` by a ``<mimic>``."""
+    finger = (
+        '  <link name="{link}"><inertial><mass value="0.05"/><inertia ixx="1e-5" ixy="0"'
+        ' ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link>\n'
+        '  <joint name="{joint}" type="prismatic"><parent link="link2"/><child link="{link}"/>'
+        '<origin xyz="0.5 0 0"/><axis xyz="0 {sign}1 0"/>'
+        '<limit lower="0" upper="0.04" effort="20" velocity="0.2"/>{mimic}</joint>\n'
+    )
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    text = text.replace(
+        '<robot name="chain">',
+        '<robot name="chain">\n  <drake:collision_filter_group name="g">'
+        '<drake:member link="link0"/></drake:collision_filter_group>',
+    )
+    text = text.replace('damping="0.0"/>', 'damping="0.0" drake:acceleration="1.0"/>', 1)
+    mimic = f'<mimic joint="{leader}" multiplier="1" offset="0.01"/>'
+    fingers = finger.format(link="finger_a", joint=leader, sign="", mimic="") + finger.format(
+        link="finger_b", joint=follower, sign="-", mimic=mimic
+    )
+    return text.replace("</robot>", fingers + "</robot>")

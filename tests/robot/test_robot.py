@@ -7,6 +7,7 @@ import subprocess
 import sys
 import threading
 import warnings
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,8 @@ import pytest
 
 from ftic.errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
 from ftic.robot import Perturbation, check_mass_matrix, example_robot_names, load_robot
+from ftic.robot.urdf_text import parse_xml, urdf_info
+from urdf_chains import drake_gripper_urdf
 
 ROBOTS = Path(__file__).resolve().parents[2] / "robots"
 G = 9.81
@@ -655,7 +658,9 @@ def test_mimic_joints_are_locked_never_independent(tmp_path):
         assert r.locked == {"joint2": 0.5, "tool_joint": pytest.approx(1.1)}
         assert r.lock_reasons == {"joint2": "requested", "tool_joint": "mimic of joint2"}
         assert default_locks(arm) == {"tool_joint": 0.1}
-        assert load_robot(arm).locked == {"tool_joint": 0.1}  # None: the default locks
+    # None, the default locks: the same lock, and the same warning (the leader moves)
+    with pytest.warns(FticWarning, match=notice + r".* locked at 0.1 while 'joint2' moves"):
+        assert load_robot(arm).locked == {"tool_joint": 0.1}
     tool = r.model.frames[find_frame(r.model, "tool")]
     # the tool's orientation: joint2 turned by 0.5 about −y (baked into joint1's body), then 1.1
     # about z
@@ -767,3 +772,28 @@ def test_a_base_suspension_joint_is_locked_by_default(tmp_path):
     r = load_robot(arm)
     assert r.joint_names == ["joint1", "joint2"]
     assert r.lock_reasons == {"suspension_joint": "suspension"}
+
+
+def test_undeclared_xml_prefixes_hide_no_mimic_joint(tmp_path):
+    """Drake's ``drake:`` prefix, undeclared: urdfdom (TinyXML) reads the file, and so does
+    ftic's one XML reader, which finds the ``<mimic>``: the follower is locked where its leader
+    puts it, by the gripper lock (the leader at 0) and, the leader free, at its offset."""
+    path = tmp_path / "drake.urdf"
+    path.write_text(drake_gripper_urdf())
+    with pytest.raises(ET.ParseError, match="unbound prefix"):  # why a namespace parser fails
+        ET.parse(path)
+    root = parse_xml(path.read_bytes(), "the URDF")
+    assert root.find("drake:collision_filter_group") is not None
+    assert urdf_info(path).mimic == {"jaw_b": ("jaw_a", 1.0, 0.01)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = load_robot(path)
+    assert r.joint_names == ["j0", "j1", "j2"]
+    assert r.locked == {"jaw_a": 0.0, "jaw_b": pytest.approx(0.01)}
+    assert r.lock_reasons == {"jaw_a": "gripper", "jaw_b": "mimic of jaw_a"}
+    # names with no gripper word: the leader moves, the follower is locked with a warning
+    plain = tmp_path / "plain.urdf"
+    plain.write_text(drake_gripper_urdf("slide", "slide_copy"))
+    with pytest.warns(FticWarning, match=r"'slide_copy' of chain mimics joint 'slide'"):
+        r = load_robot(plain)
+    assert r.joint_names == ["j0", "j1", "j2", "slide"] and r.locked == {"slide_copy": 0.01}

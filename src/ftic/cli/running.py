@@ -22,7 +22,7 @@ from ftic.cli.common import (
     wait_then_close,
 )
 from ftic.errors import OutputExists, RunInterrupted, SimulationDiverged
-from ftic.files import show_path
+from ftic.files import quoted, show_path
 from ftic.outputs.extras import write_extras
 from ftic.outputs.run import (
     OUTPUTS,
@@ -32,6 +32,7 @@ from ftic.outputs.run import (
     stream_run,
     write_outputs,
 )
+from ftic.robot.model import Robot
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import Experiment, build
 from ftic.viz.live import LiveViewer
@@ -164,6 +165,7 @@ def _report(
             f"note: {experiment.robot.name}'s floating base was welded to the world "
             "(robot.fixed_base: true)"
         )
+    _mimic_notes(experiment.robot)
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
@@ -177,6 +179,19 @@ def _report(
         flush=True,
     )
     return 0
+
+
+def _mimic_notes(robot: Robot) -> None:
+    """A ``note:`` per mimic joint locked where its leader's lock puts it (a leader that moves
+    gets a warning when the robot loads instead)."""
+    for joint, why in robot.lock_reasons.items():
+        leader = why.removeprefix("mimic of ")
+        if leader != why and leader in robot.locked:
+            print(
+                f"note: joint {quoted(joint)} mimics joint {quoted(leader)} (a <mimic> in its "
+                f"URDF): it is locked at {robot.locked[joint]:.6g}, where {quoted(leader)}'s "
+                "lock puts it (ftic does not couple joints)"
+            )
 
 
 def _progress(name: str) -> Any:

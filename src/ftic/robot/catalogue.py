@@ -52,7 +52,7 @@ from ftic.robot.loading import _floating_base, default_locks, load_robot
 from ftic.robot.model import Robot
 from ftic.robot.source import _build_model
 from ftic.robot.statics import Statics
-from ftic.robot.urdf_text import urdf_info
+from ftic.robot.urdf_text import read_xml, urdf_info
 
 # --------------------------------------------------------------------------- home configuration
 
@@ -76,8 +76,8 @@ def _srdf_state(robot: Robot) -> tuple[dict[str, float], str] | None:
     try:
         if not srdf.is_file() or srdf.stat().st_size > MAX_URDF_BYTES:
             return None
-        root = ET.parse(srdf).getroot()
-    except (ET.ParseError, OSError, ValueError):
+        root = read_xml(srdf, "the SRDF")
+    except (OSError, ValueError):
         return None
     names = set(robot.joint_names)
 

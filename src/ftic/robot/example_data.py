@@ -10,13 +10,13 @@ keeps the URDF *models*; each answers to the names of example-robot-data's Pytho
 from __future__ import annotations
 
 import importlib.metadata
-import xml.etree.ElementTree as ET
 from collections import Counter
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 
 from ftic.errors import RobotError
+from ftic.robot.urdf_text import parse_xml, read_xml
 
 MAX_URDF_BYTES = 50 * 2**20
 """The largest URDF file :func:`ftic.robot.load_robot` parses [bytes]."""
@@ -216,13 +216,12 @@ def _not_a_model(path: Path) -> str | None:
     if size > MAX_URDF_BYTES:
         return f"is larger than {MAX_URDF_BYTES // 2**20} MB"
     try:
-        text = path.read_bytes()
-        root = ET.fromstring(text)
-    except (ET.ParseError, OSError, ValueError) as exc:
+        root = parse_xml(path.read_bytes(), str(path))
+    except (OSError, ValueError) as exc:
         return f"is not XML ({exc})"
     if root.tag != "robot":
         return f"has a <{root.tag}> root, not <robot>"
-    if any(el.tag.startswith("{") and "xacro" in el.tag for el in root.iter()):
+    if any(el.tag.startswith("xacro:") for el in root.iter()):
         return "is a xacro file (unexpanded xacro elements)"
     if not root.get("name"):
         return "has a <robot> without a name"
@@ -332,8 +331,8 @@ def _several_root_chains(path: Path) -> bool:
     (legs, a humanoid's limbs), with no link called ``world``: read from the XML alone, as
     :func:`ftic.robot.load_robot` decides from the model."""
     try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError):
+        root = read_xml(path)
+    except (OSError, ValueError):
         return False
     parent_of: dict[str, tuple[str, str]] = {}  # child link -> (parent link, joint type)
     for joint in root.iter("joint"):

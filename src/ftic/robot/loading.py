@@ -422,8 +422,8 @@ def load_robot(
     names = list(raw.names)[1:]
     requested = _requested_locks(names, locked, name)
     info = urdf_info(urdf)
-    if requested is None:
-        requested = _default_locks(raw, info)[0]
+    if requested is None:  # the mimic locks below, where a free leader gets its warning
+        requested = {j: x for j, x in _default_locks(raw, info)[0].items() if j not in info.mimic}
     floating = _floating_base(raw, info, urdf)
     if floating is not None and not fixed_base:
         raise _floating_refused(name, floating)

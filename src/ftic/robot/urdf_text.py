@@ -13,11 +13,55 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+from xml.parsers import expat
 
 import numpy as np
 
 from ftic.errors import RobotError
-from ftic.files import quoted
+from ftic.files import quoted, read_regular
+
+
+def parse_xml(data: bytes, what: str) -> ET.Element:
+    """Parse XML as TinyXML (URDF) sees it: names as written, no namespace processing (an
+    undeclared prefix such as ``drake:`` is part of the name, as for urdfdom).
+
+    A DOCTYPE or an entity declaration is refused (no entity expansion, nothing external).
+
+    Raises:
+        ValueError: not well-formed, or it declares a DOCTYPE or entities.
+    """
+    parser = expat.ParserCreate()
+    builder = ET.TreeBuilder()
+
+    def refuse(*_: Any) -> None:
+        raise ValueError(f"{what} declares a DOCTYPE or entities, which ftic does not read")
+
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    parser.StartElementHandler = builder.start
+    parser.EndElementHandler = builder.end
+    parser.CharacterDataHandler = builder.data
+    try:
+        parser.Parse(data, True)
+        return builder.close()
+    except (expat.ExpatError, AssertionError) as exc:  # TreeBuilder asserts on an empty tree
+        raise ValueError(f"{what} is not well-formed XML ({exc})") from None
+
+
+#: The largest URDF (or SRDF) file ftic reads [bytes].
+MAX_XML_BYTES = 50 * 2**20
+
+
+def read_xml(path: Path | str, what: str = "the URDF") -> ET.Element:
+    """The root element of the XML file at ``path`` (at most :data:`MAX_XML_BYTES`), through
+    :func:`parse_xml`.
+
+    Raises:
+        ValueError: not a regular file, too large, not well-formed, or a DOCTYPE or entities.
+        OSError: it cannot be read.
+    """
+    return parse_xml(read_regular(Path(path), MAX_XML_BYTES), what)
 
 
 @dataclass(frozen=True)
@@ -55,8 +99,8 @@ def urdf_info(urdf: Path) -> UrdfInfo:
     """Root link, links and ``<mimic>`` tags of a URDF (an XML error gives an empty result:
     Pinocchio's parser, which runs first, reports it)."""
     try:
-        root = ET.parse(urdf).getroot()
-    except (ET.ParseError, OSError, ValueError):
+        root = read_xml(urdf)
+    except (OSError, ValueError):
         return UrdfInfo()
     links = tuple(str(link.get("name")) for link in root.findall("link"))
     children = set()

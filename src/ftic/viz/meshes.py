@@ -20,11 +20,10 @@ import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-from xml.parsers import expat
 
 from ftic.errors import FticWarning
 from ftic.files import read_regular
+from ftic.robot.urdf_text import parse_xml
 
 #: A mesh file larger than this is drawn as a placeholder box (it would be inlined in the page).
 MESH_MAX_BYTES = 32_000_000
@@ -33,32 +32,6 @@ _MESH_FORMATS = (".stl", ".dae", ".obj")
 
 def _warn(message: str) -> None:
     warnings.warn(message, FticWarning, stacklevel=3)
-
-
-def parse_xml(data: bytes, what: str) -> ET.Element:
-    """Parse XML as TinyXML (URDF) sees it: names as written, no namespace processing.
-
-    A DOCTYPE or an entity declaration is refused (no entity expansion, nothing external).
-
-    Raises:
-        ValueError: not well-formed, or it declares a DOCTYPE or entities.
-    """
-    parser = expat.ParserCreate()
-    builder = ET.TreeBuilder()
-
-    def refuse(*_: Any) -> None:
-        raise ValueError(f"{what} declares a DOCTYPE or entities, which ftic does not read")
-
-    parser.StartDoctypeDeclHandler = refuse
-    parser.EntityDeclHandler = refuse
-    parser.StartElementHandler = builder.start
-    parser.EndElementHandler = builder.end
-    parser.CharacterDataHandler = builder.data
-    try:
-        parser.Parse(data, True)
-        return builder.close()
-    except (expat.ExpatError, AssertionError) as exc:  # TreeBuilder asserts on an empty tree
-        raise ValueError(f"{what} is not well-formed XML ({exc})") from None
 
 
 _FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
