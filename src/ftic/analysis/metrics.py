@@ -109,12 +109,14 @@ class Limits:
         lower, upper: position limits (±inf where none, e.g. continuous joints).
         velocity: velocity limits (inf where none).
         q_index: column of each joint's position in the log's ``q``.
+        names: the joints' names, for the warnings on excursions (``joint 3`` where none).
     """
 
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
     q_index: np.ndarray
+    names: tuple[str, ...] = ()
 
 
 def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
@@ -312,6 +314,12 @@ class SegmentAccumulator:
                 speed_at_command=seg.speed_at_command,
             ).to_dict()
             self.warnings += surge_warnings(figures)
+        beyond_q = beyond_v = None
+        if limits is not None:
+            beyond_q = _beyond(seg.q_lo, seg.q_hi, limits.lower, limits.upper)
+            beyond_v = _beyond(None, seg.v_hi, np.zeros_like(limits.velocity), limits.velocity)
+            what = f"{self.modes[seg.law].name} at {seg.start:g}–{end:g} s"
+            self.warnings += excursion_warnings(what, beyond_q, beyond_v, limits)
         settling = None
         if seg.phi0 is not None and self.phi is not None:
             _, k1, k2, settle = self.phi
@@ -333,12 +341,8 @@ class SegmentAccumulator:
                 switch_torque_step=seg.switch_step,
                 max_torque_step=float(seg.max_step),
                 saturated_fraction=seg.saturated / seg.rows if seg.rows else 0.0,
-                position_excursion=None
-                if limits is None
-                else _beyond(seg.q_lo, seg.q_hi, limits.lower, limits.upper),
-                velocity_excursion=None
-                if limits is None
-                else _beyond(None, seg.v_hi, np.zeros_like(limits.velocity), limits.velocity),
+                position_excursion=beyond_q,
+                velocity_excursion=beyond_v,
                 max_error_last_second=last_second(seg.tail_t, seg.tail_e, end)["last_window"],
                 max_error=seg.max_error,
                 stop=figures,
@@ -363,6 +367,25 @@ def _beyond(
     over = np.maximum(hi - upper, 0.0)
     under = np.zeros_like(over) if lo is None else np.maximum(lower - lo, 0.0)
     return [float(v) for v in np.nan_to_num(np.maximum(over, under))]
+
+
+def excursion_warnings(
+    what: str, position: list[float], velocity: list[float], limits: Limits
+) -> list[str]:
+    """One message per joint of a segment (``what``) that went past its position or velocity
+    limit, naming the limit and how far past it."""
+    out = []
+    for j, (dq, dv) in enumerate(zip(position, velocity, strict=True)):
+        name = repr(limits.names[j]) if j < len(limits.names) else f"{j}"
+        past = []
+        if dq > 0.0:
+            lo, hi = limits.lower[j], limits.upper[j]
+            past.append(f"{dq:.3g} (rad or m) past its position limits [{lo:.4g}, {hi:.4g}]")
+        if dv > 0.0:
+            past.append(f"{dv:.3g} (rad/s or m/s) past its velocity limit {limits.velocity[j]:.4g}")
+        if past:
+            out.append(f"{what}: joint {name} went {' and '.join(past)}")
+    return out
 
 
 def segment_metrics(

@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ftic.analysis.metrics import summary_table
 from ftic.cli.common import (
     exit_code,
@@ -166,6 +168,7 @@ def _report(
             "(robot.fixed_base: true)"
         )
     _mimic_notes(experiment.robot)
+    _unclamped_warning(experiment.robot)
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
@@ -192,6 +195,20 @@ def _mimic_notes(robot: Robot) -> None:
                 f"URDF): it is locked at {robot.locked[joint]:.6g}, where {quoted(leader)}'s "
                 "lock puts it (ftic does not couple joints)"
             )
+
+
+def _unclamped_warning(robot: Robot) -> None:
+    """A ``warning:`` naming the joints whose URDF gives no effort limit (``effort="0"``, as in
+    ROS-Industrial's files, or none): their torque is applied unclamped."""
+    free = [name for name, limit in zip(robot.joint_names, robot.effort_limit, strict=True)
+            if not np.isfinite(limit)]  # fmt: skip
+    if free:
+        shown = ", ".join(quoted(n) for n in free[:6]) + (", …" if len(free) > 6 else "")
+        print_warning(
+            f"{len(free)} of {robot.name}'s {robot.nv} joints ({shown}) have no effort limit in "
+            'the URDF (effort="0" or none): their torque is applied unclamped; give them '
+            '<limit effort="…"> to clamp it'
+        )
 
 
 def _progress(name: str) -> Any:

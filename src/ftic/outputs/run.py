@@ -363,7 +363,7 @@ def run_limits(experiment: Any) -> Any:
 
     robot = experiment.robot
     lower, upper = robot.position_limits
-    return Limits(lower, upper, robot.velocity_limit, robot.q_index)
+    return Limits(lower, upper, robot.velocity_limit, robot.q_index, tuple(robot.joint_names))
 
 
 def write_outputs(
