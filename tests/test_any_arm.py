@@ -322,3 +322,27 @@ def test_limit_excursions_and_missing_effort_limits_are_warned(
     assert f"warning: {line} 0.05" in err
     assert any(w.startswith(line) for w in doc["warnings"]), doc["warnings"]
     assert not any("'j0' went" in w or "'j2' went" in w for w in doc["warnings"])
+
+
+def test_a_triangle_refusal_names_balance_inertia_which_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    good = '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+    bad = '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'
+    path = tmp_path / "thin.urdf"
+    path.write_text(text.replace(good, bad, 1))
+    argv = ["run", "generic_arm", "--robot", str(path), "--no-figures", "--no-replay"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: robot: link 'link0'"), err
+    assert "robot.balance_inertia: true" in err[0]
+    fixed = ["--set", "robot.balance_inertia=true", "--out", str(tmp_path / "b")]
+    assert main([*argv, *fixed]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "note: robot.balance_inertia: link 'link0''s principal moments [0.001, 0.001, 0.01]" in out
+    )
+    # the rerun from the folder balances again
+    again = build(load_scenario(tmp_path / "b" / "scenario.yaml"))
+    np.testing.assert_allclose(again.robot.model.inertias[1].inertia, 0.004 * np.eye(3))

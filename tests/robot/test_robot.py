@@ -17,7 +17,7 @@ import pytest
 from ftic.errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
 from ftic.robot import Perturbation, check_mass_matrix, example_robot_names, load_robot
 from ftic.robot.urdf_text import parse_xml, urdf_info
-from urdf_chains import drake_gripper_urdf
+from urdf_chains import chain_urdf, drake_gripper_urdf
 
 ROBOTS = Path(__file__).resolve().parents[2] / "robots"
 G = 9.81
@@ -225,7 +225,9 @@ def refused(match: str, *args, error: type[Exception] = RobotError, **kwargs) ->
         pytest.param(
             [(LINK1_INERTIA, LINK1_INERTIA.replace('ixx="0.001"', 'ixx="5"'))],
             r"^link 'link1' .* principal moments of inertia \[0.5, 0.5, 5\] kg·m², which break "
-            r"the triangle inequality: expected I1 \+ I2 ≥ I3$",
+            r"the triangle inequality: expected I1 \+ I2 ≥ I3 \(robot.balance_inertia: true, "
+            r"or load_robot\(balance_inertia=True\), sets such moments to their mean, as "
+            r"MuJoCo's balanceinertia does\)$",
             id="triangle-inequality",
         ),
         pytest.param(
@@ -797,3 +799,30 @@ def test_undeclared_xml_prefixes_hide_no_mimic_joint(tmp_path):
     with pytest.warns(FticWarning, match=r"'slide_copy' of chain mimics joint 'slide'"):
         r = load_robot(plain)
     assert r.joint_names == ["j0", "j1", "j2", "slide"] and r.locked == {"slide_copy": 0.01}
+
+
+def test_balance_inertia_sets_the_moments_that_break_the_triangle_to_their_mean(tmp_path):
+    """A link with principal moments 1e-3, 1e-3, 1e-2 (1e-3 + 1e-3 < 1e-2): refused, naming
+    ``robot.balance_inertia``; with it, that link's moments are their mean 4e-3 (its mass and
+    centre kept), the other links untouched, and :attr:`Robot.balanced` says so."""
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    bad = '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'
+    head, sep, tail = text.partition('<link name="link1">')
+    good = '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+    path = tmp_path / "thin.urdf"
+    path.write_text(head + sep + tail.replace(good, bad, 1))
+    with pytest.raises(RobotError, match=r"link 'link1' .* break the triangle inequality: .*"
+                       r"robot.balance_inertia: true"):  # fmt: skip
+        load_robot(path)
+    plain = load_robot(ROBOTS / "two_link.urdf")
+    assert plain.balanced == {}
+    r = load_robot(path, balance_inertia=True)
+    assert list(r.balanced) == ["link1"]
+    before, after = r.balanced["link1"]
+    np.testing.assert_allclose(before, [1e-3, 1e-3, 1e-2])
+    np.testing.assert_allclose(after, [4e-3] * 3)
+    body = r.model.inertias[2]  # joint j1 carries link1
+    np.testing.assert_allclose(body.inertia, 4e-3 * np.eye(3), atol=1e-15)
+    assert body.mass == 1.0
+    np.testing.assert_allclose(body.lever, [0.25, 0, 0])
+    np.testing.assert_allclose(r.model.inertias[1].inertia, 0.02 * np.eye(3))

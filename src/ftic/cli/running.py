@@ -168,6 +168,11 @@ def _report(
             "(robot.fixed_base: true)"
         )
     _mimic_notes(experiment.robot)
+    for link, (before, after) in experiment.robot.balanced.items():
+        print(
+            f"note: robot.balance_inertia: link {quoted(link)}'s principal moments "
+            f"{_moments(before)} kg·m² broke the triangle inequality; set to {_moments(after)}"
+        )
     _unclamped_warning(experiment.robot)
     for text in run.warnings:
         print_warning(text)
@@ -182,6 +187,10 @@ def _report(
         flush=True,
     )
     return 0
+
+
+def _moments(x: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in x) + "]"
 
 
 def _mimic_notes(robot: Robot) -> None:

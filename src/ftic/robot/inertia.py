@@ -90,9 +90,35 @@ def _inertia_problem(inertia: pin.Inertia, *, triangle: bool = True) -> str | No
         if triangle and moments[0] + moments[1] < moments[2] - tol:
             return (
                 f"principal moments of inertia {shown} kg·m², which break the triangle "
-                "inequality: expected I1 + I2 ≥ I3"
+                "inequality: expected I1 + I2 ≥ I3 (robot.balance_inertia: true, or "
+                "load_robot(balance_inertia=True), sets such moments to their mean, as MuJoCo's "
+                "balanceinertia does)"
             )
     return None
+
+
+def balance_inertias(model: pin.Model) -> dict[str, tuple[list[float], list[float]]]:
+    """MuJoCo's ``balanceinertia``, in principal axes: each joint body whose principal moments
+    break the triangle inequality ``I1 + I2 ≥ I3`` (past the tolerance of the check) gets all
+    three set to their mean (an isotropic inertia); its mass and centre of mass stay. In place.
+
+    Returns:
+        ``{link: (moments before, moments after)}`` [kg·m²] of the bodies it changed.
+    """
+    names = _link_names(model)
+    changed: dict[str, tuple[list[float], list[float]]] = {}
+    for i in range(1, model.njoints):
+        body = model.inertias[i]
+        rot = np.asarray(body.inertia, dtype=float)
+        if not np.all(np.isfinite(rot)):
+            continue  # the check refuses it
+        moments = np.linalg.eigvalsh((rot + rot.T) / 2)
+        tol = _INERTIA_RTOL * float(np.abs(moments).sum()) + _INERTIA_ATOL
+        if moments[0] >= -tol and moments[0] + moments[1] < moments[2] - tol:
+            mean = float(moments.mean())
+            model.inertias[i] = pin.Inertia(body.mass, body.lever, mean * np.eye(3))
+            changed[names[i]] = ([float(x) for x in moments], [mean] * 3)
+    return changed
 
 
 def _vec(x: np.ndarray) -> str:

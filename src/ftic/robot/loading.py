@@ -54,6 +54,7 @@ from ftic.robot.inertia import (
     _link_names,
     _massless,
     _vec,
+    balance_inertias,
     perturbed,
 )
 from ftic.robot.model import Robot, _is_continuous
@@ -374,6 +375,7 @@ def load_robot(
     locked: Mapping[str, float] | None = None,
     base: Path | None = None,
     fixed_base: bool = False,
+    balance_inertia: bool = False,
 ) -> Robot:
     """Load an arm as a true model and a nominal model.
 
@@ -404,6 +406,9 @@ def load_robot(
             continuous joint]; ``None``: :func:`default_locks`.
         base: folder that relative paths are relative to.
         fixed_base: weld a floating-base robot's base to the world instead of refusing it.
+        balance_inertia: where a link's principal moments break the triangle inequality, set
+            them to their mean (MuJoCo's ``balanceinertia``) instead of refusing the robot, in
+            the true model and a nominal URDF (:attr:`Robot.balanced` says what changed).
 
     Raises:
         RobotError: file not found or unusable, bad URDF, unknown joint or frame, bad locked
@@ -416,36 +421,46 @@ def load_robot(
     """
     urdf, package_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
-    name = raw.name or urdf.stem
-    true_what = f"the true model ({quoted(urdf)})"
+    balanced = balance_inertias(raw) if balance_inertia else {}
+    name, true_what = raw.name or urdf.stem, f"the true model ({quoted(urdf)})"
     _check_inertias(raw, true_what, links=True)
-    names = list(raw.names)[1:]
-    requested = _requested_locks(names, locked, name)
     info = urdf_info(urdf)
-    if requested is None:  # the mimic locks below, where a free leader gets its warning
-        requested = {j: x for j, x in _default_locks(raw, info)[0].items() if j not in info.mimic}
+    all_locked, reasons = _all_locks(raw, info, locked, name)
     floating = _floating_base(raw, info, urdf)
     if floating is not None and not fixed_base:
         raise _floating_refused(name, floating)
-    mimic = {f: m for f, m in info.mimic.items() if f in names}
-    all_locked = _with_mimic_locks(requested, mimic, names, name)
     model = _lock(raw, all_locked, name)
     if model.nv == 0:
         raise _no_joints(name, urdf, all_locked)
     _check_arm(model, urdf)
-    nominal_model, nominal_what = _nominal_model(nominal, model, urdf, base, all_locked, name)
+    nominal_model, nominal_what = _nominal_model(
+        nominal, model, (urdf, base), all_locked, name, balanced if balance_inertia else None
+    )
     for m, what in ((model, true_what), (nominal_model, nominal_what)):
         _check_inertias(m, what, links=False)
     _check_moves_something(model, true_what)  # the nominal's M0(q): check_mass_matrix at build
     friction = _friction(model, true_what)
     nominal_model.damping[:] = 0.0  # the controller does not know the friction
     frame, frame_id = _interaction_frame(model, frame, name)
-    lowered = {n.lower() for n in names}
-    reasons = {j: _lock_reason(j, mimic, lowered) for j in all_locked}
     return Robot(
         name, model, nominal_model, friction, frame, frame_id, urdf, package_dirs,
-        all_locked, reasons, fixed_base_welded=floating is not None,
+        all_locked, reasons, fixed_base_welded=floating is not None, balanced=balanced,
     )  # fmt: skip
+
+
+def _all_locks(
+    raw: pin.Model, info: UrdfInfo, locked: Mapping[str, float] | None, name: str
+) -> tuple[dict[str, float], dict[str, str]]:
+    """The joints :func:`load_robot` locks (those asked for, or the default locks; and the
+    mimic joints, where a free leader gets its warning), and why each is locked."""
+    names = list(raw.names)[1:]
+    requested = _requested_locks(names, locked, name)
+    if requested is None:
+        requested = {j: x for j, x in _default_locks(raw, info)[0].items() if j not in info.mimic}
+    mimic = {f: m for f, m in info.mimic.items() if f in names}
+    all_locked = _with_mimic_locks(requested, mimic, names, name)
+    lowered = {n.lower() for n in names}
+    return all_locked, {j: _lock_reason(j, mimic, lowered) for j in all_locked}
 
 
 def _floating_refused(name: str, floating: str) -> RobotError:
@@ -496,7 +511,7 @@ def _with_mimic_locks(
                     "(a <mimic> in its "
                     f"URDF); ftic does not couple joints, so it is locked at {position:.6g} {why}"
                 ),
-                stacklevel=3,
+                stacklevel=4,
             )
     return all_locked
 
@@ -504,12 +519,15 @@ def _with_mimic_locks(
 def _nominal_model(
     nominal: str | Path | Perturbation | None,
     model: pin.Model,
-    urdf: Path,
-    base: Path | None,
+    where: tuple[Path, Path | None],
     locked: dict[str, float],
     name: str,
+    balanced: dict[str, tuple[list[float], list[float]]] | None,
 ) -> tuple[pin.Model, str]:
-    """The nominal model :func:`load_robot`'s ``nominal`` asks for, and how errors name it."""
+    """The nominal model :func:`load_robot`'s ``nominal`` asks for, and how errors name it
+    (``where``: the true URDF and the folder relative paths start from; ``balanced``: a nominal
+    URDF's inertias are balanced too, and what changed is added to it)."""
+    urdf, base = where
     if isinstance(nominal, Perturbation):
         return perturbed(
             model, nominal
@@ -519,6 +537,9 @@ def _nominal_model(
     nominal_urdf, _ = resolve_urdf(nominal, base)
     nominal_raw = _build_model(nominal_urdf)
     nominal_what = f"the nominal model ({quoted(nominal_urdf)})"
+    if balanced is not None:
+        for link, change in balance_inertias(nominal_raw).items():
+            balanced[f"{link} (nominal)"] = change
     _check_inertias(nominal_raw, nominal_what, links=True)
     nominal_model = _lock(
         nominal_raw, locked, nominal_raw.name or nominal_urdf.stem, present_only=True

@@ -38,6 +38,8 @@ class Robot:
             ``"suspension"``, ``"mimic of <leader>"`` or ``"requested"``.
         fixed_base_welded: the robot is floating-base (legs, a humanoid…) and was loaded with
             ``fixed_base=True``: its base is welded to the world.
+        balanced: ``{link: (principal moments before, after)}`` [kg·m²] of the links whose
+            inertia ``balance_inertia`` changed (a nominal URDF's links marked ``(nominal)``).
         continuous: ``(nv,)`` bool, ``True`` for the velocity coordinate of a continuous joint.
         q_index: ``(nv,)`` int, ``idx_q`` of each velocity coordinate's joint (the ``cos θ``
             entry of a continuous joint, followed by ``sin θ``).
@@ -60,6 +62,7 @@ class Robot:
     locked: Mapping[str, float] = field(default_factory=dict)
     lock_reasons: Mapping[str, str] = field(default_factory=dict)
     fixed_base_welded: bool = False
+    balanced: Mapping[str, tuple[list[float], list[float]]] = field(default_factory=dict)
     continuous: np.ndarray = field(init=False, repr=False)
     q_index: np.ndarray = field(init=False, repr=False)
     joint_types: tuple[str, ...] = field(init=False)

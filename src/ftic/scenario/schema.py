@@ -94,6 +94,7 @@ class RobotSpec(_Strict):
     interaction_frame: str | None = None
     locked_joints: dict[str, float] | None = None
     fixed_base: bool = False  # weld a floating-base robot to the world, knowingly
+    balance_inertia: bool = False  # MuJoCo's balanceinertia: mean moments where I1 + I2 < I3
 
 
 class STASpec(_Strict):

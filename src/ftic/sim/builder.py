@@ -95,6 +95,7 @@ def scenario_robot(s: Scenario) -> Robot:
             frame=spec.interaction_frame,
             locked=spec.locked_joints,
             fixed_base=spec.fixed_base,
+            balance_inertia=spec.balance_inertia,
             base=s.base,
         )
     except FrameNotFound as exc:
