@@ -258,7 +258,8 @@ def test_a_floating_base_urdf_outside_the_catalogue_is_detected(tmp_path):
     source = resolve_urdf("a1")[0]
     copy = tmp_path / "dog.urdf"
     copy.write_text(source.read_text())
-    with pytest.raises(RobotError, match=r"floating-base robot"):
+    # without it, ftic cannot tell legs from a hand's fingers: it says "may", and the way out
+    with pytest.raises(RobotError, match=r"may have a floating base .*robot.fixed_base: true"):
         load_robot(copy)
     # baxter has two arms and a head on its root, but example-robot-data loads it fixed
     assert not load_robot("baxter", locked=default_locks("baxter")).fixed_base_welded

@@ -826,3 +826,22 @@ def test_balance_inertia_sets_the_moments_that_break_the_triangle_to_their_mean(
     assert body.mass == 1.0
     np.testing.assert_allclose(body.lever, [0.25, 0, 0])
     np.testing.assert_allclose(r.model.inertias[1].inertia, 0.02 * np.eye(3))
+
+
+def test_a_fixed_multi_chain_robot_is_not_called_floating_base(tmp_path):
+    """Two fingers from one root link and no ``world``: ftic cannot tell a hand on its mount from
+    a legged robot, so it asks for ``fixed_base``, without saying the base floats."""
+    text = drake_gripper_urdf("finger_left_joint", "finger_right_joint")
+    # the fingers hang from the root itself: a two-finger platform
+    text = text.replace(
+        '<parent link="link2"/><child link="finger_', '<parent link="base"/><child link="finger_'
+    )
+    text = text.replace('<mimic joint="finger_left_joint" multiplier="1" offset="0.01"/>', "")
+    path = tmp_path / "fingers.urdf"
+    path.write_text(text)
+    message = refused(
+        r"^robot chain may have a floating base \(its root link 'base' carries 3 ", path
+    )
+    assert "floating-base robot" not in message and "robot.fixed_base: true" in message
+    r = load_robot(path, fixed_base=True)
+    assert r.fixed_base_welded and r.joint_names == ["j0", "j1", "j2"]  # fingers: gripper locks

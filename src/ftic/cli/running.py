@@ -164,7 +164,7 @@ def _report(
         print(f"replaced the previous run in {out}/", file=sys.stderr)
     if experiment.robot.fixed_base_welded:
         print(
-            f"note: {experiment.robot.name}'s floating base was welded to the world "
+            f"note: {experiment.robot.name}'s root link is held fixed to the world "
             "(robot.fixed_base: true)"
         )
     _mimic_notes(experiment.robot)

@@ -428,7 +428,7 @@ def load_robot(
     all_locked, reasons = _all_locks(raw, info, locked, name)
     floating = _floating_base(raw, info, urdf)
     if floating is not None and not fixed_base:
-        raise _floating_refused(name, floating)
+        raise _floating_refused(name, floating, urdf)
     model = _lock(raw, all_locked, name)
     if model.nv == 0:
         raise _no_joints(name, urdf, all_locked)
@@ -463,12 +463,22 @@ def _all_locks(
     return all_locked, {j: _lock_reason(j, mimic, lowered) for j in all_locked}
 
 
-def _floating_refused(name: str, floating: str) -> RobotError:
-    """The refusal of a floating-base robot loaded without ``fixed_base``."""
+def _floating_refused(name: str, floating: str, urdf: Path) -> RobotError:
+    """The refusal of a robot with several chains from its root, loaded without
+    ``fixed_base``: a floating-base robot where example-robot-data loads it with a free flyer,
+    else one that may be either (legs, or the fingers of a hand on a fixed mount)."""
+    loader = loader_for(urdf)
+    if loader is not None and loader.free_flyer:
+        return RobotError(
+            f"robot {name} is a floating-base robot ({floating}): ftic controls fixed-base arms; "
+            "load it with fixed_base=True (robot.fixed_base: true in a scenario) to weld its "
+            "base to the world"
+        )
     return RobotError(
-        f"robot {name} is a floating-base robot ({floating}): ftic controls fixed-base arms; "
-        "load it with fixed_base=True (robot.fixed_base: true in a scenario) to weld its base "
-        "to the world"
+        f"robot {name} may have a floating base ({floating}): several chains from the root, "
+        "as legs or a humanoid's limbs, or as fingers, a gripper's jaws or arms on a fixed "
+        "mount; ftic runs it only when told its base is fixed: load it with fixed_base=True "
+        "(robot.fixed_base: true in a scenario), which holds its root link to the world"
     )
 
 
