@@ -967,3 +967,60 @@ def test_page_modules_fall_back_to_meshcat_s_package(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(importlib, "import_module", failing)
     assert viz.page_modules() is viz.meshcat_module()
     assert not [m for m in sys.modules if m.startswith(viz.PAGE_PACKAGE)]
+
+
+def _ros_layout(tmp_path: Path) -> tuple[Path, Path]:
+    """``ws/src/arm_description/{package.xml, urdf/arm.urdf, meshes/ok.stl}`` (the URDF names
+    ``package://arm_description/meshes/ok.stl``), a sibling package ``ws/src/other`` holding a
+    ``secret.stl``, and ``elsewhere/tools_pkg/meshes/tool.stl``, a package outside the workspace."""
+    package = tmp_path / "ws" / "src" / "arm_description"
+    (package / "meshes").mkdir(parents=True)
+    (package / "package.xml").write_text("<package><name>arm_description</name></package>")
+    (package / "meshes" / "ok.stl").write_bytes(stl_bytes(b"INSIDE-OK"))
+    (tmp_path / "ws" / "src" / "other").mkdir()
+    (tmp_path / "ws" / "src" / "other" / "secret.stl").write_bytes(stl_bytes(b"SECRET-SIBLING"))
+    tools = tmp_path / "elsewhere" / "tools_pkg" / "meshes"
+    tools.mkdir(parents=True)
+    (tools / "tool.stl").write_bytes(stl_bytes(b"TOOL-OK"))
+    names = [
+        "package://arm_description/meshes/ok.stl",
+        "package://tools_pkg/meshes/tool.stl",
+        "package://other/secret.stl",
+    ]
+    return arm_urdf(package / "urdf", names), tmp_path / "elsewhere"
+
+
+def _mesh_kinds(html: str) -> list[str]:
+    return [o["geometries"][0]["type"] for o in list(robot_objects(html).values())[1:]]
+
+
+def test_package_meshes_follow_the_ros_layout_and_package_dirs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``package://p/…`` in the standard ROS layout: the URDF's own package (found by its
+    ``package.xml``) is read, not its sibling packages; another package is found through
+    ``ROS_PACKAGE_PATH`` or ``robot.package_dirs``, and read from there only."""
+    urdf, elsewhere = _ros_layout(tmp_path)
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    robot = load_robot(urdf, frame="arm")
+    with pytest.warns(FticWarning) as record:
+        page = replay_page.write_replay(tmp_path / "a.html", robot, arm_log())
+    other, tool = sorted(str(w.message) for w in record)  # 'package://other…' first
+    assert "package://tools_pkg" in tool and "not found" in tool  # not looked for yet
+    assert "package://other" in other and "outside the robot's folders" in other
+    html = page.read_text("utf-8")
+    assert _mesh_kinds(html) == ["_meshfile_geometry", "BoxGeometry", "BoxGeometry"]
+    assert b"INSIDE-OK" in raw_page(html) and b"SECRET-SIBLING" not in raw_page(html)
+    # ROS_PACKAGE_PATH, and the scenario key (relative to the scenario's folder), find the tool
+    monkeypatch.setenv("ROS_PACKAGE_PATH", f"/nonexistent{os.pathsep}{elsewhere}")
+    robot = load_robot(urdf, frame="arm")
+    with pytest.warns(FticWarning, match="outside the robot's folders"):
+        html = replay_page.write_replay(tmp_path / "b.html", robot, arm_log()).read_text()
+    assert _mesh_kinds(html) == ["_meshfile_geometry", "_meshfile_geometry", "BoxGeometry"]
+    assert b"TOOL-OK" in raw_page(html) and b"SECRET-SIBLING" not in raw_page(html)
+    monkeypatch.delenv("ROS_PACKAGE_PATH")
+    robot = load_robot(urdf, frame="arm", base=tmp_path, package_dirs=["elsewhere"])
+    assert robot.package_dirs[-1] == str(elsewhere)
+    with pytest.warns(FticWarning, match="outside the robot's folders"):
+        html = replay_page.write_replay(tmp_path / "c.html", robot, arm_log()).read_text()
+    assert _mesh_kinds(html) == ["_meshfile_geometry", "_meshfile_geometry", "BoxGeometry"]

@@ -38,7 +38,7 @@ from the true one's. :func:`check_mass_matrix` checks ``M(q)`` at a given config
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -376,6 +376,7 @@ def load_robot(
     base: Path | None = None,
     fixed_base: bool = False,
     balance_inertia: bool = False,
+    package_dirs: Sequence[str | Path] = (),
 ) -> Robot:
     """Load an arm as a true model and a nominal model.
 
@@ -406,9 +407,9 @@ def load_robot(
             continuous joint]; ``None``: :func:`default_locks`.
         base: folder that relative paths are relative to.
         fixed_base: weld a floating-base robot's base to the world instead of refusing it.
-        balance_inertia: where a link's principal moments break the triangle inequality, set
-            them to their mean (MuJoCo's ``balanceinertia``) instead of refusing the robot, in
-            the true model and a nominal URDF (:attr:`Robot.balanced` says what changed).
+        balance_inertia: principal moments that break the triangle inequality are set to their
+            mean (MuJoCo's ``balanceinertia``, true and nominal URDF; :attr:`Robot.balanced`).
+        package_dirs: more folders for ``package://`` meshes (relative to ``base``).
 
     Raises:
         RobotError: file not found or unusable, bad URDF, unknown joint or frame, bad locked
@@ -416,10 +417,9 @@ def load_robot(
             movable joint left, a joint of the true model that moves nothing (its link and all
             it carries without mass and inertia), impossible inertial parameters or friction
             (in either model), or a nominal model whose joints differ from the true one's
-            (names, types, axes).
-            :func:`check_mass_matrix` checks ``M(q)`` at a given ``q``.
+            (names, types, axes). :func:`check_mass_matrix` checks ``M(q)`` at a given ``q``.
     """
-    urdf, package_dirs = resolve_urdf(source, base)
+    urdf, own_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
     balanced = balance_inertias(raw) if balance_inertia else {}
     name, true_what = raw.name or urdf.stem, f"the true model ({quoted(urdf)})"
@@ -443,9 +443,14 @@ def load_robot(
     nominal_model.damping[:] = 0.0  # the controller does not know the friction
     frame, frame_id = _interaction_frame(model, frame, name)
     return Robot(
-        name, model, nominal_model, friction, frame, frame_id, urdf, package_dirs,
-        all_locked, reasons, fixed_base_welded=floating is not None, balanced=balanced,
+        name, model, nominal_model, friction, frame, frame_id, urdf,
+        (*own_dirs, *_under(base, package_dirs)), all_locked, reasons,
+        fixed_base_welded=floating is not None, balanced=balanced,
     )  # fmt: skip
+
+
+def _under(base: Path | None, folders: Sequence[str | Path]) -> list[str]:
+    return [str(base / d if base is not None else d) for d in folders]
 
 
 def _all_locks(

@@ -95,6 +95,7 @@ class RobotSpec(_Strict):
     locked_joints: dict[str, float] | None = None
     fixed_base: bool = False  # weld a floating-base robot to the world, knowingly
     balance_inertia: bool = False  # MuJoCo's balanceinertia: mean moments where I1 + I2 < I3
+    package_dirs: list[str] = []  # more folders for package:// meshes (beside ROS_PACKAGE_PATH)
 
 
 class STASpec(_Strict):

@@ -96,6 +96,7 @@ def scenario_robot(s: Scenario) -> Robot:
             locked=spec.locked_joints,
             fixed_base=spec.fixed_base,
             balance_inertia=spec.balance_inertia,
+            package_dirs=spec.package_dirs,
             base=s.base,
         )
     except FrameNotFound as exc:

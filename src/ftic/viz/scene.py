@@ -18,15 +18,16 @@ A URDF (and a scenario) is untrusted input, and the page it becomes is opened in
 * **Text only.** Scene node names are reduced to ``[A-Za-z0-9_.-]``; the page itself takes
   every string as text (:mod:`ftic.viz.replay`).
 * **Mesh folder rule.** A mesh is read only if its real path (symlinks resolved) lies under the
-  URDF's folder or one of the robot's ``package_dirs``, names a regular file of at most
-  :data:`MESH_MAX_BYTES`, is STL, COLLADA or OBJ and parses as one (COLLADA without a DOCTYPE;
-  its images, which a browser would fetch, are removed). Meshes resolve as Pinocchio resolves
-  them: ``package://p/x`` as ``<dir>/p/x`` for each package dir, ``file:///x`` as ``/x``,
-  relative paths against the package dirs then the URDF's folder. Any other mesh (outside
-  those folders, missing, a device or FIFO, too large, corrupt, another URL) is an
-  :class:`~ftic.errors.FticWarning` and a grey box in its place; the replay is written anyway.
-  The URDF itself is read with entity declarations refused, and Pinocchio is given a copy in
-  which every mesh is a box, so it never opens a mesh file itself.
+  URDF's folder, one of the robot's ``package_dirs`` (``robot.package_dirs``), a folder of
+  ``ROS_PACKAGE_PATH`` or the URDF's own ROS package (:func:`mesh_folders`), names a regular file
+  of at most :data:`MESH_MAX_BYTES`, is STL, COLLADA or OBJ and parses as one (COLLADA without a
+  DOCTYPE; its images, which a browser would fetch, are removed). Meshes resolve as Pinocchio
+  resolves them: ``package://p/x`` as ``<dir>/p/x`` for each package dir, ``file:///x`` as ``/x``,
+  relative paths against the package dirs then the URDF's folder. Any other mesh (outside those
+  folders, missing, a device or FIFO, too large, corrupt, another URL) is an
+  :class:`~ftic.errors.FticWarning` and a grey box in its place; the replay is written anyway. The
+  URDF itself is read with entity declarations refused, and Pinocchio is given a copy in which
+  every mesh is a box, so it never opens a mesh file itself.
 
 These rules hold for the replay page and the live viewer alike (both draw a ``Scene``); the
 mesh files themselves are read by :mod:`ftic.viz.meshes`.
@@ -82,6 +83,10 @@ _Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
 #: Properties of each animated node for one state: ``{path: {"position": [...], ...}}``.
 State = dict[str, dict[str, Any]]
+
+
+#: How many folders up from a URDF's folder its ROS package (``package.xml``) is looked for.
+PACKAGE_DEPTH = 3
 
 
 def _warn(message: str) -> None:
@@ -173,6 +178,34 @@ class PageVisualizer:
         return self.window.get_scene()
 
 
+def _own_package(folder: Path) -> Path | None:
+    """The ROS package a URDF's folder lies in: the nearest folder up from it (itself
+    included, at most :data:`PACKAGE_DEPTH` up) that holds a ``package.xml``."""
+    for up in [folder, *folder.parents][: PACKAGE_DEPTH + 1]:
+        if (up / "package.xml").is_file():
+            return up
+    return None
+
+
+def mesh_folders(robot: Robot) -> tuple[list[Path], list[Path]]:
+    """Where a robot's meshes are looked for, and the folders they may be read from.
+
+    Looked for: the robot's ``package_dirs`` (its own, then ``robot.package_dirs``), each folder
+    of ``ROS_PACKAGE_PATH``, the URDF's folder, and the folder above the URDF's own ROS package
+    (the nearest folder up with a ``package.xml``: ``package://<package>/meshes/…`` in the
+    standard layout). Read from: those folders, except that the last one is only its package.
+    """
+    urdf = Path(robot.urdf)
+    ros = [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+    named = list(dict.fromkeys([*map(Path, robot.package_dirs), *ros, urdf.parent]))
+    roots = [Path(os.path.realpath(d)) for d in named]
+    own = _own_package(urdf.parent)
+    search = named + ([own.parent] if own is not None and own.parent not in named else [])
+    if own is not None:
+        roots.append(Path(os.path.realpath(own)))
+    return search, list(dict.fromkeys(roots))
+
+
 def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[Mesh | None]]:
     """The robot's visual geometry, and for each object its mesh (``None``: a primitive).
 
@@ -188,8 +221,7 @@ def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[Mesh | None]
     except (OSError, ValueError) as exc:
         _warn(f"cannot read the visual geometry of {str(urdf)!r} ({exc}); robot not drawn")
         return pin.GeometryModel(), []
-    search = list(dict.fromkeys([*map(Path, robot.package_dirs), urdf.parent]))
-    roots = list(dict.fromkeys(Path(os.path.realpath(d)) for d in search))
+    search, roots = mesh_folders(robot)
     meshes: dict[str, Mesh] = {}
     for link in root.findall("link"):
         for child in [c for c in link if c.tag == "collision"]:
