@@ -61,3 +61,34 @@ def test_a_moved_run_folder_reruns(tmp_path: Path, capsys) -> None:
 
     assert numbers(again) == numbers(moved)  # the same numbers, from the same scenario
     assert (again / "scenario.yaml").read_text() == (moved / "scenario.yaml").read_text()
+
+
+def test_a_run_folder_moved_without_its_robot_file_reruns(tmp_path: Path, capsys) -> None:
+    """``--robot PATH``: ``scenario.yaml`` names the file relative to the folder and absolute
+    (``urdf_absolute``); the folder moved alone to another depth reruns from the absolute path,
+    to the same numbers. A folder moved with its robot file still takes the relative path."""
+    arms = tmp_path / "venv" / "share" / "arms"
+    arms.mkdir(parents=True)
+    shutil.copy(data_dir() / "robots" / "two_link.urdf", arms / "mine.urdf")
+    first = tmp_path / "results" / "run"
+    argv = ["run", "generic_arm", "--robot", str(arms / "mine.urdf"), "--set", "sim.duration=0.3"]
+    assert main([*argv, "--out", str(first), *SHORT[2:]]) == 0
+    d = yaml.safe_load((first / "scenario.yaml").read_text())
+    assert d["robot"]["urdf"] == "../../venv/share/arms/mine.urdf"
+    assert d["robot"]["urdf_absolute"] == str((arms / "mine.urdf").resolve())
+    moved = tmp_path / "elsewhere" / "much" / "deeper" / "run"
+    moved.parent.mkdir(parents=True)
+    shutil.move(first, moved)
+    assert not (moved / d["robot"]["urdf"]).exists()  # the relative path now leads nowhere
+    again = tmp_path / "again"
+    assert main(["run", str(moved / "scenario.yaml"), "--out", str(again), *SHORT[2:]]) == 0
+    capsys.readouterr()
+    doc, other = (json.loads((f / "metrics.json").read_text()) for f in (moved, again))
+    assert doc["segments"] == other["segments"]
+    # a copy of the file where the relative path leads: it wins over the absolute one
+    copy = tmp_path / "elsewhere" / "much" / "venv" / "share" / "arms"
+    copy.mkdir(parents=True)
+    (copy / "mine.urdf").write_text((arms / "mine.urdf").read_text())
+    assert load_scenario(moved / "scenario.yaml").to_dict()["robot"]["urdf"] == str(
+        (copy / "mine.urdf").resolve()
+    )

@@ -512,9 +512,9 @@ def test_bad_strings_as_robot_sources_are_robot_errors(tmp_path):
         message = refused(match, source)
         assert "x" * 100 not in message
         refused(match.replace("^robot", "robot"), ROBOTS / "two_link.urdf", nominal=source)
-    long = "/".join(["y" * 50] * 20)  # no component too long, just a long path
-    message = refused(r"^robot 'yyy.*\.\.\..*yyy' not found: expected a URDF file", long)
-    assert len(message.split(" not found")[0]) < 100
+    long = "/".join(["y" * 50] * 20)  # no component too long, just a long path: said whole
+    message = refused(r"^URDF file 'yyy.*yyy' not found: expected the path of an existing ", long)
+    assert f"'{long}'" in message
 
 
 @pytest.mark.parametrize(

@@ -333,16 +333,30 @@ def test_unknown_interaction_frame_lists_the_frames(paper_data: dict) -> None:
     assert "hand" not in frames
 
 
-@pytest.mark.parametrize("urdf", ["no_such_robot", "missing/arm.urdf"])
-def test_unknown_robot_lists_the_choices(paper_data: dict, urdf: str) -> None:
+def test_unknown_robot_lists_the_choices(paper_data: dict) -> None:
     with pytest.raises(RobotError) as info:
-        build(validate(set_at(paper_data, "robot.urdf", urdf)))
+        build(validate(set_at(paper_data, "robot.urdf", "no_such_robot")))
     msg = str(info.value)
     assert msg.startswith(
-        f"robot: robot {urdf!r} not found: expected a URDF file or one of example-robot-data's "
-        "robots: "
+        "robot: robot 'no_such_robot' not found: expected a URDF file or one of "
+        "example-robot-data's robots: "
     )
     assert {"panda", "ur5_robot"} <= set(msg.split("robots: ", 1)[1].split(", "))
+    with pytest.raises(RobotError) as info:
+        build(validate(set_at(paper_data, "robot.urdf", "ur6")))
+    assert "robot 'ur6' not found: did you mean ur5 or ur3? expected" in str(info.value)
+
+
+def test_a_missing_urdf_file_is_a_file_not_found(paper_data: dict, tmp_path: Path) -> None:
+    """A path is a file that is not there, said with the whole path looked for, no names."""
+    with pytest.raises(RobotError) as info:
+        build(validate(set_at(paper_data, "robot.urdf", "missing/arm.urdf"), base=tmp_path))
+    msg = str(info.value)
+    assert msg == (
+        f"robot: URDF file 'missing/arm.urdf' not found (looked for "
+        f"{str(tmp_path / 'missing/arm.urdf')!r}): expected the path of an existing URDF file, "
+        "or a robot name ('ftic robots' lists them)"
+    )
 
 
 def test_nominal_urdf_and_perturbation_are_exclusive(paper_data: dict) -> None:

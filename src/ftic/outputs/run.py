@@ -178,14 +178,19 @@ def resolved(experiment: Any, folder: Path | None = None) -> dict[str, Any]:
 
     Portable: a shipped robot file is written as its name (``two_link``), which resolves in any
     installation; another file as a path relative to ``folder`` (the run folder the scenario is
-    written into), so a run folder moved together with its robot files still reruns; an
+    written into), so a run folder moved together with its robot files still reruns, and
+    absolute as ``urdf_absolute``, so a folder moved alone (to any depth) reruns too; an
     ``example-robot-data`` name stays a name. Without ``folder``, other files stay absolute.
     """
     d: dict[str, Any] = experiment.scenario.to_dict()
     robot = experiment.robot
-    d["robot"]["urdf"] = _portable(d["robot"]["urdf"], folder)
-    if d["robot"]["nominal"].get("urdf") is not None:
-        d["robot"]["nominal"]["urdf"] = _portable(d["robot"]["nominal"]["urdf"], folder)
+    for spec in (d["robot"], d["robot"]["nominal"]):
+        if spec.get("urdf") is not None:
+            written = _portable(spec["urdf"], folder)
+            relative = written != spec["urdf"] and shipped_robot(written) is None
+            if relative:  # and where it is, for a folder moved without its robot files
+                spec["urdf_absolute"] = spec["urdf"]
+            spec["urdf"] = written
     d["robot"]["locked_joints"] = {k: float(v) for k, v in robot.locked.items()}
     d["robot"]["interaction_frame"] = robot.frame
     d["sim"]["integrator"] = experiment.plant.integrator

@@ -5,6 +5,7 @@ ftic cannot run refused."""
 from __future__ import annotations
 
 import contextlib
+import difflib
 import errno
 import os
 import re
@@ -18,7 +19,7 @@ from pathlib import Path
 import pinocchio as pin
 
 from ftic.errors import RobotError
-from ftic.files import abridged, quoted
+from ftic.files import abridged, quoted, show_path
 from ftic.resources import data_dir
 from ftic.robot.example_data import (
     MAX_URDF_BYTES,
@@ -137,7 +138,27 @@ def resolve_urdf(source: str | Path, base: Path | None = None) -> tuple[Path, tu
         )
     if problem is not None:
         raise RobotError(f"robot {quoted(name)} {problem}: {_hint()}")
-    raise RobotError(f"robot {quoted(name)} not found: {_hint()}")
+    raise _not_found(name, path)
+
+
+#: File name endings that make a robot that is not found a missing file rather than a name.
+_URDF_SUFFIXES = (".urdf", ".xml", ".xacro", ".sdf")
+
+
+def _not_found(name: str, path: Path) -> RobotError:
+    """A missing file (a name with a folder or a URDF suffix), said with its whole path; else
+    an unknown name, with the closest names first."""
+    if "/" in name or os.sep in name or name.lower().endswith(_URDF_SUFFIXES):
+        where = repr(str(path)) if len(str(path)) <= 1024 else show_path(path)
+        shown = repr(name) if len(name) <= 1024 else show_path(name)
+        looked = "" if str(path) == name else f" (looked for {where})"
+        return RobotError(
+            f"URDF file {shown} not found{looked}: expected the path of an existing URDF "
+            "file, or a robot name ('ftic robots' lists them)"
+        )
+    close = difflib.get_close_matches(name, listed_names(), n=3, cutoff=0.66)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    return RobotError(f"robot {quoted(name)} not found: {hint}{_hint()}")
 
 
 _fd2_lock = threading.Lock()

@@ -84,6 +84,7 @@ class NominalSpec(_Strict):
 
     urdf: str | None = None
     perturbation: PerturbationSpec | None = None
+    urdf_absolute: str | None = None  # see RobotSpec
 
 
 class RobotSpec(_Strict):
@@ -96,6 +97,9 @@ class RobotSpec(_Strict):
     fixed_base: bool = False  # weld a floating-base robot to the world, knowingly
     balance_inertia: bool = False  # MuJoCo's balanceinertia: mean moments where I1 + I2 < I3
     package_dirs: list[str] = []  # more folders for package:// meshes (beside ROS_PACKAGE_PATH)
+    # where a relative urdf was when the run was written: used when it is not found (a run
+    # folder moved to another depth)
+    urdf_absolute: str | None = None
 
 
 class STASpec(_Strict):
@@ -315,6 +319,7 @@ class Scenario(_Strict):
         d["robot"]["urdf"] = _absolute(self.robot.urdf, self.base)
         if self.robot.nominal.urdf is not None:
             d["robot"]["nominal"]["urdf"] = _absolute(self.robot.nominal.urdf, self.base)
+        d["robot"]["package_dirs"] = [str(self.base / p) for p in self.robot.package_dirs]
         d["sim"]["duration"] = self.duration
         _absolute_files(d["timeline"], self.base)
         d["supervisor"] = {k: v for k, v in d["supervisor"].items() if v is not None}
@@ -434,7 +439,9 @@ def robot_overrides(robot: str | None) -> list[str]:
     if robot is None:
         return []
     try:
-        if Path(robot).is_file():  # a path on the command line is relative to here
+        # a path on the command line is relative to here (a missing one too: its error then
+        # names the path the user meant)
+        if Path(robot).is_file() or "/" in robot or robot.lower().endswith((".urdf", ".xml")):
             robot = str(Path(robot).resolve())
     except (OSError, ValueError):
         pass
@@ -627,6 +634,20 @@ def _check_supervisor(s: Scenario) -> None:
             )
 
 
+def _recorded_urdf(spec: dict[str, Any], base: Path) -> dict[str, Any]:
+    """``robot`` (or ``robot.nominal``) with ``urdf`` replaced by ``urdf_absolute`` where the
+    relative ``urdf`` is not found under ``base`` and ``urdf_absolute`` is a file: a run folder
+    whose ``scenario.yaml`` was moved to another depth than its robot files."""
+    urdf, recorded = spec.get("urdf"), spec.get("urdf_absolute")
+    if not (isinstance(urdf, str) and isinstance(recorded, str)) or Path(urdf).is_absolute():
+        return spec
+    try:
+        moved = not (base / urdf).exists() and Path(recorded).is_file()
+    except (OSError, ValueError):
+        return spec
+    return {**spec, "urdf": recorded} if moved else spec
+
+
 def validate(data: Any, base: Path = Path(".")) -> Scenario:
     """Validate raw scenario data (a dict from YAML) into a :class:`Scenario`."""
     if not isinstance(data, dict):
@@ -639,6 +660,11 @@ def validate(data: Any, base: Path = Path(".")) -> Scenario:
             f"{len(timeline):,} segments, more than the {MAX_SEGMENTS:,} a timeline may have",
             "timeline",
         )
+    robot = data.get("robot")
+    if isinstance(robot, dict):
+        data = {**data, "robot": _recorded_urdf(robot, base)}
+        if isinstance(robot.get("nominal"), dict):
+            data["robot"]["nominal"] = _recorded_urdf(robot["nominal"], base)
     try:
         s = Scenario.model_validate({**data, "base": base})
     except ValidationError as exc:
