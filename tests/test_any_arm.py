@@ -5,7 +5,9 @@ For each arm ``ftic robots`` lists, ``ftic run generic_arm --robot NAME`` must e
 * PIM's final tracking error is below 1e-3 (rad or m);
 * every stop (the timed one and the forced, latched one) ends with ``|q̇|`` below 1e-3;
 * the torque step across each switch is no larger than the largest step inside the segments;
-* no joint leaves its position limits, and no applied torque exceeds its effort limit.
+* no joint leaves its position limits, and no applied torque exceeds its effort limit;
+* each AIM segment converges: its ``‖r‖∞`` settles below the tolerance within the segment, and
+  its final impedance error ``e_im`` is below ``urdf_chains.AIM_E_IM``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf, drake_gripper_urdf
+from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -64,6 +66,7 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
         assert s["switch_torque_step"] <= inside + 1e-12, s
     for s in segments:
         assert max(s["position_excursion"]) == 0.0, s
+    check_aim(segments)
     log = read_log(out / "log.npz")
     limit = build(load_scenario(out / "scenario.yaml")).robot.effort_limit  # as the run had it
     assert np.all(np.abs(log["tau"]) <= limit * (1 + 1e-12)), name

@@ -5,6 +5,8 @@ and link offsets, a fixed joint mid-chain, physically valid inertias (solid boxe
 size and mass, so the triangle inequality holds) and light joint damping. Its arms are about
 1 m long and 6 kg heavy whatever their number of joints, as real arms are. Each chain must pass
 the same checks as the catalogued arms, and a 48-joint chain must run without diverging.
+Chains of a wider family (:func:`urdf_chains.wide_chain`: spinning joints, light tips, 3 to 48
+joints) must pass them too; those that do not yet are listed with what fails.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 import pytest
 
 from ftic.cli import main
-from urdf_chains import random_chain
+from urdf_chains import check_aim, random_chain, wide_chain
 
 
 def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
@@ -40,7 +42,10 @@ def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
 
 
 #: Random chains on which generic_arm does not yet meet every check (measured; strict).
-CHAIN_GAPS: dict[tuple[int, int], str] = {}
+CHAIN_GAPS: dict[tuple[int, int], str] = {
+    (12, 3): "the first AIM (0-3 s) never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.247",
+    (24, 1): "the first AIM (0-3 s) never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.426",
+}
 
 
 @pytest.mark.parametrize(
@@ -68,7 +73,11 @@ CHAIN_GAPS: dict[tuple[int, int], str] = {}
     ],
 )
 def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
-    segments = run_on(random_chain(n, seed), tmp_path, f"chain{n}")["segments"]
+    check_all(run_on(random_chain(n, seed), tmp_path, f"chain{n}")["segments"])
+
+
+def check_all(segments: list[dict]) -> None:
+    """Every check of ``tests/test_any_arm.py`` on a run's segments."""
     assert [s["mode"] for s in segments] == ["AIM", "PIM", "SSM", "AIM", "SSM"]
     assert segments[-1]["forced"]
     assert segments[1]["final_error"] < 1e-3, segments[1]
@@ -76,6 +85,33 @@ def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     inside = max(s["max_torque_step"] for s in segments)
     assert all(s["switch_torque_step"] <= inside + 1e-12 for s in segments[1:])
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
+    check_aim(segments)
+
+
+#: Chains of the wider family (:func:`urdf_chains.wide_chain`) on which generic_arm does not yet
+#: meet every check (measured; strict).
+WIDE_GAPS: dict[tuple[int, int], str] = {
+    (6, 1): "PIM ends with e_p 1.26e-3, above 1e-3",
+    (12, 0): "neither AIM converges: ‖r‖∞ above 1e-3 at their ends, e_im 3.18 and 0.165",
+    (24, 0): "neither AIM converges: ‖r‖∞ above 1e-3 at their ends, e_im 13.6 and 0.91",
+    (48, 0): "every joint saturates from the first ticks (the commanded M0·a, not gravity: |G| "
+    "at home is 317 of 1000 N·m) and the run diverges at 3 ms",
+}
+
+
+@pytest.mark.parametrize(
+    ("n", "seed"),
+    [
+        pytest.param(n, seed, marks=pytest.mark.xfail(strict=True, reason=WIDE_GAPS[n, seed]))
+        if (n, seed) in WIDE_GAPS
+        else (n, seed)
+        for n, seed in [(3, 0), (6, 0), (6, 1), (12, 0), (24, 0), (48, 0)]
+    ],
+)
+def test_a_chain_of_the_wider_family_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
+    """Random axes, joints spinning their own light link, fixed brackets, light tips, damping
+    0.05, effort limits 1000: another generator's chains, as the any-arm issue drew them."""
+    check_all(run_on(wide_chain(n, seed), tmp_path, f"wide{n}")["segments"])
 
 
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:

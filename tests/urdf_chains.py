@@ -9,6 +9,19 @@ from types import SimpleNamespace
 import numpy as np
 import pinocchio as pin
 
+#: The largest final ``e_im`` an AIM segment may end with (the catalogue's arms end below 0.2;
+#: a 5-link pendulum that never converged, 1.6).
+AIM_E_IM = 0.3
+
+
+def check_aim(segments: list[dict]) -> None:
+    """Every AIM segment of a run's ``metrics.json`` segments converges: its ``‖r‖∞`` settles
+    below the tolerance within the segment, and its final ``e_im`` is below :data:`AIM_E_IM`
+    (a check of ``tests/test_any_arm.py`` and ``tests/test_random_chains.py``)."""
+    for aim in (s for s in segments if s["mode"] == "AIM"):
+        assert aim["convergence_time"] is not None, aim
+        assert aim["final_error"] < AIM_E_IM, aim
+
 
 def chain_urdf(
     types: Sequence[str],
@@ -154,3 +167,57 @@ def drake_gripper_urdf(leader: str = "jaw_a", follower: str = "jaw_b") -> str:
         link="finger_b", joint=follower, sign="-", mimic=mimic
     )
     return text.replace("</robot>", fingers + "</robot>")
+
+
+def wide_chain(n: int, seed: int, *, fixed_every: int = 5) -> str:
+    """URDF text of a random serial chain from a wider family than :func:`random_chain`'s, as
+    another generator draws them: cylinders 8–20 cm long and 0.15–1.5 kg, lighter towards the
+    tip; every third joint about a random axis, the others alternating z, y, x, so that the
+    z joints spin their link about its own axis (a rotor inertia of about 1e-5 kg·m²); revolute
+    joints within ±2.5 rad, damping 0.05, effort limits 1000; a fixed joint (a bracket) every
+    ``fixed_every`` joints."""
+    rng = np.random.default_rng(seed)
+    parts = ['<?xml version="1.0"?>', f'<robot name="wide{n}_{seed}">', '  <link name="base"/>']
+    parent, cycle = "base", ("0 0 1", "0 1 0", "1 0 0")
+    offset = 0.0
+    for i in range(n):
+        length = rng.uniform(0.08, 0.20)
+        radius = rng.uniform(0.005, 0.01)
+        mass = rng.uniform(0.15, 1.5) * (1.0 - 0.8 * i / n)  # lighter towards the tip
+        if i % 3 == 2:
+            v = rng.normal(size=3)
+            axis = " ".join(f"{x:.6f}" for x in v / np.linalg.norm(v))
+        else:
+            axis = cycle[i % 3]
+        ixx = mass * (3 * radius**2 + length**2) / 12
+        izz = mass * radius**2 / 2
+        parts += [
+            f'  <link name="link{i}"><inertial><origin xyz="0 0 {length / 2:.6f}"/>',
+            f'    <mass value="{mass:.6f}"/>',
+            f'    <inertia ixx="{ixx:.8g}" ixy="0" ixz="0" iyy="{ixx:.8g}" iyz="0"'
+            f' izz="{izz:.8g}"/>',
+            "  </inertial></link>",
+            f'  <joint name="j{i}" type="revolute"><parent link="{parent}"/>',
+            f'    <child link="link{i}"/><origin xyz="0 0 {offset:.6f}"/><axis xyz="{axis}"/>',
+            '    <limit lower="-2.5" upper="2.5" effort="1000" velocity="5"/>',
+            '    <dynamics damping="0.05"/>',
+            "  </joint>",
+        ]
+        parent, offset = f"link{i}", length
+        if fixed_every and i % fixed_every == fixed_every - 1 and i < n - 1:
+            parts += [
+                f'  <link name="bracket{i}"><inertial><mass value="0.05"/>',
+                '    <inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/>',
+                "  </inertial></link>",
+                f'  <joint name="bracket{i}_joint" type="fixed"><parent link="{parent}"/>',
+                f'    <child link="bracket{i}"/><origin xyz="0 0 {length:.6f}" rpy="0 0.4 0"/>',
+                "  </joint>",
+            ]
+            parent, offset = f"bracket{i}", 0.0
+    parts += [
+        '  <link name="tool"/>',
+        f'  <joint name="tool_joint" type="fixed"><parent link="{parent}"/>',
+        f'    <child link="tool"/><origin xyz="0 0 {offset:.6f}"/></joint>',
+        "</robot>",
+    ]
+    return "\n".join(parts)
