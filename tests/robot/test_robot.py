@@ -845,3 +845,15 @@ def test_a_fixed_multi_chain_robot_is_not_called_floating_base(tmp_path):
     assert "floating-base robot" not in message and "robot.fixed_base: true" in message
     r = load_robot(path, fixed_base=True)
     assert r.fixed_base_welded and r.joint_names == ["j0", "j1", "j2"]  # fingers: gripper locks
+
+
+def test_a_xacro_file_is_told_to_be_expanded(tmp_path):
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(
+        '<?xml version="1.0"?>\n<robot name="a" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<xacro:include filename="b.xacro"/><xacro:arm prefix=""/></robot>'
+    )
+    refused(r"^cannot load URDF .*: No link elements .*; it is a xacro file: expand it", path)
+    named = tmp_path / "plain.urdf"  # the same markup in a .urdf: still xacro
+    named.write_text(path.read_text())
+    refused(r"; it is a xacro file: expand it into a URDF first \(xacro plain.urdf > ", named)

@@ -28,6 +28,7 @@ from ftic.robot.example_data import (
     model_files,
     model_path,
 )
+from ftic.robot.urdf_text import read_xml
 
 
 def example_robot_names() -> list[str]:
@@ -225,12 +226,31 @@ def _build_model(urdf: Path) -> pin.Model:
     if model is None:
         text = str(failure).strip()
         reason = reason or abridged(text.splitlines()[0] if text else type(failure).__name__, 200)
-        raise RobotError(f"cannot load URDF {quoted(urdf)}: {reason}") from failure
+        raise RobotError(
+            f"cannot load URDF {quoted(urdf)}: {reason}{_xacro_hint(urdf)}"
+        ) from failure
     if errors:  # urdfdom skips an element it cannot read (a link's inertial…) and goes on
         raise RobotError(
-            f"cannot load URDF {quoted(urdf)}: {reason} (the parser skipped what it could not read)"
+            f"cannot load URDF {quoted(urdf)}: {reason} (the parser skipped what it could not "
+            f"read){_xacro_hint(urdf)}"
         )
     return model
+
+
+def _xacro_hint(urdf: Path) -> str:
+    """The way out for a xacro file (named ``.xacro``, or with ``xacro:`` elements): expand it."""
+    try:
+        xacro = urdf.name.endswith(".xacro") or any(
+            el.tag.startswith("xacro:") for el in read_xml(urdf).iter()
+        )
+    except (OSError, ValueError):
+        xacro = urdf.name.endswith(".xacro")
+    if not xacro:
+        return ""
+    return (
+        f"; it is a xacro file: expand it into a URDF first (xacro {urdf.name} > robot.urdf, "
+        "with ROS's xacro package, or pip's xacro) and load that"
+    )
 
 
 _MULTI_DOF = {
