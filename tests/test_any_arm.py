@@ -5,7 +5,9 @@ For each arm ``ftic robots`` lists, ``ftic run generic_arm --robot NAME`` must e
 * PIM's final tracking error is below 1e-3 (rad or m);
 * every stop (the timed one and the forced, latched one) ends with ``|q̇|`` below 1e-3;
 * the torque step across each switch is no larger than the largest step inside the segments;
-* no joint leaves its position limits, and no applied torque exceeds its effort limit.
+* no joint leaves its position limits, and no applied torque exceeds its effort limit;
+* each AIM segment converges: its ``‖r‖∞`` settles below the tolerance within the segment, and
+  its final impedance error ``e_im`` is below ``urdf_chains.AIM_E_IM``.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ftic.cli import main
@@ -25,7 +28,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf
+from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -63,6 +66,7 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
         assert s["switch_torque_step"] <= inside + 1e-12, s
     for s in segments:
         assert max(s["position_excursion"]) == 0.0, s
+    check_aim(segments)
     log = read_log(out / "log.npz")
     limit = build(load_scenario(out / "scenario.yaml")).robot.effort_limit  # as the run had it
     assert np.all(np.abs(log["tau"]) <= limit * (1 + 1e-12)), name
@@ -234,3 +238,114 @@ def test_implicitly_compensated_damping_leaves_the_papers_sta_gains(tmp_path: Pa
     for mode in ("aim", "pim", "ssm"):
         for gain, value in paper.items():
             np.testing.assert_array_equal(exp.gains[mode][gain], value, err_msg=f"{mode}.{gain}")
+
+
+def test_a_one_joint_pendulum_runs_and_converges(tmp_path: Path) -> None:
+    """``nv = 1``: Pinocchio's frame Jacobian is a ``(6,)`` array there. A pendulum swinging in
+    gravity builds, runs all three modes to convergence, and its ``τ_h = Jᵀ f_h`` is the
+    lever arm's, computed here by hand."""
+    from ftic.robot.statics import Statics
+
+    path = tmp_path / "pendulum.urdf"
+    path.write_text(chain_urdf(["revolute"], axes=["0 1 0"], mass=1.0, damping=0.05))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    assert exp.robot.nv == 1
+    q = exp.plant.q.copy()
+    # the tool sits 0.5 m along the link's x axis, which the hinge about y turns by q:
+    # p = 0.5·(cos q, 0, −sin q), so ∂p/∂q = 0.5·(−sin q, 0, −cos q)
+    dp = 0.5 * np.array([-np.sin(q[0]), 0.0, -np.cos(q[0])])
+    np.testing.assert_allclose(Statics(exp.robot).linear_jacobian(q), dp[:, None], atol=1e-12)
+    f = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(exp.interaction.torque(q, f), [dp @ f], atol=1e-12)
+    result = exp.run()
+    assert result.complete
+    assert [s.mode.name for s in result.segments] == ["AIM", "PIM", "SSM", "AIM", "SSM"]
+    assert result.segments[-1].forced
+    pim, stop = result.segments[1], result.segments[-1]
+    assert np.max(np.abs(result.e_p[pim.stop - 1])) < 1e-3  # PIM tracks its reference
+    assert np.max(np.abs(result.v[stop.stop - 1])) < 1e-3  # the forced stop holds the arm
+    assert np.any(np.abs(result.tau_h) > 0.1)  # the push acted on the joint
+    np.testing.assert_allclose(
+        result.tau_h[:, 0],
+        0.5
+        * (-np.sin(result.q[:, 0]) * result.f_h[:, 0] - np.cos(result.q[:, 0]) * result.f_h[:, 2]),
+        atol=1e-9,
+    )
+
+
+def test_a_drake_gripper_runs_with_its_mimic_finger_where_its_leader_puts_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Undeclared ``drake:`` attributes and a ``<mimic>``: the run says where the follower is
+    locked, and its finger sits there, 0.01 m past its leader's, all run long."""
+    path = tmp_path / "drake.urdf"
+    path.write_text(drake_gripper_urdf())
+    out = tmp_path / "run"
+    argv = ["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--no-replay"]) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "note: joint 'jaw_b' mimics joint 'jaw_a' (a <mimic> in its URDF): it is locked at 0.01,"
+        in printed
+    )
+    exp = build(load_scenario(out / "scenario.yaml"))
+    model, data = exp.robot.model, exp.robot.model.createData()
+    a, b = model.getFrameId("finger_a"), model.getFrameId("finger_b")
+    for q in read_log(out / "log.npz")["q"][::500]:
+        pin.framesForwardKinematics(model, data, q)
+        # the fingers open along ∓y of link2 from the same origin: 0.01 m apart
+        gap = data.oMf[b].translation - data.oMf[a].translation
+        np.testing.assert_allclose(data.oMf[a].rotation.T @ gap, [0, -0.01, 0], atol=1e-12)
+
+
+def test_limit_excursions_and_missing_effort_limits_are_warned(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A joint whose velocity limit (0.05 rad/s) PIM's sweep exceeds: each segment where it does
+    is a ``warning:`` line and a ``metrics.json`` warning, with the excursion the log shows; a
+    URDF's ``effort="0"`` (no limit, no clamp) is a warning too."""
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"], effort=0.0)
+    slow = '<limit lower="-3.14" upper="3.14" effort="0.0" velocity="0.05"/>'
+    head, sep, tail = text.partition('<joint name="j1"')
+    tail = tail.replace('<limit lower="-3.14" upper="3.14" effort="0.0" velocity="10"/>', slow, 1)
+    path = tmp_path / "slow.urdf"
+    path.write_text(head + sep + tail)
+    out = tmp_path / "run"
+    argv = ["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--no-replay"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: 3 of chain's 3 joints ('j0', 'j1', 'j2') have no effort limit" in err
+    doc = json.loads((out / "metrics.json").read_text())
+    log = read_log(out / "log.npz")
+    pim = doc["segments"][1]
+    first, stop = np.searchsorted(log["t"], [pim["start"], pim["end"]])
+    measured = np.abs(log["v"][first:stop, 1]).max() - 0.05
+    assert measured > 0.05  # PIM's sweep runs well past the limit
+    line = f"PIM at 3–7 s: joint 'j1' went {measured:.3g} (rad/s or m/s) past its velocity limit"
+    assert f"warning: {line} 0.05" in err
+    assert any(w.startswith(line) for w in doc["warnings"]), doc["warnings"]
+    assert not any("'j0' went" in w or "'j2' went" in w for w in doc["warnings"])
+
+
+def test_a_triangle_refusal_names_balance_inertia_which_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    good = '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+    bad = '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'
+    path = tmp_path / "thin.urdf"
+    path.write_text(text.replace(good, bad, 1))
+    argv = ["run", "generic_arm", "--robot", str(path), "--no-figures", "--no-replay"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: robot: link 'link0'"), err
+    assert "robot.balance_inertia: true" in err[0]
+    fixed = ["--set", "robot.balance_inertia=true", "--out", str(tmp_path / "b")]
+    assert main([*argv, *fixed]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "note: robot.balance_inertia: link 'link0''s principal moments [0.001, 0.001, 0.01]" in out
+    )
+    # the rerun from the folder balances again
+    again = build(load_scenario(tmp_path / "b" / "scenario.yaml"))
+    np.testing.assert_allclose(again.robot.model.inertias[1].inertia, 0.004 * np.eye(3))

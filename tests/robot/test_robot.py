@@ -7,6 +7,7 @@ import subprocess
 import sys
 import threading
 import warnings
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,8 @@ import pytest
 
 from ftic.errors import FrameNotFound, JointNotFound, PerturbationError, RobotError
 from ftic.robot import Perturbation, check_mass_matrix, example_robot_names, load_robot
+from ftic.robot.urdf_text import parse_xml, urdf_info
+from urdf_chains import chain_urdf, drake_gripper_urdf
 
 ROBOTS = Path(__file__).resolve().parents[2] / "robots"
 G = 9.81
@@ -222,7 +225,9 @@ def refused(match: str, *args, error: type[Exception] = RobotError, **kwargs) ->
         pytest.param(
             [(LINK1_INERTIA, LINK1_INERTIA.replace('ixx="0.001"', 'ixx="5"'))],
             r"^link 'link1' .* principal moments of inertia \[0.5, 0.5, 5\] kg·m², which break "
-            r"the triangle inequality: expected I1 \+ I2 ≥ I3$",
+            r"the triangle inequality: expected I1 \+ I2 ≥ I3 \(robot.balance_inertia: true, "
+            r"or load_robot\(balance_inertia=True\), sets such moments to their mean, as "
+            r"MuJoCo's balanceinertia does\)$",
             id="triangle-inequality",
         ),
         pytest.param(
@@ -507,9 +512,9 @@ def test_bad_strings_as_robot_sources_are_robot_errors(tmp_path):
         message = refused(match, source)
         assert "x" * 100 not in message
         refused(match.replace("^robot", "robot"), ROBOTS / "two_link.urdf", nominal=source)
-    long = "/".join(["y" * 50] * 20)  # no component too long, just a long path
-    message = refused(r"^robot 'yyy.*\.\.\..*yyy' not found: expected a URDF file", long)
-    assert len(message.split(" not found")[0]) < 100
+    long = "/".join(["y" * 50] * 20)  # no component too long, just a long path: said whole
+    message = refused(r"^URDF file 'yyy.*yyy' not found: expected the path of an existing ", long)
+    assert f"'{long}'" in message
 
 
 @pytest.mark.parametrize(
@@ -655,7 +660,9 @@ def test_mimic_joints_are_locked_never_independent(tmp_path):
         assert r.locked == {"joint2": 0.5, "tool_joint": pytest.approx(1.1)}
         assert r.lock_reasons == {"joint2": "requested", "tool_joint": "mimic of joint2"}
         assert default_locks(arm) == {"tool_joint": 0.1}
-        assert load_robot(arm).locked == {"tool_joint": 0.1}  # None: the default locks
+    # None, the default locks: the same lock, and the same warning (the leader moves)
+    with pytest.warns(FticWarning, match=notice + r".* locked at 0.1 while 'joint2' moves"):
+        assert load_robot(arm).locked == {"tool_joint": 0.1}
     tool = r.model.frames[find_frame(r.model, "tool")]
     # the tool's orientation: joint2 turned by 0.5 about −y (baked into joint1's body), then 1.1
     # about z
@@ -767,3 +774,86 @@ def test_a_base_suspension_joint_is_locked_by_default(tmp_path):
     r = load_robot(arm)
     assert r.joint_names == ["joint1", "joint2"]
     assert r.lock_reasons == {"suspension_joint": "suspension"}
+
+
+def test_undeclared_xml_prefixes_hide_no_mimic_joint(tmp_path):
+    """Drake's ``drake:`` prefix, undeclared: urdfdom (TinyXML) reads the file, and so does
+    ftic's one XML reader, which finds the ``<mimic>``: the follower is locked where its leader
+    puts it, by the gripper lock (the leader at 0) and, the leader free, at its offset."""
+    path = tmp_path / "drake.urdf"
+    path.write_text(drake_gripper_urdf())
+    with pytest.raises(ET.ParseError, match="unbound prefix"):  # why a namespace parser fails
+        ET.parse(path)
+    root = parse_xml(path.read_bytes(), "the URDF")
+    assert root.find("drake:collision_filter_group") is not None
+    assert urdf_info(path).mimic == {"jaw_b": ("jaw_a", 1.0, 0.01)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = load_robot(path)
+    assert r.joint_names == ["j0", "j1", "j2"]
+    assert r.locked == {"jaw_a": 0.0, "jaw_b": pytest.approx(0.01)}
+    assert r.lock_reasons == {"jaw_a": "gripper", "jaw_b": "mimic of jaw_a"}
+    # names with no gripper word: the leader moves, the follower is locked with a warning
+    plain = tmp_path / "plain.urdf"
+    plain.write_text(drake_gripper_urdf("slide", "slide_copy"))
+    with pytest.warns(FticWarning, match=r"'slide_copy' of chain mimics joint 'slide'"):
+        r = load_robot(plain)
+    assert r.joint_names == ["j0", "j1", "j2", "slide"] and r.locked == {"slide_copy": 0.01}
+
+
+def test_balance_inertia_sets_the_moments_that_break_the_triangle_to_their_mean(tmp_path):
+    """A link with principal moments 1e-3, 1e-3, 1e-2 (1e-3 + 1e-3 < 1e-2): refused, naming
+    ``robot.balance_inertia``; with it, that link's moments are their mean 4e-3 (its mass and
+    centre kept), the other links untouched, and :attr:`Robot.balanced` says so."""
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    bad = '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'
+    head, sep, tail = text.partition('<link name="link1">')
+    good = '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+    path = tmp_path / "thin.urdf"
+    path.write_text(head + sep + tail.replace(good, bad, 1))
+    with pytest.raises(RobotError, match=r"link 'link1' .* break the triangle inequality: .*"
+                       r"robot.balance_inertia: true"):  # fmt: skip
+        load_robot(path)
+    plain = load_robot(ROBOTS / "two_link.urdf")
+    assert plain.balanced == {}
+    r = load_robot(path, balance_inertia=True)
+    assert list(r.balanced) == ["link1"]
+    before, after = r.balanced["link1"]
+    np.testing.assert_allclose(before, [1e-3, 1e-3, 1e-2])
+    np.testing.assert_allclose(after, [4e-3] * 3)
+    body = r.model.inertias[2]  # joint j1 carries link1
+    np.testing.assert_allclose(body.inertia, 4e-3 * np.eye(3), atol=1e-15)
+    assert body.mass == 1.0
+    np.testing.assert_allclose(body.lever, [0.25, 0, 0])
+    np.testing.assert_allclose(r.model.inertias[1].inertia, 0.02 * np.eye(3))
+
+
+def test_a_fixed_multi_chain_robot_is_not_called_floating_base(tmp_path):
+    """Two fingers from one root link and no ``world``: ftic cannot tell a hand on its mount from
+    a legged robot, so it asks for ``fixed_base``, without saying the base floats."""
+    text = drake_gripper_urdf("finger_left_joint", "finger_right_joint")
+    # the fingers hang from the root itself: a two-finger platform
+    text = text.replace(
+        '<parent link="link2"/><child link="finger_', '<parent link="base"/><child link="finger_'
+    )
+    text = text.replace('<mimic joint="finger_left_joint" multiplier="1" offset="0.01"/>', "")
+    path = tmp_path / "fingers.urdf"
+    path.write_text(text)
+    message = refused(
+        r"^robot chain may have a floating base \(its root link 'base' carries 3 ", path
+    )
+    assert "floating-base robot" not in message and "robot.fixed_base: true" in message
+    r = load_robot(path, fixed_base=True)
+    assert r.fixed_base_welded and r.joint_names == ["j0", "j1", "j2"]  # fingers: gripper locks
+
+
+def test_a_xacro_file_is_told_to_be_expanded(tmp_path):
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(
+        '<?xml version="1.0"?>\n<robot name="a" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<xacro:include filename="b.xacro"/><xacro:arm prefix=""/></robot>'
+    )
+    refused(r"^cannot load URDF .*: No link elements .*; it is a xacro file: expand it", path)
+    named = tmp_path / "plain.urdf"  # the same markup in a .urdf: still xacro
+    named.write_text(path.read_text())
+    refused(r"; it is a xacro file: expand it into a URDF first \(xacro plain.urdf > ", named)

@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ftic.analysis.metrics import summary_table
 from ftic.cli.common import (
     exit_code,
@@ -23,7 +25,7 @@ from ftic.cli.common import (
     wait_then_close,
 )
 from ftic.errors import OutputExists, RunInterrupted, SimulationDiverged
-from ftic.files import show_path
+from ftic.files import quoted, show_path
 from ftic.jit import CompileClock
 from ftic.outputs.extras import write_extras
 from ftic.outputs.run import (
@@ -34,6 +36,7 @@ from ftic.outputs.run import (
     stream_run,
     write_outputs,
 )
+from ftic.robot.model import Robot
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import Experiment, build
 from ftic.viz.live import LiveViewer, ViewerError
@@ -214,9 +217,16 @@ def _report(
         print(f"replaced the previous run in {out}/", file=sys.stderr)
     if experiment.robot.fixed_base_welded:
         print(
-            f"note: {experiment.robot.name}'s floating base was welded to the world "
+            f"note: {experiment.robot.name}'s root link is held fixed to the world "
             "(robot.fixed_base: true)"
         )
+    _mimic_notes(experiment.robot)
+    for link, (before, after) in experiment.robot.balanced.items():
+        print(
+            f"note: robot.balance_inertia: link {quoted(link)}'s principal moments "
+            f"{_moments(before)} kg·m² broke the triangle inequality; set to {_moments(after)}"
+        )
+    _unclamped_warning(experiment.robot)
     for text in run.warnings:
         print_warning(text)
     print(summary_table(metrics))
@@ -237,6 +247,37 @@ def speed(ratio: float) -> str:
     """A speed ratio to real time, ``36×``, ``2.4×`` or ``0.31×``: two significant digits below
     10× (never ``0×``)."""
     return f"{ratio:.0f}×" if ratio >= 10.0 else f"{ratio:.2g}×"
+
+
+def _moments(x: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in x) + "]"
+
+
+def _mimic_notes(robot: Robot) -> None:
+    """A ``note:`` per mimic joint locked where its leader's lock puts it (a leader that moves
+    gets a warning when the robot loads instead)."""
+    for joint, why in robot.lock_reasons.items():
+        leader = why.removeprefix("mimic of ")
+        if leader != why and leader in robot.locked:
+            print(
+                f"note: joint {quoted(joint)} mimics joint {quoted(leader)} (a <mimic> in its "
+                f"URDF): it is locked at {robot.locked[joint]:.6g}, where {quoted(leader)}'s "
+                "lock puts it (ftic does not couple joints)"
+            )
+
+
+def _unclamped_warning(robot: Robot) -> None:
+    """A ``warning:`` naming the joints whose URDF gives no effort limit (``effort="0"``, as in
+    ROS-Industrial's files, or none): their torque is applied unclamped."""
+    free = [name for name, limit in zip(robot.joint_names, robot.effort_limit, strict=True)
+            if not np.isfinite(limit)]  # fmt: skip
+    if free:
+        shown = ", ".join(quoted(n) for n in free[:6]) + (", …" if len(free) > 6 else "")
+        print_warning(
+            f"{len(free)} of {robot.name}'s {robot.nv} joints ({shown}) have no effort limit in "
+            'the URDF (effort="0" or none): their torque is applied unclamped; give them '
+            '<limit effort="…"> to clamp it'
+        )
 
 
 def _progress(name: str) -> Any:

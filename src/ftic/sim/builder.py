@@ -95,6 +95,8 @@ def scenario_robot(s: Scenario) -> Robot:
             frame=spec.interaction_frame,
             locked=spec.locked_joints,
             fixed_base=spec.fixed_base,
+            balance_inertia=spec.balance_inertia,
+            package_dirs=spec.package_dirs,
             base=s.base,
         )
     except FrameNotFound as exc:
