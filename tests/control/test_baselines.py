@@ -122,8 +122,21 @@ def test_compare_writes_json_png_and_runs(tmp_path: Path, paper_path: Path, caps
     doc = json.loads((out / "comparison.json").read_text())
     segs = {k: v["segments"] for k, v in doc["controllers"].items()}
     assert set(segs) == {"ftic", "ftic_no_phi"}
-    assert segs["ftic"][1]["switch_step"] < 1e-9 < 5 < segs["ftic_no_phi"][1]["switch_step"]
+    step = "switch_torque_step"
+    assert segs["ftic"][1][step] < 1e-9 < 5 < segs["ftic_no_phi"][1][step]
     assert segs["ftic"][2]["stop"]["stopping_time"] is not None
+    assert (
+        doc["controllers"]["ftic"]["phi"] == "on"
+        and doc["controllers"]["ftic_no_phi"]["phi"] == "off"
+    )
+    # the same AIM numbers under the same names as the run's metrics.json
+    run = json.loads((out / "ftic" / "metrics.json").read_text())["segments"][0]
+    assert set(segs["ftic"][0]["errors"]) == {"e_a", "e_im"}
+    assert segs["ftic"][0]["errors"] == run["errors"]
+    assert segs["ftic"][0]["actuator"] == run["actuator"]
+    assert (
+        run["errors"]["e_a"]["unit"] == "rad or m" and run["errors"]["e_im"]["unit"] == "N·m or N"
+    )
     assert (out / "comparison.png").stat().st_size > 0 and (out / "ftic" / "log.npz").exists()
     assert "ftic_no_phi" in capsys.readouterr().out
     assert main(["compare", str(paper_path), "--controllers", "ftic,foo"]) == 2

@@ -14,7 +14,9 @@ import pytest
 
 from ftic.analysis.metrics import SegmentMetrics
 from ftic.analysis.units import (
+    ACTUATOR_UNITS,
     ERROR_UNITS,
+    NAMED_ERROR_UNITS,
     STOP_UNITS,
     TIME_FIELDS,
     UNITS,
@@ -31,7 +33,10 @@ from ftic.sim.builder import build
 def test_units_cover_every_segment_metrics_field() -> None:
     fields = [f.name for f in dataclasses.fields(SegmentMetrics)]
     assert sorted(UNITS) == sorted(fields)
-    assert {({**UNITS, **STOP_UNITS})[f] for f in TIME_FIELDS} == {"s"}
+    assert {({**UNITS, **STOP_UNITS, **NAMED_ERROR_UNITS})[f] for f in TIME_FIELDS} == {"s"}
+    assert {"peak_torque_above_static", "torque_variation", "torque_rate_energy"} <= set(
+        ACTUATOR_UNITS
+    )
     assert "N·m" in UNITS["max_torque_step"] and "N·m" in UNITS["switch_torque_step"]
     assert segment_units("e_im")["final_error"] == "N·m or N"
     assert segment_units("e_p")["rms_error"] == "rad or m"

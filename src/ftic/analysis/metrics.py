@@ -3,6 +3,13 @@
 Per executed segment (:class:`~ftic.sim.loop.Segment`): when the unified error ``r`` settled,
 how large the mode's own error is at the end and on average, and how much the joint torque moved
 across the switch that starts the segment versus inside it.
+
+Each segment also names its errors one by one (``errors``, :data:`ERRORS`): AIM both the
+admittance error ``e_a = q_r − q`` [rad] and the impedance error ``e_im`` [N·m], PIM ``e_p``
+[rad], SSM ``v`` [rad/s], each with its own threshold, convergence time and ``k_floor`` (the
+time the ideal sliding motion ``r ≡ 0`` needs, ``ln(‖e(0)‖∞/threshold)/k``: a bound set by the
+surface gain ``k``, not by the law). ``actuator`` holds what the torque cost
+(:data:`ACTUATOR`): ``ftic compare`` and a sweep read the same numbers.
 """
 
 from __future__ import annotations
@@ -26,7 +33,8 @@ from ftic.analysis.stops import (
     surge_warnings,
 )
 from ftic.analysis.stops import window_max as last_second
-from ftic.analysis.units import STOP_UNITS, UNITS, rounded_segment
+from ftic.analysis.units import ACTUATOR_UNITS as ACTUATOR
+from ftic.analysis.units import NAMED_ERROR_UNITS, STOP_UNITS, UNITS, rounded_segment
 from ftic.control import Mode
 from ftic.control.continuity import shorter
 from ftic.files import write_atomic
@@ -36,6 +44,18 @@ from ftic.sim.loop import Result
 R_TOL = 1e-3
 
 ERROR_NAME = {Mode.AIM: "e_im", Mode.PIM: "e_p", Mode.SSM: "v"}
+
+#: The named errors of each mode (``SegmentMetrics.errors``): name → (unit, threshold, what).
+ERRORS: dict[Mode, dict[str, tuple[str, float, str]]] = {
+    Mode.AIM: {
+        "e_a": ("rad or m", 1e-3, "admittance error q_r − q"),
+        "e_im": ("N·m or N", 1e-2, "impedance error M_d ë + B_d ė + K_d e − σ τ_h"),
+    },
+    Mode.PIM: {"e_p": ("rad or m", 1e-3, "tracking error q̄_r − q")},
+    Mode.SSM: {"v": ("rad/s or m/s", 1e-3, "joint velocity q̇")},
+}
+#: The errors whose decay, once ``r = ė + k e`` is zero, is ``e^{−kt}``: they get a ``k_floor``.
+K_FLOORED = ("e_a", "e_p")
 
 
 @dataclass
@@ -78,6 +98,12 @@ class SegmentMetrics:
         trigger: what started the segment (``start``, ``timeline``, ``force ≥ R``, ``engage``,
             ``release``, ``request``…: :attr:`ftic.control.Switch.trigger`), where the controller
             records it.
+        errors: each named error of the mode (:data:`ERRORS`): its ``unit``, ``threshold``,
+            ``convergence_time`` [s] (until ``‖error‖∞`` stays below the threshold),
+            ``final``, ``rms``, ``max`` and, for ``e_a`` and ``e_p``, ``k_floor`` [s] (module
+            docstring); ``e_a`` needs the logged ``q_ref``.
+        actuator: the torque's cost over the segment (:data:`ACTUATOR`); the ``_static`` and
+            ``_gravity`` figures need a gravity model (``None`` otherwise).
     """
 
     mode: str
@@ -99,6 +125,8 @@ class SegmentMetrics:
     stop: dict[str, Any] | None = None
     phi_settling_time: float | None = None
     trigger: str | None = None
+    errors: dict[str, dict[str, Any]] | None = None
+    actuator: dict[str, float | None] | None = None
 
 
 @dataclass(frozen=True)
@@ -128,6 +156,88 @@ def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None
     return float(t[last + 1] - t[0])
 
 
+class _Named:
+    """The running reductions of one named error of a segment (:data:`ERRORS`)."""
+
+    def __init__(self, unit: str, threshold: float, k: float | None) -> None:
+        self.unit, self.threshold, self.k = unit, threshold, k
+        self.converged_at: float | None = None
+        self.seen = False
+        self.pending = False
+        self.first = self.final = self.max = float("nan")
+        self.squares, self.count = 0.0, 0
+
+    def feed(self, t: np.ndarray, err: np.ndarray) -> None:
+        size = np.abs(err).max(axis=1)
+        if not self.seen:
+            self.seen, self.first, self.converged_at = True, float(size[0]), float(t[0])
+        elif self.pending:
+            self.converged_at = float(t[0])
+        above = np.flatnonzero(~(size < self.threshold))
+        if len(above):
+            self.pending = bool(above[-1] == len(t) - 1)
+            self.converged_at = None if self.pending else float(t[above[-1] + 1])
+        else:
+            self.pending = False
+        self.final = float(size[-1])
+        self.max = float(np.fmax(self.max, np.nanmax(size, initial=-np.inf)))
+        self.squares += float(np.nansum(err**2))
+        self.count += int(np.isfinite(err).sum())
+
+    def figures(self, start: float) -> dict[str, Any]:
+        floor = None
+        if self.k is not None and self.k > 0 and self.first > self.threshold:
+            floor = float(np.log(self.first / self.threshold) / self.k)
+        elif self.k is not None:
+            floor = 0.0
+        out: dict[str, Any] = {
+            "unit": self.unit,
+            "threshold": self.threshold,
+            "convergence_time": None if self.converged_at is None else self.converged_at - start,
+            "final": self.final,
+            "rms": float(np.sqrt(self.squares / self.count)) if self.count else float("nan"),
+            "max": self.max,
+        }
+        if self.k is not None:
+            out["k_floor"] = floor
+        return out
+
+
+class _Costs:
+    """The running actuator costs of one segment (:data:`ACTUATOR`)."""
+
+    def __init__(self) -> None:
+        self.peak = self.peak_static = 0.0
+        self.effort = self.effort_static = 0.0
+        self.variation = self.rate = 0.0
+        self.static = True
+
+    def feed(
+        self, tau: np.ndarray, diffs: np.ndarray, dt: float, gravity: np.ndarray | None
+    ) -> None:
+        self.peak = max(self.peak, float(np.abs(tau).max(initial=0.0)))
+        self.effort += float((tau**2).sum() * dt)
+        self.variation += float(np.abs(diffs).sum())
+        self.rate += float((diffs**2).sum() / dt)
+        if gravity is None:
+            self.static = False
+            return
+        above = tau - gravity
+        self.peak_static = max(self.peak_static, float(np.abs(above).max(initial=0.0)))
+        self.effort_static += float((above**2).sum() * dt)
+
+    def figures(self, duration: float) -> dict[str, float | None]:
+        return {
+            "peak_torque": self.peak,
+            "peak_torque_above_static": self.peak_static if self.static else None,
+            "effort": self.effort,
+            "effort_above_gravity": self.effort_static if self.static else None,
+            "torque_variation": self.variation,
+            "chattering": self.variation / duration if duration > 0 else 0.0,
+            "torque_rate_energy": self.rate,
+        }
+
+
 class _Running:
     """The running reductions of one segment (:class:`SegmentAccumulator`)."""
 
@@ -154,6 +264,8 @@ class _Running:
         self.peak = 0.0
         self.speed_at_command = float("nan")
         self.phi0: np.ndarray | None = None  # ϕ at the switch that starts it
+        self.named: dict[str, _Named] = {}
+        self.costs = _Costs()
 
 
 class SegmentAccumulator:
@@ -180,6 +292,11 @@ class SegmentAccumulator:
         ramp: the controller carries the force's jump at a switch on a ramp
             (``controller.phi.force_ramp``): the logged ``M0ϕ`` then holds it too at the switch
             tick, and ϕ's settling time is that of the rest (``phi − Δτ_h``).
+        ks: per law index, the smallest surface gain ``k`` of a tracking law (for ``k_floor``),
+            or ``None``.
+        angles: ``(q_ref, q) ↦ e_a`` (angle coordinates, wrapped); ``None``: ``q_ref − q``.
+        gravity: the true model's ``g(q)`` for configurations ``(N, nq)`` → ``(N, nv)``, for
+            the actuator figures above gravity; ``None``: not reported.
 
     Attributes:
         warnings: one message per switch whose ϕ settles after its segment has ended, and per
@@ -198,8 +315,13 @@ class SegmentAccumulator:
         | None = None,
         stop_settle: float | None = None,
         ramp: bool = False,
+        ks: list[float | None] | None = None,
+        angles: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+        gravity: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         self.modes, self.forced, self.dt, self.tol, self.limits = modes, forced, dt, tol, limits
+        self.ks = ks if ks is not None else [None] * len(modes)
+        self.angles, self.gravity = angles, gravity
         self.stop_settle, self.ramp = stop_settle, ramp
         self._last_tau_h: np.ndarray | None = None
         self.positions, self.phi = positions, phi
@@ -222,11 +344,17 @@ class SegmentAccumulator:
         joined = None
         if self._last_tau is not None:
             joined = float(np.abs(tau[0] - self._last_tau).max())
+        diffs = np.zeros_like(tau)  # τ_k − τ_{k−1} per joint (the first: from the last block)
+        diffs[1:] = np.diff(tau, axis=0)
+        if self._last_tau is not None:
+            diffs[0] = tau[0] - self._last_tau
         cuts = np.flatnonzero(np.diff(law)) + 1
         for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]]), strict=True):
             k = int(law[a])
             seg = self._open
+            inside_diffs = diffs[a:b]
             if seg is None or seg.law != k:
+                inside_diffs = diffs[a + 1 : b]  # the switch's own step is not inside
                 if seg is not None:
                     self._close(seg)
                 step = (joined if a == 0 else float(steps[a - 1])) if self._ticks + a else None
@@ -239,7 +367,9 @@ class SegmentAccumulator:
                     seg.phi0 = self.phi[0](rows["q"][a], phi)
             elif a == 0 and joined is not None:  # the segment goes on from the last block
                 seg.max_step = np.maximum(seg.max_step, joined)
-            self._feed(seg, {name: x[a:b] for name, x in rows.items()}, steps[a : b - 1])
+            block = {name: x[a:b] for name, x in rows.items()}
+            self._feed(seg, block, steps[a : b - 1])
+            self._feed_named(seg, block, inside_diffs)
         self._ticks += n
         self._last_tau = tau[-1].copy()
         if self.ramp:
@@ -294,6 +424,25 @@ class SegmentAccumulator:
             seg.v_hi = vh if seg.v_hi is None else np.fmax(seg.v_hi, vh)
         seg.rows += len(t)
 
+    def _feed_named(self, seg: _Running, rows: dict[str, np.ndarray], diffs: np.ndarray) -> None:
+        """The named errors (:data:`ERRORS`) and the actuator costs of one block of a segment."""
+        mode = self.modes[seg.law]
+        t = rows["t"]
+        for name, (unit, threshold, _) in ERRORS[mode].items():
+            if name == "e_a":
+                if "q_ref" not in rows:
+                    continue
+                q = rows["q"]
+                err = rows["q_ref"] - q if self.angles is None else self.angles(rows["q_ref"], q)
+            else:
+                err = rows[name]
+            if name not in seg.named:
+                k = self.ks[seg.law] if name in K_FLOORED else None
+                seg.named[name] = _Named(unit, threshold, k)
+            seg.named[name].feed(t, err)
+        gravity = None if self.gravity is None else self.gravity(rows["q"])
+        seg.costs.feed(rows["tau"], diffs, self.dt, gravity)
+
     def _close(self, seg: _Running, end: float | None = None) -> None:
         stop = seg.first + seg.rows
         end = stop * self.dt if end is None else end
@@ -343,6 +492,8 @@ class SegmentAccumulator:
                 max_error=seg.max_error,
                 stop=figures,
                 phi_settling_time=settling,
+                errors={name: x.figures(seg.start) for name, x in seg.named.items()},
+                actuator=seg.costs.figures(seg.rows * self.dt),
             )
         )
 
@@ -401,7 +552,8 @@ def save_metrics(
     if dt is not None:
         rows = [rounded_segment(row, dt) for row in rows]
         extra = {"dt": dt, **extra}
-    doc = {**extra, "units": {"fields": UNITS, "stop": STOP_UNITS}, "segments": rows}
+    units = {"fields": UNITS, "stop": STOP_UNITS, "errors": NAMED_ERROR_UNITS, "actuator": ACTUATOR}
+    doc = {**extra, "units": units, "segments": rows}
     write_atomic(path, (json.dumps(doc, indent=2, ensure_ascii=False) + "\n").encode())
 
 
@@ -443,4 +595,42 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
         "last second; Δτ in N·m per tick"
         + ("; * stop forced by ‖f_h‖ ≥ R" if any(m.forced for m in metrics) else "")
     )
-    return "\n".join(lines + stops)
+    return "\n".join(lines + named_error_lines(metrics) + stops)
+
+
+def named_error_lines(metrics: list[SegmentMetrics]) -> list[str]:
+    """The summary's lines of each segment's named errors and actuator cost (one per error)."""
+    head = (
+        f"{'mode':<5} {'start':>6} {'error':<5} {'unit':<12} {'threshold':>9} {'t_conv':>8} "
+        f"{'k_floor':>7} {'final':>10} {'rms':>10} {'max':>10}"
+    )
+    lines = ["", head, "-" * len(head)]
+    for m in metrics:
+        for name, e in (m.errors or {}).items():
+            conv = "never" if e["convergence_time"] is None else f"{e['convergence_time']:.3f}"
+            floor = e.get("k_floor")
+            floor_text = "-" if floor is None else f"{floor:.3f}"
+            lines.append(
+                f"{m.mode:<5} {m.start:>6.2f} {name:<5} {e['unit']:<12} {e['threshold']:>9.0e} "
+                f"{conv:>8} {floor_text:>7} {e['final']:>10.3e} {e['rms']:>10.3e} "
+                f"{e['max']:>10.3e}"
+            )
+    lines.append(
+        "e_a = q_r − q (AIM admittance error), e_im the impedance error, e_p = q̄_r − q, v = q̇; "
+        "t_conv: s until ‖error‖∞ stays below its threshold; k_floor: ln(‖e(0)‖∞/threshold)/k, "
+        "the t_conv of r ≡ 0: set by k, not by the law"
+    )
+    costs = [m for m in metrics if m.actuator]
+    if costs:
+        lines.append("")
+        for m in costs:
+            a = m.actuator or {}
+            above = a.get("peak_torque_above_static")
+            above_text = "-" if above is None else f"{above:.3g}"
+            lines.append(
+                f"{m.mode:<5} {m.start:>6.2f} actuator: peak |τ| {a['peak_torque']:.3g} N·m, "
+                f"peak |τ − g(q)| {above_text} N·m, torque variation "
+                f"{a['torque_variation']:.3g} N·m, ∫‖τ̇‖²dt {a['torque_rate_energy']:.3g} "
+                f"N²·m²/s"
+            )
+    return lines

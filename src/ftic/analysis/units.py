@@ -15,7 +15,9 @@ from collections.abc import Mapping
 from typing import Any
 
 __all__ = [
+    "ACTUATOR_UNITS",
     "ERROR_UNITS",
+    "NAMED_ERROR_UNITS",
     "SIGNIFICANT_DIGITS",
     "STOP_UNITS",
     "TIME_FIELDS",
@@ -58,6 +60,8 @@ UNITS: dict[str, str] = {
     "stop": "the stop figures, with their units under units.stop",
     "phi_settling_time": "s",
     "trigger": "",
+    "errors": "per named error (e_a, e_im, e_p, v): its own unit, under its key 'unit'",
+    "actuator": "the actuator costs, with their units under units.actuator",
 }
 
 #: The units of the fields of a segment's ``stop`` mapping (:mod:`ftic.analysis.stops`).
@@ -71,8 +75,33 @@ STOP_UNITS: dict[str, str] = {
     "surge_ratio": "1 (peak_speed / speed_at_command)",
 }
 
+#: The actuator-cost figures of a segment (``SegmentMetrics.actuator``) and their units.
+ACTUATOR_UNITS: dict[str, str] = {
+    "peak_torque": "N·m or N (max over ticks and joints of |τ|)",
+    "peak_torque_above_static": "N·m or N (max of |τ − τ_static|, τ_static = g(q) holds the pose)",
+    "effort": "N²·m²·s (∫‖τ‖² dt)",
+    "effort_above_gravity": "N²·m²·s (∫‖τ − g(q)‖² dt)",
+    "torque_variation": "N·m or N (Σ_k Σ_i |τ_i(t_k) − τ_i(t_k−1)| inside the segment)",
+    "chattering": "N·m/s or N/s (torque_variation / duration)",
+    "torque_rate_energy": "N²·m²/s (∫‖τ̇‖² dt, τ̇ by finite differences)",
+}
+
+#: The units of the fields of each named error (``SegmentMetrics.errors``; ``final``, ``rms``,
+#: ``max`` and ``threshold`` are in the error's own ``unit``).
+NAMED_ERROR_UNITS: dict[str, str] = {
+    "unit": "",
+    "threshold": "the error's unit",
+    "convergence_time": "s",
+    "final": "the error's unit (‖error‖∞ at the last tick)",
+    "rms": "the error's unit (over all components and ticks)",
+    "max": "the error's unit (largest ‖error‖∞)",
+    "k_floor": "s",
+}
+
 #: Fields that are times, rounded to the tick by :func:`rounded`.
-TIME_FIELDS = frozenset({"start", "end", "convergence_time", "phi_settling_time", "stopping_time"})
+TIME_FIELDS = frozenset(
+    {"start", "end", "convergence_time", "phi_settling_time", "stopping_time", "k_floor"}
+)
 #: Significant digits :func:`rounded` keeps of every other number.
 SIGNIFICANT_DIGITS = 4
 

@@ -335,7 +335,23 @@ def metrics_accumulator(experiment: Any) -> Any:
         phi=phi,
         stop_settle=s.controller.ssm.settle,
         ramp=getattr(ctrl, "ramp_ticks", 0) > 0,
+        ks=[_smallest_k(law) for law in ctrl.laws],
+        angles=_admittance_error(ctrl.angles),
+        gravity=Statics(experiment.robot).gravities,
     )
+
+
+def _smallest_k(law: Any) -> float | None:
+    """A tracking law's smallest surface gain ``k`` (``r = ė + k e``), else ``None``."""
+    k = getattr(law, "k", None)
+    return None if k is None or np.size(k) == 0 else float(np.min(k))
+
+
+def _admittance_error(angles: Any) -> Any:
+    """``(q_ref, q) ↦ q_ref − q`` in angle coordinates, wrapped (``None`` for plain joints)."""
+    if angles is None:
+        return None
+    return lambda ref, q: angles.wrap(ref - angles.to_angles(q))
 
 
 def _triggers(metrics: list[Any], controller: Any, dt: float) -> None:

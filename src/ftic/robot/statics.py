@@ -42,6 +42,14 @@ class Statics:
         """``G(q)`` [N·m or N], ``(nv,)``."""
         return np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q))
 
+    def gravities(self, qs: np.ndarray) -> np.ndarray:
+        """``g(q)`` for each configuration of ``qs`` ``(N, nq)``: ``(N, nv)``."""
+        model, data = self.robot.model, self.data
+        out = np.empty((len(qs), model.nv))
+        for i, q in enumerate(qs):
+            out[i] = pin.computeGeneralizedGravity(model, data, q)
+        return out
+
     def gravity_derivative(self, q: np.ndarray) -> np.ndarray:
         """``∂G/∂q`` (in velocity coordinates), ``(nv, nv)``."""
         return np.array(pin.computeGeneralizedGravityDerivatives(self.robot.model, self.data, q))

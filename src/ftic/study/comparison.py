@@ -4,35 +4,42 @@ Sits on top of the single-run API (:func:`ftic.scenario.load_scenario`,
 :func:`ftic.sim.builder.build`, :meth:`~ftic.sim.builder.Experiment.run`,
 :func:`ftic.outputs.run.write_outputs`): each controller is the scenario with a few overrides
 (:data:`CONTROLLERS`), so only the law differs. Per controller and segment
-(:func:`segment_figures`), the error is the mode's: AIM ``e_a = q_r − q`` (the admittance
-reference), PIM ``e_p = q̄_r − q``, SSM ``q̇``, as ``‖·‖∞`` per tick; with it
+(:func:`segment_figures`), the figures are the run's ``metrics.json`` segments
+(:class:`ftic.analysis.metrics.SegmentMetrics`), under the same names:
 
-* ``convergence_time``: from the segment's start until the error stays below ``tolerance``;
-* ``final``, ``rms``, ``window_max`` (last second) and ``max`` (whole segment) of the error;
-* ``peak_torque`` ``max‖τ‖∞``; ``switch_step`` ``‖τ(t_k) − τ(t_k − h)‖∞`` at the segment's first
-  tick; ``max_step`` the largest ``‖Δτ‖∞`` of one tick inside it;
-* ``chattering``: total variation of the torque per second, ``Σ_k Σ_i |Δτ_i| / duration``;
-* ``effort``: ``∫‖τ‖² dt``;
-* ``stop`` (SSM segments): the figures of :func:`ftic.analysis.stops.stop_figures`, with the surge
-  ratio (peak over speed at the command) and the travel per joint; the table shows the surge
-  ratio and the largest travel (``surge``, ``travel``).
+* ``errors``: each named error of the mode with its unit, threshold, ``convergence_time``,
+  ``final``, ``rms``, ``max`` and ``k_floor``: AIM the admittance error ``e_a = q_r − q`` [rad]
+  and the impedance error ``e_im`` [N·m], PIM ``e_p`` [rad], SSM ``v`` = ``q̇`` [rad/s];
+* ``actuator``: ``peak_torque``, ``peak_torque_above_static`` (``max|τ − g(q)|``), ``effort``
+  (``∫‖τ‖²dt``), ``effort_above_gravity``, ``torque_variation`` (``Σ|Δτᵢ|``), ``chattering``
+  (that per second) and ``torque_rate_energy`` (``∫‖τ̇‖²dt``), units in ``comparison.json``;
+* ``switch_torque_step`` ``‖τ(t_k) − τ(t_k − h)‖∞`` at the segment's first tick,
+  ``max_torque_step`` the largest inside it;
+* ``stop`` (SSM segments): the figures of :mod:`ftic.analysis.stops`, with the surge
+  ratio (peak over speed at the command) and the travel per joint.
+
+Each controller says whether it ran with ϕ (``phi``: ``on``/``off``).
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ftic.analysis.metrics import convergence_time
-from ftic.analysis.stops import stop_figures, window_max
+from ftic.analysis.units import (
+    ACTUATOR_UNITS,
+    NAMED_ERROR_UNITS,
+    STOP_UNITS,
+    UNITS,
+    rounded_segment,
+)
 from ftic.errors import ConfigError, SimulationDiverged
-from ftic.outputs.run import RunFolder, write_outputs
-from ftic.robot.statics import Statics
+from ftic.outputs.run import RunFolder, metrics_accumulator, write_outputs
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 
@@ -46,9 +53,6 @@ CONTROLLERS: dict[str, list[str]] = {
     "smc": ["controller.type=smc"],
     "sta": ["controller.type=sta"],
 }
-
-#: ``‖e‖∞`` [rad, rad/s in SSM] below which a segment's error counts as converged.
-TOLERANCE = 1e-3
 
 
 def parse_controllers(text: str | None) -> list[str]:
@@ -89,50 +93,20 @@ def mode_error(result: Any, experiment: Any, seg: Any) -> np.ndarray:
     return np.asarray(e)
 
 
-def segment_figures(result: Any, experiment: Any, tol: float = TOLERANCE) -> list[dict]:
-    """The comparison figures of every segment of a run (module docstring)."""
+def segment_figures(result: Any, experiment: Any) -> list[dict]:
+    """The comparison figures of every segment of a run: its ``metrics.json`` segments, from the
+    same accumulator ``ftic run`` streams (:func:`ftic.outputs.run.metrics_accumulator`), so
+    both report the same numbers under the same names (module docstring)."""
+    acc = metrics_accumulator(experiment)
+    acc.add(result.arrays())
+    metrics = acc.result()
+    dt = experiment.scenario.sim.dt
+    return [rounded_segment(asdict(m), dt) for m in metrics]
 
-    tau = result.tau
-    steps = np.abs(np.diff(tau, axis=0)) if len(tau) > 1 else np.zeros((0, tau.shape[1]))
-    step_inf = steps.max(axis=1) if len(steps) else np.zeros(0)
-    dt = result.dt
-    out = []
-    statics = None
-    for seg in result.segments:
-        sl = slice(seg.first, seg.stop)
-        t = result.t[sl]
-        err = mode_error(result, experiment, seg)
-        size = np.abs(err).max(axis=1)
-        inside = step_inf[seg.first : seg.stop - 1]
-        duration = max(len(t) * dt, dt)
-        windows = window_max(t, err, seg.end)
-        fig: dict[str, Any] = {
-            "mode": seg.mode.name,
-            "start": seg.start,
-            "end": seg.end,
-            "forced": seg.forced,
-            "error": {"AIM": "e_a", "PIM": "e_p", "SSM": "v"}[seg.mode.name],
-            "tolerance": tol,
-            "convergence_time": convergence_time(t, size, tol),
-            "final": float(size[-1]),
-            "rms": float(np.sqrt(np.mean(err**2))),
-            "window_max": windows["last_window"],
-            "max": windows["segment"],
-            "peak_torque": float(np.abs(tau[sl]).max()),
-            "switch_step": float(step_inf[seg.first - 1]) if seg.first > 0 else None,
-            "max_step": float(inside.max()) if len(inside) else 0.0,
-            "chattering": float(steps[seg.first : seg.stop - 1].sum() / duration),
-            "effort": float((tau[sl] ** 2).sum() * dt),
-        }
-        if seg.mode.name == "SSM":
-            if statics is None:
-                statics = Statics(experiment.robot)
-            positions = statics.frame_positions(result.q[sl])
-            fig["stop"] = stop_figures(
-                t, result.v[sl], dt, forced=seg.forced, positions=positions
-            ).to_dict()
-        out.append(fig)
-    return out
+
+def phi_setting(experiment: Any) -> str:
+    """``on`` or ``off``: whether the run's controller had ϕ of (17) at its switches."""
+    return "on" if experiment.controller.continuity.enabled else "off"
 
 
 def run_one(
@@ -171,8 +145,20 @@ def compare(
     if out is not None:
         doc = {
             "scenario": runs[0].experiment.scenario.name,
-            "tolerance": TOLERANCE,
-            "controllers": {r.name: {"status": r.status, "segments": r.segments} for r in runs},
+            "units": {
+                "fields": UNITS,
+                "stop": STOP_UNITS,
+                "errors": NAMED_ERROR_UNITS,
+                "actuator": ACTUATOR_UNITS,
+            },
+            "controllers": {
+                r.name: {
+                    "status": r.status,
+                    "phi": phi_setting(r.experiment),
+                    "segments": r.segments,
+                }
+                for r in runs
+            },
         }
         out.mkdir(parents=True, exist_ok=True)
         (out / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
@@ -180,39 +166,55 @@ def compare(
     return runs
 
 
-def _g(x: float | None) -> str:
+def _g(x: float | str | None) -> str:
+    if isinstance(x, str):
+        return x
     return "never" if x is None else f"{x:.3g}"
 
 
 def table(runs: Sequence[Run]) -> str:
-    """A text table: one row per controller and segment."""
+    """A text table: one row per controller, segment and named error (actuator costs on the
+    segment's first row)."""
     head = (
-        f"{'controller':<12} {'mode':<4} {'t_conv':>7} {'final':>9} {'rms':>9} {'win max':>9} "
-        f"{'switch Δτ':>9} {'max Δτ':>8} {'chatter':>9} {'∫τ²dt':>9} {'surge':>6} {'travel':>7}"
+        f"{'controller':<12} {'ϕ':<3} {'mode':<4} {'error':<5} {'t_conv':>7} {'k_floor':>7} "
+        f"{'final':>9} {'rms':>9} {'switch Δτ':>9} {'peak|τ-g|':>9} {'TV τ':>9} "
+        f"{'∫τ̇²dt':>9} {'surge':>6} {'travel':>7}"
     )
     lines = [head, "-" * len(head)]
     for r in runs:
+        phi = phi_setting(r.experiment)
         for s in r.segments:
-            sw = "-" if s["switch_step"] is None else f"{s['switch_step']:.3g}"
+            sw = "-" if s["switch_torque_step"] is None else f"{s['switch_torque_step']:.3g}"
             stop = s.get("stop") or {}
             ratio = stop.get("surge_ratio")
             surge = "-" if ratio is None else f"{ratio:.3g}"
             travel = "-" if not stop else f"{stop['max_joint_distance']:.3g}"
-            lines.append(
-                f"{r.name:<12} {s['mode']:<4} {_g(s['convergence_time']):>7} {s['final']:9.2e} "
-                f"{s['rms']:9.2e} {s['window_max']:9.2e} {sw:>9} {s['max_step']:8.3g} "
-                f"{s['chattering']:9.3g} {s['effort']:9.3g} {surge:>6} {travel:>7}"
+            a = s["actuator"]
+            above = a["peak_torque_above_static"]
+            costs = (
+                f"{sw:>9} {_g(above):>9} {a['torque_variation']:9.3g} "
+                f"{a['torque_rate_energy']:9.3g} {surge:>6} {travel:>7}"
             )
+            for i, (name, e) in enumerate(s["errors"].items()):
+                lines.append(
+                    f"{r.name:<12} {phi:<3} {s['mode']:<4} {name:<5} "
+                    f"{_g(e['convergence_time']):>7} {_g(e.get('k_floor', '-')):>7} "
+                    f"{e['final']:9.2e} {e['rms']:9.2e} " + (costs if i == 0 else "")
+                )
     lines.append(
-        f"t_conv: s until ‖e‖∞ stays below {TOLERANCE:g} (AIM e_a = q_r − q, PIM e_p, SSM q̇); "
-        "Δτ: N·m per tick; chatter: N·m/s"
+        "e_a = q_r − q [rad], e_im [N·m] (AIM), e_p [rad], v = q̇ [rad/s]; t_conv: s until "
+        "‖error‖∞ stays below its threshold (e_a, e_p, v 1e-3; e_im 1e-2); k_floor: "
+        "ln(‖e(0)‖∞/threshold)/k, the t_conv of r ≡ 0, set by k not by the law; Δτ: N·m per "
+        "tick; peak|τ-g|: N·m; TV τ: total variation Σ|Δτᵢ| [N·m]; ∫τ̇²dt: N²·m²/s; "
+        "ϕ: the continuity term at switches"
     )
     return "\n".join(lines)
 
 
 def plot(runs: Sequence[Run], path: Path) -> None:
     """``comparison.png`` in the spirit of Fig. 6: per segment, ``‖e‖∞`` of every controller
-    (log scale); per switch, ``‖τ‖∞`` of every controller over ±0.5 s."""
+    (log scale from near the data's floor, with its unit; ftic drawn on top); per switch, each
+    joint's torque ``τᵢ`` of every controller over ±0.5 s (a jump on one joint shows)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -222,32 +224,58 @@ def plot(runs: Sequence[Run], path: Path) -> None:
     rows = max(len(segments), 1)
     fig, axes = plt.subplots(rows, 2, figsize=(12, 3.2 * rows), squeeze=False)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.94, hspace=0.45, wspace=0.22)
+    styles = ("-", "--", ":", "-.")
     for i, seg in enumerate(segments):
         ax = axes[i, 0]
+        low = np.inf
         for r in runs:
             if i >= len(r.result.segments):
                 continue
             s = r.result.segments[i]
             err = np.abs(mode_error(r.result, r.experiment, s)).max(axis=1)
-            ax.semilogy(r.result.t[s.first : s.stop], np.maximum(err, 1e-12), label=r.name, lw=1)
-        name = {"AIM": "e_a", "PIM": "e_p", "SSM": "q̇"}[seg.mode.name]
+            top = r.name.startswith("ftic")
+            ax.semilogy(
+                r.result.t[s.first : s.stop],
+                np.maximum(err, 1e-12),
+                label=r.name,
+                lw=1.4 if top else 1,
+                zorder=3 if top else 2,
+            )
+            finite = err[np.isfinite(err) & (err > 0)]
+            if finite.size:
+                low = min(low, float(np.percentile(finite, 1)))
+        if np.isfinite(low):
+            ax.set_ylim(bottom=low / 2)
+        name, unit = {"AIM": ("e_a", "rad"), "PIM": ("e_p", "rad"), "SSM": ("q̇", "rad/s")}[
+            seg.mode.name
+        ]
         ax.set_title(f"{seg.mode.name} [{seg.start:g}, {seg.end:g}) s: ‖{name}‖∞")
+        ax.set_ylabel(f"‖{name}‖∞ [{unit}]")
         ax.set_xlabel("t [s]")
         ax.grid(True, which="both", alpha=0.3)
         if i == 0:
             ax.legend(fontsize=7, ncol=2)
         ax = axes[i, 1]
+        for n, r in enumerate(runs):
+            t = r.result.t
+            sel = slice(None) if i == 0 else (t >= seg.start - 0.5) & (t < seg.start + 0.5)
+            top = r.name.startswith("ftic")
+            for j in range(r.result.tau.shape[1]):
+                ax.plot(
+                    t[sel],
+                    r.result.tau[sel, j],
+                    lw=1.2 if top else 0.8,
+                    ls=styles[j % len(styles)],
+                    color=f"C{n}",
+                    zorder=3 if top else 2,
+                    label=r.name if j == 0 else None,
+                )
         if i == 0:
-            for r in runs:
-                ax.plot(r.result.t, np.abs(r.result.tau).max(axis=1), lw=0.8, label=r.name)
-            ax.set_title("‖τ‖∞ [N·m], whole run")
+            ax.set_title("τᵢ [N·m], whole run (one line style per joint)")
         else:
-            for r in runs:
-                t = r.result.t
-                sel = (t >= seg.start - 0.5) & (t < seg.start + 0.5)
-                ax.plot(t[sel], np.abs(r.result.tau[sel]).max(axis=1), lw=1, label=r.name)
             ax.axvline(seg.start, color="k", lw=0.5, ls="--")
-            ax.set_title(f"‖τ‖∞ [N·m] around the switch at {seg.start:g} s")
+            ax.set_title(f"τᵢ [N·m] around the switch at {seg.start:g} s (style: joint)")
+        ax.set_ylabel("τᵢ [N·m]")
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=100)
