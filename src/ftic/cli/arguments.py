@@ -176,6 +176,15 @@ def add_compare_parser(sub: Any) -> argparse.ArgumentParser:
         "(default: all)",
     )
     p.add_argument("--out", type=Path, help="output folder (default: results/<name>_compare/)")
+    p.add_argument(
+        "--scales",
+        help="comma-separated gain scales (e.g. 0.5,1,2,4,8): run each controller family at "
+        "each, on the sweep runner, and write pareto.csv, pareto.png, pareto.txt "
+        "(default output folder: results/<name>_pareto/)",
+    )
+    p.add_argument(
+        "--workers", type=_count, metavar="N", help="with --scales: local Dask worker processes"
+    )
     override_option(p)
     p.add_argument("--overwrite", action="store_true", help="write into a foreign folder")
     return p

@@ -1,20 +1,28 @@
-"""``ftic compare CONFIG [--controllers a,b,…] [--out DIR]``: one scenario, several controllers.
+"""``ftic compare CONFIG [--controllers a,b,…] [--out DIR] [--scales S,…] [--workers N]``: one
+scenario, several controllers.
 
 Runs the scenario once per controller (:data:`ftic.study.comparison.CONTROLLERS`; by default all of
 them) and writes into ``DIR`` (default ``results/<scenario name>_compare/``) each run's folder,
 ``comparison.json``, ``comparison.png`` (Fig. 6 of the paper: each mode's error, the torques
 around each switch), and prints a table (:mod:`ftic.study.comparison`).
+
+With ``--scales``, runs each controller family at each gain scale instead, on the sweep runner
+(Dask), and writes ``pareto.csv``, ``pareto.png`` and ``pareto.txt`` into ``DIR`` (default
+``results/<scenario name>_pareto/``), printing the non-dominated points
+(:mod:`ftic.study.pareto`).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ftic.cli.common import held_warnings, release
 from ftic.cli.run import config_path
 from ftic.scenario.schema import load_scenario
 from ftic.study.comparison import compare, parse_controllers, table
+from ftic.study.pareto import parse_scales, run_pareto
 
 
 def main(args: argparse.Namespace) -> int:
@@ -24,10 +32,28 @@ def main(args: argparse.Namespace) -> int:
     with held_warnings() as caught:
         scenario = load_scenario(path, args.overrides)  # refuse bad input before any run
     release(caught)
+    if args.scales is not None:
+        return _pareto(args, names, path, scenario.name)
     out = args.out if args.out is not None else Path("results") / f"{scenario.name}_compare"
     with held_warnings() as caught:
         runs = compare(path, names, out, args.overrides, args.overwrite)
     release(caught)
     print(table(runs))
     print(f"comparison of {len(runs)} controllers in {out}/ (comparison.json, comparison.png)")
+    return 0
+
+
+def _pareto(args: argparse.Namespace, names: list[str], path: Path, name: str) -> int:
+    scales = parse_scales(args.scales)
+    out = args.out if args.out is not None else Path("results") / f"{name}_pareto"
+    with held_warnings() as caught:
+        rows, summary = run_pareto(path, names, scales, out, args.overrides, workers=args.workers)
+    release(caught)
+    print((out / "pareto.txt").read_text("utf-8"), end="")
+    failed = summary.diverged + summary.error
+    print(
+        f"{len(rows)} runs ({len(names)} controllers × {len(scales)} scales, {failed} failed) in "
+        f"{out}/ (pareto.csv, pareto.png, pareto.txt)",
+        file=sys.stdout,
+    )
     return 0

@@ -104,6 +104,13 @@ def segment_figures(result: Any, experiment: Any) -> list[dict]:
     return [rounded_segment(asdict(m), dt) for m in metrics]
 
 
+def scenario_phi(scenario: Any) -> str:
+    """``on`` or ``off``: whether a run of ``scenario`` has ϕ of (17) at its switches (the
+    baselines run without it)."""
+    c = scenario.controller
+    return "on" if c.phi.enabled and c.type in ("ftic", "sta") else "off"
+
+
 def phi_setting(experiment: Any) -> str:
     """``on`` or ``off``: whether the run's controller had ϕ of (17) at its switches."""
     return "on" if experiment.controller.continuity.enabled else "off"

@@ -179,13 +179,18 @@ def segment_labels(segments: list[dict[str, Any]]) -> list[str]:
 def flatten(metrics: dict[str, Any] | None) -> dict[str, Any]:
     """``metrics.json`` as columns ``<segment>.<metric>`` (per-joint lists: their maximum); a
     stop's figures as ``<segment>.stop.<figure>`` (``ssm.stop.surge_ratio``,
-    ``ssm.stop.joint_distance``: the largest travel of a joint)."""
+    ``ssm.stop.joint_distance``: the largest travel of a joint), and deeper mappings the same
+    way (``aim.errors.e_a.rms``, ``aim.actuator.torque_variation``)."""
     if not metrics:
         return {}
     segments = metrics.get("segments") or []
     out: dict[str, Any] = {}
 
     def put(key: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for name, x in value.items():
+                put(f"{key}.{name}", x)
+            return
         if isinstance(value, list):
             value = max(value) if value else None
         out[key] = value
