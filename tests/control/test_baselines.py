@@ -141,3 +141,21 @@ def test_compare_writes_json_png_and_runs(tmp_path: Path, paper_path: Path, caps
     assert "ftic_no_phi" in capsys.readouterr().out
     assert main(["compare", str(paper_path), "--controllers", "ftic,foo"]) == 2
     assert "error: --controllers: unknown controller 'foo'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["adaptive", "ctc"])
+def test_every_baseline_runs_with_or_without_phi(paper_data, kind: str) -> None:
+    """Like with like: a baseline takes ϕ of (17) at its switches as the paper's law does."""
+    c = paper_data["controller"]
+    steps = {}
+    for phi in (True, False):
+        data = {
+            **paper_data,
+            "controller": {**c, "type": kind, "phi": {**c["phi"], "enabled": phi}},
+        }
+        data["sim"] = {**paper_data["sim"], "duration": 8.2}
+        _, res = _run(data)
+        # the switch at 8 s: the force's own jump rides the 10 ms ramp, the rest is ϕ
+        steps[phi] = np.abs(res.tau[8000] - res.tau[7999]).max()
+        assert (np.abs(res.phi[8000:]).max() > 0) == phi
+    assert steps[True] < 1.0 < 5.0 < steps[False]

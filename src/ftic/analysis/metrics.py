@@ -430,9 +430,9 @@ class SegmentAccumulator:
         t = rows["t"]
         for name, (unit, threshold, _) in ERRORS[mode].items():
             if name == "e_a":
-                if "q_ref" not in rows:
-                    continue
                 q = rows["q"]
+                if "q_ref" not in rows or (self.angles is None and q.shape != rows["q_ref"].shape):
+                    continue  # no reference, or continuous joints without their angle map
                 err = rows["q_ref"] - q if self.angles is None else self.angles(rows["q_ref"], q)
             else:
                 err = rows[name]

@@ -177,6 +177,12 @@ def add_compare_parser(sub: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--out", type=Path, help="output folder (default: results/<name>_compare/)")
     p.add_argument(
+        "--phi",
+        choices=("on", "off"),
+        help="run every law (ftic_no_phi aside) with or without ϕ at its switches "
+        "(default: as the scenario says, ϕ on)",
+    )
+    p.add_argument(
         "--scales",
         help="comma-separated gain scales (e.g. 0.5,1,2,4,8): run each controller family at "
         "each, on the sweep runner, and write pareto.csv, pareto.png, pareto.txt "

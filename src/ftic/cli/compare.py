@@ -1,10 +1,12 @@
-"""``ftic compare CONFIG [--controllers a,b,…] [--out DIR] [--scales S,…] [--workers N]``: one
-scenario, several controllers.
+"""``ftic compare CONFIG [--controllers a,b,…] [--phi on|off] [--out DIR] [--scales S,…]
+[--workers N]``: one scenario, several controllers.
 
 Runs the scenario once per controller (:data:`ftic.study.comparison.CONTROLLERS`; by default all of
 them) and writes into ``DIR`` (default ``results/<scenario name>_compare/``) each run's folder,
 ``comparison.json``, ``comparison.png`` (Fig. 6 of the paper: each mode's error, the torques
-around each switch), and prints a table (:mod:`ftic.study.comparison`).
+around each switch), and prints a table (:mod:`ftic.study.comparison`). Every law runs with ϕ
+at its switches as the scenario says, or as ``--phi`` says for all (``ftic_no_phi`` never has
+it); the table and ``comparison.json`` say which.
 
 With ``--scales``, runs each controller family at each gain scale instead, on the sweep runner
 (Dask), and writes ``pareto.csv``, ``pareto.png`` and ``pareto.txt`` into ``DIR`` (default
@@ -21,13 +23,14 @@ from pathlib import Path
 from ftic.cli.common import held_warnings, release
 from ftic.cli.run import config_path
 from ftic.scenario.schema import load_scenario
-from ftic.study.comparison import compare, parse_controllers, table
+from ftic.study.comparison import compare, parse_controllers, phi_overrides, table
 from ftic.study.pareto import parse_scales, run_pareto
 
 
 def main(args: argparse.Namespace) -> int:
 
     names = parse_controllers(args.controllers)
+    args.overrides = [*args.overrides, *phi_overrides(args.phi)]
     path = config_path(args.config)
     with held_warnings() as caught:
         scenario = load_scenario(path, args.overrides)  # refuse bad input before any run

@@ -44,7 +44,7 @@ from ftic.control.baselines import (
 )
 from ftic.control.continuity import Continuity
 from ftic.control.modes import E, ModeLaw, _Tracking
-from ftic.control.multimodal import MultiModalController, compose
+from ftic.control.multimodal import MultiModalController
 from ftic.control.supervisor import SupervisorBase
 from ftic.robot.angles import AngleMap
 
@@ -73,6 +73,8 @@ class BaselineController(MultiModalController):
             ``(n,)``; ``lam`` its sliding-surface gain Λ per law (``None``: each tracking law's
             own ``k``, the paper's surface ``r = ė + k e``).
         gamma: adaptation gain Γ (``adaptive``), one scalar for every parameter.
+        continuity, force_ramp, stop_settle: ϕ of (17) at the switches, the force ramp and the
+            stop's ϕ transition, as for the paper's law (``None``: no ϕ, every switch a jump).
 
     Attributes:
         theta: the adaptive law's current parameter estimate θ̂ (``adaptive``; else empty).
@@ -93,6 +95,9 @@ class BaselineController(MultiModalController):
         width: ArrayLike = 0.2,
         lam: ArrayLike | None = None,
         gamma: float = 1.0,
+        continuity: Continuity | None = None,
+        force_ramp: float = 0.0,
+        stop_settle: float | None = None,
         angles: AngleMap | None = None,
         effort_limit: ArrayLike | None = None,
         friction: ArrayLike | None = None,
@@ -105,9 +110,11 @@ class BaselineController(MultiModalController):
         super().__init__(
             nominal,
             laws,
-            Continuity(1.0, 1.0, n, enabled=False),
+            Continuity(1.0, 1.0, n, enabled=False) if continuity is None else continuity,
             supervisor,
             dt,
+            force_ramp=force_ramp,
+            stop_settle=stop_settle,
             angles=angles,
             effort_limit=effort_limit,
             anti_windup=False,
@@ -155,9 +162,9 @@ class BaselineController(MultiModalController):
         force: np.ndarray | None = None,
     ) -> np.ndarray:
         """The torque of law ``k``, as :meth:`MultiModalController.command` but with the
-        baseline law and no ϕ (:meth:`~MultiModalController.step` calls it)."""
-        current, theta, _ = self._enter(k, t, q, v)
-        self.active = k
+        baseline law; ϕ of (17) and the force ramp at a switch as for the paper's law when
+        the controller has them (:meth:`~MultiModalController.step` calls it)."""
+        current, theta, switched = self._enter(k, t, q, v)
         drive = tau_h if self.admittance_components is None else self._drive(force)
         current.acceleration(t, theta, v, drive)  # the reference, e and r of the mode
         if isinstance(current, _Tracking):
@@ -187,7 +194,5 @@ class BaselineController(MultiModalController):
                 tau += pin.computeGeneralizedGravity(model, data, q)
             else:
                 tau = pin.rnea(model, data, q, v, self._a)
-        # ϕ is disabled and anti-windup off, so the table's PHI and ANTI_WINDUP rows are zero
-        compose(tau, tau_h, v, self._a, self._table, current.sta_table, self.saturated)
-        self.tau = tau
-        return tau
+        # anti-windup is off; ϕ (if the controller has it) as for the paper's law
+        return self._finish(k, t, q, v, self._a, tau, tau_h, switched, current)

@@ -447,6 +447,23 @@ class MultiModalController:
         drive = tau_h if self.admittance_components is None else self._drive(force)
         a = current.acceleration(t, theta, v, drive)
         tau = self.rnea(q, v, a)
+        return self._finish(k, t, q, v, a, tau, tau_h, switched, current)
+
+    def _finish(
+        self,
+        k: int,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        a: np.ndarray,
+        tau: np.ndarray,
+        tau_h: np.ndarray,
+        switched: bool,
+        current: ModeLaw,
+    ) -> np.ndarray:
+        """The rest of :meth:`command` once the law's torque ``tau`` (before the feed-through,
+        friction and ϕ) is known: the switch's ϕ reset, ϕ and the force ramp, :func:`compose`
+        (``tau`` is completed in place and returned). A baseline's command ends here too."""
         feed_h, feed_v, feed_a, M0 = tau_h, v, a, None
         if switched:
             M0 = self._reset(k, t, q, v, a, tau, tau_h)

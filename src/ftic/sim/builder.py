@@ -180,8 +180,9 @@ def scenario_controller(
     supervisor: SupervisorBase,
     fdim: int,
 ) -> MultiModalController:
-    """The paper's controller (``ftic``, or ``sta``: with ``l2 = l4 = 0``), with ϕ unless
-    ``phi: off``; or a baseline (``controller.type``), in the same mode machinery."""
+    """The paper's controller (``ftic``, or ``sta``: with ``l2 = l4 = 0``) or a baseline
+    (``controller.type``), in the same mode machinery; every law with ϕ (and the force ramp)
+    at its switches unless ``phi: off``."""
     c, dt = s.controller, s.sim.dt
     angles = AngleMap(robot.continuous, robot.q_index)
     common: dict[str, Any] = {
@@ -191,6 +192,9 @@ def scenario_controller(
         "implicit_friction": c.friction_compensation == "implicit",
         "admittance_components": _admittance_components(c, robot.nv, fdim),
     }
+    continuity = Continuity(
+        c.phi.k1, c.phi.k2, robot.nv, enabled=c.phi.enabled, settle=c.phi.settle
+    )
     if c.type in BASELINE_LAWS:
         b = c.baseline
         return BaselineController(
@@ -205,12 +209,15 @@ def scenario_controller(
             width=b.width,
             lam=b.lam,
             gamma=b.gamma,
+            continuity=continuity,
+            force_ramp=c.phi.force_ramp,
+            stop_settle=c.ssm.settle,
             **common,
         )
     return MultiModalController(
         robot.nominal,
         laws,
-        Continuity(c.phi.k1, c.phi.k2, robot.nv, enabled=c.phi.enabled, settle=c.phi.settle),
+        continuity,
         supervisor,
         dt,
         absorb=c.phi.absorb,

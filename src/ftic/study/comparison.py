@@ -55,6 +55,16 @@ CONTROLLERS: dict[str, list[str]] = {
 }
 
 
+def phi_overrides(phi: str | None) -> list[str]:
+    """``--phi on|off`` as the override that gives every law (but ``ftic_no_phi``) that ϕ;
+    ``None``: as the scenario says."""
+    if phi is None:
+        return []
+    if phi not in ("on", "off"):
+        raise ConfigError(f"--phi is on or off, got {phi!r}", "--phi")
+    return [f"controller.phi.enabled={'true' if phi == 'on' else 'false'}"]
+
+
 def parse_controllers(text: str | None) -> list[str]:
     """``a,b,c`` as a list of known controller names (all of them for ``None``)."""
     if text is None:
@@ -105,10 +115,9 @@ def segment_figures(result: Any, experiment: Any) -> list[dict]:
 
 
 def scenario_phi(scenario: Any) -> str:
-    """``on`` or ``off``: whether a run of ``scenario`` has ϕ of (17) at its switches (the
-    baselines run without it)."""
-    c = scenario.controller
-    return "on" if c.phi.enabled and c.type in ("ftic", "sta") else "off"
+    """``on`` or ``off``: whether a run of ``scenario`` has ϕ of (17) at its switches (every
+    law, the baselines too, unless ``controller.phi: off``)."""
+    return "on" if scenario.controller.phi.enabled else "off"
 
 
 def phi_setting(experiment: Any) -> str:
