@@ -16,8 +16,11 @@ controller:
   # ours: each PIM stretch lasts 1-2.7 s between pushes, so PIM and AIM get a faster sliding
   # surface (k = 4) and integral (l3 = 30, l4 = 40) than the paper's Section 4 (2, 8, 4), whose
   # segments last 7 s: the task is caught again in about 0.5 s after each release
-  aim: {k: 4.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
-  pim: {k: 4.0, l3: 30.0, l4: 40.0}
+  # ours: l1 = 6, l2 = 20 (the stop's) damp that integral: the loop r' = -g(l2 r + z), z' = l4 r
+  # has zeta = (l2/2) sqrt(g/l4) = 0.73 at the smallest input gain g = (M^-1 M0)_jj = 0.216 the
+  # run visits (joint 2; the paper's l2 = 5 gave 0.18, and e_im rang for seconds in AIM)
+  aim: {k: 4.0, l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
+  pim: {k: 4.0, l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}
   ssm: {l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}  # a stiffer stop: the shove meets the arm accelerating, and
                                                 # the nominal model has 0.3-0.5 of its inertia
 

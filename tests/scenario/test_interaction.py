@@ -21,6 +21,7 @@ from ftic.scenario import recorded
 from ftic.scenario.schema import load_scenario, parse_signal, validate
 from ftic.scenario.signals import Recorded, Sine
 from ftic.sim.builder import build
+from ftic.sim.tuning import input_gain
 
 # --------------------------------------------------------------------------- recorded signals
 
@@ -432,6 +433,17 @@ def test_recorded_push_meets_the_done_when_checks(recorded_run, tmp_path: Path) 
     assert {x.trigger for x in report[1:-1]} == {"engage", "release"}
     assert s["largest_step_across"] <= s["largest_step_inside"]
     assert s["largest_step_across"] < 1e-9  # ϕ takes the whole jump
+    # the damping rule (issue 22): every AIM stretch long enough converges, ζ ≥ 0.7 at the
+    # smallest input gain the run visits
+    aim = [x for x in report if x.mode == "AIM" and x.end - x.start > 2.5]
+    assert aim
+    for x in aim:
+        end = round(x.end / r.dt) - 1
+        assert np.abs(r.e_im[end]).max() < 0.2, (x.start, r.e_im[end])
+    g = np.min([input_gain(e.robot, q) for q in r.q[:: round(0.1 / r.dt)]], axis=0)
+    for mode in ("aim", "pim"):
+        gains = e.gains[mode]
+        assert np.all(gains["l2"] / 2 * np.sqrt(g / gains["l4"]) >= 0.7), mode
     if name == "recorded_push":
         from ftic.outputs.intention_plot import save_intention_figure
 

@@ -26,7 +26,7 @@ from ftic.scenario.schema import Scenario, STASpec
 from ftic.scenario.signals import Piecewise, Signal
 from ftic.scenario.specs import per_joint, sized_signal
 from ftic.sim.checks import check_finite, check_position
-from ftic.sim.tuning import Tuning
+from ftic.sim.tuning import Tuning, damped_l2
 
 
 def scenario_gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
@@ -45,11 +45,16 @@ def scenario_sta(
     gains: dict,
     scale_l4: np.ndarray | None = None,
     standard: bool = False,
+    input_gain: np.ndarray | None = None,
+    damping: np.ndarray | float = 0.0,
 ) -> SuperTwisting:
     """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gain ``l3`` not
     given in the scenario is the paper's times the joint's damping scale, and ``l4`` the paper's
     times ``scale_l4`` (default ``scale``). ``None``: the paper's gain. ``standard``: the
-    standard super-twisting algorithm, ``l2 = l4 = 0`` (``controller.type: sta``)."""
+    standard super-twisting algorithm, ``l2 = l4 = 0`` (``controller.type: sta``). With
+    ``input_gain`` (``tuning: robot``), an ``l2`` not given is at least
+    :func:`~ftic.sim.tuning.damped_l2` of the mode's ``l4`` and the joint's ``damping`` (the
+    damping rule)."""
     defaults: dict[str, Any] = {"l1": None, "l2": None, "l3": None, "l4": None}
     if scale is not None:
         defaults["l3"] = 8.0 * scale
@@ -57,6 +62,8 @@ def scenario_sta(
     if l4_scale is not None:
         defaults["l4"] = 4.0 * l4_scale
     values = {g: scenario_gain(spec, g, d, names, path) for g, d in defaults.items()}
+    if input_gain is not None and "l2" not in spec.model_fields_set:
+        values["l2"] = np.maximum(values["l2"], damped_l2(values["l4"], input_gain, damping))
     if standard:  # controller.type: sta, the standard super-twisting algorithm
         values["l2"], values["l4"] = np.zeros(len(names)), np.zeros(len(names))
     gains.setdefault(path.rsplit(".", 1)[1], {}).update(values)
@@ -124,6 +131,8 @@ class ScenarioLaws:
             self.gains,
             t.scale_j,
             self.standard,
+            t.input_gain_j,
+            t.damping_j,
         )
         return k, sta
 
@@ -146,6 +155,8 @@ class ScenarioLaws:
             self.gains,
             self.tuning.stop_l4,
             self.standard,
+            self.tuning.input_gain_j,
+            self.tuning.damping_j,
         )
         if self.posture is None:
             return SafetyStop(sta, dt)
@@ -189,6 +200,13 @@ class ScenarioLaws:
         k = scenario_gain(s.controller.aim, "k", t.k_default, self.names, "controller.aim")
         self.gains.setdefault("aim", {})["k"] = k
         sta = scenario_sta(
-            s.controller.aim, self.names, "controller.aim", t.relay_j, self.gains, t.scale_j
+            s.controller.aim,
+            self.names,
+            "controller.aim",
+            t.relay_j,
+            self.gains,
+            t.scale_j,
+            input_gain=t.input_gain_j,
+            damping=t.damping_j,
         )
         return self.active(q_d, k, sta)

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from ftic.robot.catalogue import home_configuration
 from ftic.robot.description import chain_mass
@@ -100,6 +101,17 @@ DAMPING_RATE_REF = 10.0
 #: of AIM's and PIM's sliding surface.
 STOP_RATE_REF = 1.0
 ROBOT_K = 4.0
+#: The damping rule: the super-twisting loop of a joint, linearised about ``r = 0`` (the
+#: ``l1|r|^½`` and ``l3 sgn r`` terms aside), is ``ṙ = −g(l2 r + z) − λr``, ``ż = l4 r`` with the
+#: input gain ``g = (M⁻¹M0)_jj`` and ``λ`` the damping the tuning leaves to the joint (its
+#: damping rate where ``l3, l4`` are fitted to it, else 0): a second-order loop of damping ratio
+#: ``ζ = (g·l2 + λ)/(2√(g·l4))``. Under ``tuning: robot`` a mode's ``l2`` left out is raised,
+#: where needed, to ``(2ζ√(g·l4) − λ)/g`` with ``ζ = DAMPING_ZETA`` at the smallest input gain:
+#: ``g`` at home times :data:`INPUT_GAIN_MARGIN` (the run visits other poses; ``ftic
+#: check-gains`` measures the range). Below ``ζ ≈ 0.3`` a push's admittance error rings for
+#: seconds (issue 22).
+DAMPING_ZETA = 0.7
+INPUT_GAIN_MARGIN = 0.8
 #: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
 #: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
 FRICTION_TICK_LIMIT = 0.5
@@ -115,6 +127,24 @@ def damping_scale(robot: Robot, q: np.ndarray, ref: float = DAMPING_RATE_REF) ->
     """Per joint, ``max(1, λ_j / ref)`` (:func:`damping_rate`): how much faster than ``ref``
     (default :data:`DAMPING_RATE_REF`, the paper's arm) the joint's friction drags it."""
     return np.maximum(1.0, damping_rate(robot, q) / ref)
+
+
+def input_gain(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``g_j = (M(q)⁻¹M0(q))_jj``: how much of a commanded acceleration the true arm
+    makes of it, the nominal model's inertia over the true one's (1 for an exact model)."""
+    M = pin.crba(robot.model, robot.model.createData(), q)
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M, M0 = np.triu(M) + np.triu(M, 1).T, np.triu(M0) + np.triu(M0, 1).T
+    return np.diag(np.linalg.solve(M, M0)).copy()
+
+
+def damped_l2(
+    l4: np.ndarray, g: np.ndarray, lam: np.ndarray | float = 0.0, zeta: float = DAMPING_ZETA
+) -> np.ndarray:
+    """The ``l2`` that gives the linearised loop ``ṙ = −g(l2 r + z) − λr``, ``ż = l4 r`` the
+    damping ratio ``zeta`` (:data:`DAMPING_ZETA`): ``(2ζ√(g·l4) − λ)/g``, at least 0."""
+    g = np.asarray(g, dtype=float)
+    return np.maximum(0.0, (2.0 * zeta * np.sqrt(g * np.asarray(l4)) - lam) / g)
 
 
 def inverse_inertia(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -171,6 +201,10 @@ class Tuning:
         k_default: the sliding-surface gain ``k`` where the scenario gives none.
         walls: the bounds AIM's reference bends within (a tenth of a span inside the limits),
             or ``None`` with ``limits.position: ignore``.
+        input_gain_j: under ``tuning: robot``, the smallest input gain the damping rule
+            assumes per joint (:data:`DAMPING_ZETA`), else ``None``.
+        damping_j: the damping rate [1/s] the rule counts on per joint (where the tuning fits
+            ``l3, l4`` to the damping, :func:`damping_rate`; else 0).
     """
 
     robot: Robot
@@ -182,6 +216,8 @@ class Tuning:
     stop_l4: np.ndarray | None
     k_default: float | None
     walls: tuple[np.ndarray, np.ndarray] | None
+    input_gain_j: np.ndarray | None = None
+    damping_j: np.ndarray | float = 0.0
 
     def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
         """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
@@ -235,4 +271,6 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
         stop_l4,
         ROBOT_K if robot_tuned else None,
         walls,
+        INPUT_GAIN_MARGIN * input_gain(robot, home_q) if robot_tuned else None,
+        damping_rate(robot, home_q) if fitted else 0.0,
     )
