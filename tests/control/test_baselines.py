@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -159,3 +160,15 @@ def test_every_baseline_runs_with_or_without_phi(paper_data, kind: str) -> None:
         steps[phi] = np.abs(res.tau[8000] - res.tau[7999]).max()
         assert (np.abs(res.phi[8000:]).max() > 0) == phi
     assert steps[True] < 1.0 < 5.0 < steps[False]
+
+
+def test_adaptive_friction_columns_and_sigma_modification(paper_data) -> None:
+    exp, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive", baseline={"friction": True}))
+    ctrl = exp.controller
+    assert ctrl.theta.size == ctrl.theta0.size == 10 * 2 + 2  # a friction column per joint
+    assert np.all(ctrl.theta0[-2:] == 0.0) and np.any(ctrl.theta[-2:] != 0.0)  # it learns them
+    # σ-modification keeps θ̂ near θ̂(0): a large σ, a small drift
+    free, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive"))
+    held, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive", baseline={"sigma": 50.0}))
+    drift = [np.linalg.norm(e.controller.theta - e.controller.theta0) for e in (free, held)]
+    assert drift[1] < 0.5 * drift[0]

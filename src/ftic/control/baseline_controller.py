@@ -73,6 +73,10 @@ class BaselineController(MultiModalController):
             ``(n,)``; ``lam`` its sliding-surface gain Λ per law (``None``: each tracking law's
             own ``k``, the paper's surface ``r = ė + k e``).
         gamma: adaptation gain Γ (``adaptive``), one scalar for every parameter.
+        sigma: σ-modification [1/s] (``adaptive``): ``dθ̂/dt = Γ(Yᵀs − σ(θ̂ − θ̂(0)))``, which
+            keeps θ̂ from drifting without persistent excitation (0: the plain law).
+        learn_friction: the adaptive regressor also holds each joint's viscous friction
+            (``F q̇_a``, estimated from 0).
         continuity, force_ramp, stop_settle: ϕ of (17) at the switches, the force ramp and the
             stop's ϕ transition, as for the paper's law (``None``: no ϕ, every switch a jump).
 
@@ -95,6 +99,8 @@ class BaselineController(MultiModalController):
         width: ArrayLike = 0.2,
         lam: ArrayLike | None = None,
         gamma: float = 1.0,
+        sigma: float = 0.0,
+        learn_friction: bool = False,
         continuity: Continuity | None = None,
         force_ramp: float = 0.0,
         stop_settle: float | None = None,
@@ -140,8 +146,12 @@ class BaselineController(MultiModalController):
         self._a = np.zeros(n)
         self._work = np.zeros(5 * n)
         self.theta0 = inertial_parameters(nominal) if law == "adaptive" else np.zeros(0)
+        self.learn_friction = bool(learn_friction) and law == "adaptive"
+        if self.learn_friction:  # one viscous friction coefficient per joint, from 0
+            self.theta0 = np.concatenate([self.theta0, np.zeros(n)])
         self.theta = self.theta0.copy()
         self._gamma_h = np.full(self.theta.size, float(gamma) * self.dt)
+        self._leak_h = np.full(self.theta.size, float(gamma) * float(sigma) * self.dt)
         self._zero_n = np.zeros(n)
 
     def reset(self) -> None:
@@ -183,9 +193,11 @@ class BaselineController(MultiModalController):
                 model, data, q, w[3 * n : 4 * n], self._zero_n
             )
             Y -= 0.25 * pin.computeJointTorqueRegressor(model, data, q, w[4 * n :], self._zero_n)
+            if self.learn_friction:  # F q̇_a: a column per joint
+                Y = np.hstack([Y, np.diag(w[:n])])
             kds = pin.crba(model, data, q) @ (g[KD] * s)
             tau = np.empty(n)
-            slotine_li(Y, self.theta, self._gamma_h, kds, s, tau)
+            slotine_li(Y, self.theta, self._gamma_h, kds, s, tau, self.theta0, self._leak_h)
         else:
             assert self._kernel is not None
             self._kernel(ref, e, v, g, self._a)

@@ -92,9 +92,12 @@ def slotine_li(
     kds: np.ndarray,
     s: np.ndarray,
     tau: np.ndarray,
+    theta0: np.ndarray,
+    leak_h: np.ndarray,
 ) -> None:
     """``adaptive``: ``τ = Y θ̂ + kds`` (``kds = M0 k_d s``, computed by the controller), then
-    ``θ̂ ← θ̂ + h Γ Yᵀ s`` (explicit Euler over the tick; ``gamma_h = h·Γ`` per parameter)."""
+    ``θ̂ ← θ̂ + h Γ (Yᵀ s − σ (θ̂ − θ̂0))`` (explicit Euler over the tick; ``gamma_h = h·Γ`` and
+    ``leak_h = h·Γ·σ`` per parameter: σ-modification, 0 for none)."""
     n, p = Y.shape
     for i in range(n):
         x = kds[i]
@@ -105,4 +108,4 @@ def slotine_li(
         x = 0.0
         for i in range(n):
             x += Y[i, j] * s[i]
-        theta[j] += gamma_h[j] * x
+        theta[j] += gamma_h[j] * x - leak_h[j] * (theta[j] - theta0[j])

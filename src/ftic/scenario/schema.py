@@ -192,6 +192,10 @@ class BaselineSpec(_Strict):
     width: float = Field(0.2, gt=0, allow_inf_nan=False)
     lam: float | None = Field(None, gt=0, allow_inf_nan=False)
     gamma: float = Field(1.0, ge=0, allow_inf_nan=False)
+    #: ``adaptive``: σ-modification, ``dθ̂/dt = Γ(Yᵀs − σ(θ̂ − θ̂(0)))`` [1/s] (0: none)
+    sigma: float = Field(0.0, ge=0, allow_inf_nan=False)
+    #: ``adaptive``: the regressor also learns each joint's viscous friction (``F q̇_a``, from 0)
+    friction: bool = False
 
 
 #: ``controller.type``: the paper's law, or a baseline to compare it with.

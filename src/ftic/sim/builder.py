@@ -209,6 +209,8 @@ def scenario_controller(
             width=b.width,
             lam=b.lam,
             gamma=b.gamma,
+            sigma=b.sigma,
+            learn_friction=b.friction,
             continuity=continuity,
             force_ramp=c.phi.force_ramp,
             stop_settle=c.ssm.settle,
