@@ -58,7 +58,7 @@ def test_pareto_csv_rows_are_reproduced_by_ftic_run(
         ("adaptive", 1.0),
         ("adaptive", 2.0),
     ]
-    assert [r["phi"] for r in rows] == ["on", "on", "off", "off"]
+    assert [r["phi"] for r in rows] == ["on"] * 4  # like with like: every law with ϕ
     for r in rows:
         assert r["status"] == "ok"
         assert float(r["AIM.torque_variation"]) > 0 and float(r["AIM.e_a.rms"]) > 0

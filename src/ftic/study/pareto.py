@@ -19,10 +19,12 @@ every key and its row is reproduced by ``ftic run CONFIG`` with the ``--set`` op
   and every metric of its ``metrics.json`` (``<segment>.errors.e_a.rms``,
   ``<segment>.actuator.torque_variation``…), then per mode (:func:`mode_figures`) the error's
   RMS over all its segments (``AIM.e_a.rms`` [rad], ``AIM.e_im.rms`` [N·m], ``PIM.e_p.rms``,
-  ``SSM.v.rms``) and the costs summed over them (``AIM.torque_variation`` [N·m],
+  ``SSM.v.rms``), PIM's final error (``PIM.e_p.final``, its last segment's) and the costs summed
+  over them (``AIM.torque_variation`` [N·m],
   ``AIM.peak_torque_above_static`` [N·m], the largest);
-* ``pareto.png``: per mode's error, its front against the torque variation and against the peak
-  of ``|τ − g(q)|`` (log axes), one line per family through its scales, the non-dominated points
+* ``pareto.png``: per mode's error (:data:`ERRORS`: the RMS, and PIM's final error), its front
+  against the torque variation and against the peak of ``|τ − g(q)|`` (log axes where the data
+  span a factor 3 or more), one line per family through its scales, the non-dominated points
   ringed;
 * ``pareto.txt``: the table of the non-dominated points, per error and cost (also printed).
 """
@@ -57,12 +59,15 @@ SCALED: dict[str, tuple[str, ...]] = {
     "pd_gravity": ("controller.baseline.kp", "controller.baseline.kd"),
     "smc": ("controller.baseline.ks", "controller.baseline.kd"),
 }
-#: The errors a front is drawn for, per mode: (mode, error, unit).
+#: The errors a front is drawn for: (mode, error, unit, ``rms`` over the mode's segments or
+#: ``final``, at the end of its last one; PIM's RMS is mostly set by ``k``, its final error says
+#: whether the law converges).
 ERRORS = (
-    ("AIM", "e_a", "rad"),
-    ("AIM", "e_im", "N·m"),
-    ("PIM", "e_p", "rad"),
-    ("SSM", "v", "rad/s"),
+    ("AIM", "e_a", "rad", "rms"),
+    ("AIM", "e_im", "N·m", "rms"),
+    ("PIM", "e_p", "rad", "rms"),
+    ("PIM", "e_p", "rad", "final"),
+    ("SSM", "v", "rad/s", "rms"),
 )
 #: The actuator costs a front is drawn against: (name, label).
 COSTS = (
@@ -191,8 +196,12 @@ def mode_figures(result: dict[str, Any]) -> dict[str, Any]:
     (``torque_variation`` summed, ``peak_torque_above_static`` the largest)."""
     labels = sorted({k.split(".")[0] for k in result if "." in k})
     out: dict[str, Any] = {}
-    for mode, error, _ in ERRORS:
+    for mode, error, _, stat in ERRORS:
         mine = [x for x in labels if x.split("_")[0] == mode.lower()]
+        if stat == "final":
+            last = result.get(f"{mine[-1]}.errors.{error}.final") if mine else None
+            out[f"{mode}.{error}.final"] = last if isinstance(last, float) else None
+            continue
         squares = duration = 0.0
         for x in mine:
             rms, start, end = (
@@ -258,17 +267,17 @@ def _beats(o: dict[str, Any], r: dict[str, Any], error: str, cost: str) -> bool:
 def front_table(rows: list[dict[str, Any]]) -> str:
     """The non-dominated points, per error and cost, as text."""
     lines = []
-    for mode, error, unit in ERRORS:
-        column = f"{mode}.{error}.rms"
+    for mode, error, unit, stat in ERRORS:
+        column = f"{mode}.{error}.{stat}"
         if not any(isinstance(r.get(column), float) for r in rows):
             continue
         for cost, label in COSTS:
             key = f"{mode}.{cost}"
-            lines.append(f"{mode} RMS {error} [{unit}] against {label}: non-dominated")
+            lines.append(f"{mode} {stat} {error} [{unit}] against {label}: non-dominated")
             for r in non_dominated(rows, column, key):
                 lines.append(
                     f"  {r['controller']:<12} ×{r['scale']:<5g} ϕ {r['phi']:<3} "
-                    f"RMS {r[column]:.3e} {unit:<5}  cost {r[key]:.4g}"
+                    f"{stat} {r[column]:.3e} {unit:<5}  cost {r[key]:.4g}"
                 )
     return "\n".join(lines)
 
@@ -281,14 +290,16 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    shown = [e for e in ERRORS if any(isinstance(r.get(f"{e[0]}.{e[1]}.rms"), float) for r in rows)]
+    shown = [
+        e for e in ERRORS if any(isinstance(r.get(".".join(e[:2] + e[3:])), float) for r in rows)
+    ]
     fig, axes = plt.subplots(
         max(len(shown), 1), len(COSTS), figsize=(11, 3.3 * max(len(shown), 1)), squeeze=False
     )
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.06, top=0.95, hspace=0.5, wspace=0.25)
     families = list(dict.fromkeys(r["controller"] for r in rows))
-    for i, (mode, error, unit) in enumerate(shown):
-        column = f"{mode}.{error}.rms"
+    for i, (mode, error, unit, stat) in enumerate(shown):
+        column = f"{mode}.{error}.{stat}"
         for j, (cost, label) in enumerate(COSTS):
             ax, key = axes[i, j], f"{mode}.{cost}"
             for n, name in enumerate(families):
@@ -311,10 +322,20 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
                 ms=9, label="non-dominated",
             )  # fmt: skip
             ax.set_xlabel(f"{mode}: {label}")
-            ax.set_ylabel(f"RMS {error} [{unit}]")
-            ax.set_title(f"{mode}: RMS {error} against {cost}", fontsize=9)
+            ax.set_ylabel(f"{stat} {error} [{unit}]")
+            ax.set_title(f"{mode}: {stat} {error} against {cost}", fontsize=9)
+            _narrow_axes_linear(ax)
             ax.grid(True, which="both", alpha=0.3)
             if i == 0 and j == 0:
                 ax.legend(fontsize=7)
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def _narrow_axes_linear(ax: Any) -> None:
+    """An axis whose data span less than a factor 3 is drawn linear: a log axis over it only
+    crowds its labels."""
+    for get, set_scale in ((ax.get_xlim, ax.set_xscale), (ax.get_ylim, ax.set_yscale)):
+        lo, hi = get()
+        if lo > 0 and hi / lo < 3:
+            set_scale("linear")
