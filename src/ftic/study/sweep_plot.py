@@ -30,6 +30,22 @@ def key_metrics(rows: list[dict[str, Any]]) -> list[str]:
     return list(seen)
 
 
+#: The unit of each segment's ``final_error``, by the mode its column label starts with.
+UNIT = {"aim": "N·m", "pim": "rad", "ssm": "rad/s"}
+
+
+def metric_label(metric: str) -> str:
+    """``pim.final_error`` as ``pim.final_error [rad]`` (the mode's error's unit)."""
+    unit = UNIT.get(metric.split(".")[0].split("_")[0])
+    return metric if unit is None else f"{metric} [{unit}]"
+
+
+def physical_axes(axes: list[str]) -> list[str]:
+    """The swept axes a metric is drawn against: all but the random seeds (``….seed``), which
+    are labels of a draw, not quantities."""
+    return [a for a in axes if not a.endswith(".seed") and a != "seed"]
+
+
 def _numeric(values: list[Any]) -> bool:
     return all(is_number(v) for v in values)
 
@@ -41,16 +57,18 @@ def save_figure(
     title: str,
     continuous: tuple[str, ...] = (),
 ) -> None:
-    """Draw ``sweep.png``: each key metric (rows) against each swept axis (columns), for the
-    points that ran to the end: one box per value of the axis, across the points that share it
-    (the random draws of a grid cell…); for a ``continuous`` axis (a uniform or integer draw),
-    the points and one box per bin of :data:`BINS`."""
+    """Draw ``sweep.png``: each key metric (rows, with its unit; a log axis where it spans a
+    decade or more) against each swept axis (columns; not a random seed), for the points that
+    ran to the end: one box per value of the axis, across the points that share it (the random
+    draws of a grid cell…); for a ``continuous`` axis (a uniform or integer draw), the points and
+    one box per bin of :data:`BINS`."""
     from matplotlib.figure import Figure
 
     ok = [r for r in rows if r.get("status") == "ok"]
     metrics = key_metrics(ok) or ["(no metrics)"]
-    columns = axes or ["(all points)"]
-    fig = Figure(figsize=(3.6 * len(columns) + 0.6, 2.6 * len(metrics) + 0.8), dpi=100)
+    columns = physical_axes(axes) or ["(all points)"]
+    width = 3.6 * len(columns) + 1.0
+    fig = Figure(figsize=(width, 2.6 * len(metrics) + 0.8), dpi=100)
     canvas(fig)  # Agg, with PNGs written by ftic.outputs.png
     grid = fig.subplots(len(metrics), len(columns), squeeze=False)
     for i, metric in enumerate(metrics):
@@ -68,10 +86,12 @@ def save_figure(
             if i == len(metrics) - 1:
                 ax.set_xlabel(axis, fontsize=8)
             if j == 0:
-                ax.set_ylabel(metric, fontsize=8)
+                ax.set_ylabel(metric_label(metric), fontsize=8)
             ax.tick_params(labelsize=7)
     fig.suptitle(f"{title}: {len(ok)} of {len(rows)} points ran to the end", fontsize=10)
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.08, top=0.92, hspace=0.35, wspace=0.3)
+    fig.subplots_adjust(
+        left=0.9 / width, right=0.98, bottom=0.08, top=0.92, hspace=0.35, wspace=0.3
+    )
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     write_atomic(path, buf.getvalue())
@@ -84,7 +104,7 @@ def _label(x: Any) -> str:
 def _panel(ax: Any, pairs: list[tuple[Any, float]], continuous: bool) -> None:
     xs = [x for x, _ in pairs]
     ys = [y for _, y in pairs]
-    if min(ys) > 0 and max(ys) / min(ys) > 100:
+    if min(ys) > 0 and max(ys) / min(ys) > 10:  # errors that span a decade or more
         ax.set_yscale("log")
     distinct = list(dict.fromkeys(cell_text(x) for x in xs))
     numeric = _numeric(xs)
