@@ -62,6 +62,15 @@ def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.diag(np.triu(Minv) + np.triu(Minv, 1).T).copy()
 
 
+def input_gain(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``g_j = (M(q)⁻¹M0(q))_jj``: how much of a commanded acceleration the true arm
+    makes of it, the nominal model's inertia over the true one's (1 for an exact model)."""
+    M = pin.crba(robot.model, robot.model.createData(), q)
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M, M0 = np.triu(M) + np.triu(M, 1).T, np.triu(M0) + np.triu(M0, 1).T
+    return np.diag(np.linalg.solve(M, M0)).copy()
+
+
 class NominalInverse:
     """The nominal model's inverse dynamics over a log, for the gain theory
     (:mod:`ftic.analysis.gains`).

@@ -12,12 +12,11 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ftic.robot.catalogue import home_configuration
 from ftic.robot.description import chain_mass
 from ftic.robot.model import Robot
-from ftic.robot.statics import Statics, inverse_inertia_diagonal
+from ftic.robot.statics import Statics, input_gain, inverse_inertia_diagonal
 from ftic.scenario.schema import Scenario
 from ftic.scenario.specs import RobotScale, spd_matrix
 from ftic.sim.plant import Plant
@@ -127,15 +126,6 @@ def damping_scale(robot: Robot, q: np.ndarray, ref: float = DAMPING_RATE_REF) ->
     """Per joint, ``max(1, λ_j / ref)`` (:func:`damping_rate`): how much faster than ``ref``
     (default :data:`DAMPING_RATE_REF`, the paper's arm) the joint's friction drags it."""
     return np.maximum(1.0, damping_rate(robot, q) / ref)
-
-
-def input_gain(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Per joint, ``g_j = (M(q)⁻¹M0(q))_jj``: how much of a commanded acceleration the true arm
-    makes of it, the nominal model's inertia over the true one's (1 for an exact model)."""
-    M = pin.crba(robot.model, robot.model.createData(), q)
-    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
-    M, M0 = np.triu(M) + np.triu(M, 1).T, np.triu(M0) + np.triu(M0, 1).T
-    return np.diag(np.linalg.solve(M, M0)).copy()
 
 
 def damped_l2(
