@@ -599,24 +599,25 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
 
 
 def named_error_lines(metrics: list[SegmentMetrics]) -> list[str]:
-    """The summary's lines of each segment's named errors and actuator cost (one per error)."""
+    """The summary's lines of each segment's named errors and actuator cost (one per error),
+    indented: the main table's rows are the only lines that start with a mode's name."""
     head = (
-        f"{'mode':<5} {'start':>6} {'error':<5} {'unit':<12} {'threshold':>9} {'t_conv':>8} "
+        f"  {'mode':<5} {'start':>6} {'error':<5} {'unit':<12} {'threshold':>9} {'t_conv':>8} "
         f"{'k_floor':>7} {'final':>10} {'rms':>10} {'max':>10}"
     )
-    lines = ["", head, "-" * len(head)]
+    lines = ["", head, "  " + "-" * (len(head) - 2)]
     for m in metrics:
         for name, e in (m.errors or {}).items():
             conv = "never" if e["convergence_time"] is None else f"{e['convergence_time']:.3f}"
             floor = e.get("k_floor")
             floor_text = "-" if floor is None else f"{floor:.3f}"
             lines.append(
-                f"{m.mode:<5} {m.start:>6.2f} {name:<5} {e['unit']:<12} {e['threshold']:>9.0e} "
+                f"  {m.mode:<5} {m.start:>6.2f} {name:<5} {e['unit']:<12} {e['threshold']:>9.0e} "
                 f"{conv:>8} {floor_text:>7} {e['final']:>10.3e} {e['rms']:>10.3e} "
                 f"{e['max']:>10.3e}"
             )
     lines.append(
-        "e_a = q_r − q (AIM admittance error), e_im the impedance error, e_p = q̄_r − q, v = q̇; "
+        "  e_a = q_r − q (AIM admittance error), e_im the impedance error, e_p = q̄_r − q, v = q̇; "
         "t_conv: s until ‖error‖∞ stays below its threshold; k_floor: ln(‖e(0)‖∞/threshold)/k, "
         "the t_conv of r ≡ 0: set by k, not by the law"
     )
@@ -628,7 +629,7 @@ def named_error_lines(metrics: list[SegmentMetrics]) -> list[str]:
             above = a.get("peak_torque_above_static")
             above_text = "-" if above is None else f"{above:.3g}"
             lines.append(
-                f"{m.mode:<5} {m.start:>6.2f} actuator: peak |τ| {a['peak_torque']:.3g} N·m, "
+                f"  {m.mode:<5} {m.start:>6.2f} actuator: peak |τ| {a['peak_torque']:.3g} N·m, "
                 f"peak |τ − g(q)| {above_text} N·m, torque variation "
                 f"{a['torque_variation']:.3g} N·m, ∫‖τ̇‖²dt {a['torque_rate_energy']:.3g} "
                 f"N²·m²/s"
