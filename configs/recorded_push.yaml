@@ -18,8 +18,11 @@ controller:
   # segments last 7 s: after three of the four releases the task error e_p is below 1e-2
   # within 0.85-0.98 s and below 1e-3 by the stretch's end; the last stretch (1.45 s, before the
   # shove at 19 s) ends at 6.8e-2
-  aim: {k: 4.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
-  pim: {k: 4.0, l3: 30.0, l4: 40.0}
+  # ours: l1 = 6, l2 = 20 (the stop's) damp that integral: the loop r' = -g(l2 r + z), z' = l4 r
+  # has zeta = (l2/2) sqrt(g/l4) = 0.73 at the smallest input gain g = (M^-1 M0)_jj = 0.216 the
+  # run visits (joint 2; the paper's l2 = 5 gave 0.18, and e_im rang for seconds in AIM)
+  aim: {k: 4.0, l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0, M_d: 1.0, B_d: 8.0, K_d: 16.0}
+  pim: {k: 4.0, l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}
   ssm: {l1: 6.0, l2: 20.0, l3: 30.0, l4: 40.0}  # a stiffer stop: the shove meets the arm accelerating, and
                                                 # the nominal model has 0.3-0.5 of its inertia
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -122,9 +123,52 @@ def test_compare_writes_json_png_and_runs(tmp_path: Path, paper_path: Path, caps
     doc = json.loads((out / "comparison.json").read_text())
     segs = {k: v["segments"] for k, v in doc["controllers"].items()}
     assert set(segs) == {"ftic", "ftic_no_phi"}
-    assert segs["ftic"][1]["switch_step"] < 1e-9 < 5 < segs["ftic_no_phi"][1]["switch_step"]
+    step = "switch_torque_step"
+    assert segs["ftic"][1][step] < 1e-9 < 5 < segs["ftic_no_phi"][1][step]
     assert segs["ftic"][2]["stop"]["stopping_time"] is not None
+    assert (
+        doc["controllers"]["ftic"]["phi"] == "on"
+        and doc["controllers"]["ftic_no_phi"]["phi"] == "off"
+    )
+    # the same AIM numbers under the same names as the run's metrics.json
+    run = json.loads((out / "ftic" / "metrics.json").read_text())["segments"][0]
+    assert set(segs["ftic"][0]["errors"]) == {"e_a", "e_im"}
+    assert segs["ftic"][0]["errors"] == run["errors"]
+    assert segs["ftic"][0]["actuator"] == run["actuator"]
+    assert (
+        run["errors"]["e_a"]["unit"] == "rad or m" and run["errors"]["e_im"]["unit"] == "N·m or N"
+    )
     assert (out / "comparison.png").stat().st_size > 0 and (out / "ftic" / "log.npz").exists()
     assert "ftic_no_phi" in capsys.readouterr().out
     assert main(["compare", str(paper_path), "--controllers", "ftic,foo"]) == 2
     assert "error: --controllers: unknown controller 'foo'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["adaptive", "ctc"])
+def test_every_baseline_runs_with_or_without_phi(paper_data, kind: str) -> None:
+    """Like with like: a baseline takes ϕ of (17) at its switches as the paper's law does."""
+    c = paper_data["controller"]
+    steps = {}
+    for phi in (True, False):
+        data = {
+            **paper_data,
+            "controller": {**c, "type": kind, "phi": {**c["phi"], "enabled": phi}},
+        }
+        data["sim"] = {**paper_data["sim"], "duration": 8.2}
+        _, res = _run(data)
+        # the switch at 8 s: the force's own jump rides the 10 ms ramp, the rest is ϕ
+        steps[phi] = np.abs(res.tau[8000] - res.tau[7999]).max()
+        assert (np.abs(res.phi[8000:]).max() > 0) == phi
+    assert steps[True] < 1.0 < 5.0 < steps[False]
+
+
+def test_adaptive_friction_columns_and_sigma_modification(paper_data) -> None:
+    exp, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive", baseline={"friction": True}))
+    ctrl = exp.controller
+    assert ctrl.theta.size == ctrl.theta0.size == 10 * 2 + 2  # a friction column per joint
+    assert np.all(ctrl.theta0[-2:] == 0.0) and np.any(ctrl.theta[-2:] != 0.0)  # it learns them
+    # σ-modification keeps θ̂ near θ̂(0): a large σ, a small drift
+    free, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive"))
+    held, _ = _run(_pim_only(copy.deepcopy(paper_data), "adaptive", baseline={"sigma": 50.0}))
+    drift = [np.linalg.norm(e.controller.theta - e.controller.theta0) for e in (free, held)]
+    assert drift[1] < 0.5 * drift[0]

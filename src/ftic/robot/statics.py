@@ -43,6 +43,14 @@ class Statics:
         """``G(q)`` [N·m or N], ``(nv,)``."""
         return np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q))
 
+    def gravities(self, qs: np.ndarray) -> np.ndarray:
+        """``g(q)`` for each configuration of ``qs`` ``(N, nq)``: ``(N, nv)``."""
+        model, data = self.robot.model, self.data
+        out = np.empty((len(qs), model.nv))
+        for i, q in enumerate(qs):
+            out[i] = pin.computeGeneralizedGravity(model, data, q)
+        return out
+
     def gravity_derivative(self, q: np.ndarray) -> np.ndarray:
         """``∂G/∂q`` (in velocity coordinates), ``(nv, nv)``."""
         return np.array(pin.computeGeneralizedGravityDerivatives(self.robot.model, self.data, q))
@@ -53,6 +61,15 @@ def inverse_inertia_diagonal(model: pin.Model, q: np.ndarray) -> np.ndarray:
     its own torque."""
     Minv = pin.computeMinverse(model, model.createData(), q)
     return np.diag(np.triu(Minv) + np.triu(Minv, 1).T).copy()
+
+
+def input_gain(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``g_j = (M(q)⁻¹M0(q))_jj``: how much of a commanded acceleration the true arm
+    makes of it, the nominal model's inertia over the true one's (1 for an exact model)."""
+    M = pin.crba(robot.model, robot.model.createData(), q)
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M, M0 = np.triu(M) + np.triu(M, 1).T, np.triu(M0) + np.triu(M0, 1).T
+    return np.diag(np.linalg.solve(M, M0)).copy()
 
 
 class NominalInverse:
