@@ -458,3 +458,20 @@ def test_figure_format(tmp_path: Path, fmt: str) -> None:
     assert main([*args, "--figure-format", fmt]) == 0
     names = sorted(p.name for p in (out / "figures").iterdir())
     assert names == [f"aim.{fmt}", f"force.{fmt}", f"torque.{fmt}"]
+
+
+def test_a_closed_stdout_ends_quietly() -> None:
+    # `ftic list | head -0`: the reader is gone before ftic writes; no error line, exit 0
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ftic.cli", "list"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None
+    proc.stdout.close()  # before the interpreter has even started ftic
+    _, err = proc.communicate(timeout=120)
+    assert err == "" and proc.returncode == 0, (proc.returncode, err)

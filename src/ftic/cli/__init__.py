@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import os
 import signal
 import sys
 import warnings
@@ -156,6 +157,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     raise
                 print_error(exc)
                 return 2
+            except BrokenPipeError:  # stdout closed early (ftic robots | head): end quietly
+                with contextlib.suppress(OSError):
+                    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+                return 0
             except OSError as exc:  # a file the commands did not expect to fail (they name theirs)
                 if args.debug:
                     raise

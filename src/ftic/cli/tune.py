@@ -223,13 +223,7 @@ def main_certificate(args: argparse.Namespace, scenario: Any, path: Path) -> int
         status = 1
     header = f"# 'ftic tune' (certificate, margin {margin:g}, after {after:g} s): {line}\n"
     text = yaml.safe_dump(out["data"], sort_keys=False, allow_unicode=True)
-    if args.output is None:
-        sys.stdout.write(header + text)
-    else:
-        write_atomic(args.output, (header + text).encode())
-    print(
-        f"ftic tune: {line}" + (f" (wrote {args.output})" if args.output else ""), file=sys.stderr
-    )
+    _write_tuned(args.output, header + text, line)
     return status
 
 
@@ -280,11 +274,15 @@ def main(args: argparse.Namespace) -> int:
             f"there. Judged errors over each mode's last second: {errs}\n"
         )
         status = 1
-    if args.output is None:
-        sys.stdout.write(header + text)
-    else:
-        write_atomic(args.output, (header + text).encode())
-    print(
-        f"ftic tune: {line}" + (f" (wrote {args.output})" if args.output else ""), file=sys.stderr
-    )
+    _write_tuned(args.output, header + text, line)
     return status
+
+
+def _write_tuned(output: Path | None, text: str, line: str) -> None:
+    """The tuned scenario to ``output`` (atomically; stdout for ``None``), and ``line`` on
+    stderr."""
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        write_atomic(output, text.encode())
+    print(f"ftic tune: {line}" + (f" (wrote {output})" if output else ""), file=sys.stderr)
