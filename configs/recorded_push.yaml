@@ -15,9 +15,9 @@ controller:
   convention: compliant   # the arm yields with the push
   # ours: each PIM stretch lasts 1-2.7 s between pushes, so PIM and AIM get a faster sliding
   # surface (k = 4) and integral (l3 = 30, l4 = 40) than the paper's Section 4 (2, 8, 4), whose
-  # segments last 7 s: after three of the four releases the task error e_p is below 1e-2
-  # within 0.85-0.98 s and below 1e-3 by the stretch's end; the last stretch (1.45 s, before the
-  # shove at 19 s) ends at 6.8e-2
+  # segments last 7 s: after each of the four releases the task error e_p is below 1e-2
+  # within 0.6-0.93 s; in the two stretches of 2.4 s and more it is below 1e-3 within 1.2-1.4 s
+  # (the others, 1.1-1.5 s long, end at 1.2e-3 to 2.0e-3)
   # ours: l1 = 6, l2 = 20 (the stop's) damp that integral: the loop r' = -g(l2 r + z), z' = l4 r
   # has zeta = (l2/2) sqrt(g/l4) = 0.73 at the smallest input gain g = (M^-1 M0)_jj = 0.216 the
   # run visits (joint 2; the paper's l2 = 5 gave 0.18, and e_im rang for seconds in AIM)
