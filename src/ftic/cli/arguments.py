@@ -40,12 +40,7 @@ def add_run_parser(sub: Any) -> argparse.ArgumentParser:
     )
     run.add_argument("--out", type=Path, help="output folder (default: results/<name>/)")
     override_option(run)
-    run.add_argument(
-        "--robot",
-        metavar="NAME_OR_URDF",
-        help="run the scenario on another arm: a name from 'ftic robots' or a URDF file "
-        "(its interaction frame and locked joints become the arm's defaults)",
-    )
+    robot_option(run)
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument(
         "--figure-format",
@@ -73,6 +68,17 @@ def override_option(p: argparse.ArgumentParser) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+    )
+
+
+def robot_option(p: argparse.ArgumentParser) -> None:
+    """``--robot NAME_OR_URDF``, shared by the commands that run one scenario (``run``,
+    ``compare``, ``check-gains``, ``tune``): :func:`ftic.scenario.schema.robot_overrides`."""
+    p.add_argument(
+        "--robot",
+        metavar="NAME_OR_URDF",
+        help="run the scenario on another arm: a name from 'ftic robots' or a URDF file "
+        "(its interaction frame and locked joints become the arm's defaults)",
     )
 
 
@@ -197,6 +203,7 @@ def add_compare_parser(sub: Any) -> argparse.ArgumentParser:
         "--workers", type=_count, metavar="N", help="with --scales: local Dask worker processes"
     )
     override_option(p)
+    robot_option(p)
     p.add_argument("--overwrite", action="store_true", help="write into a foreign folder")
     return p
 
@@ -220,6 +227,7 @@ def add_check_gains_parser(sub: Any) -> argparse.ArgumentParser:
         "--strict", action="store_true", help="exit 1 when the certificate does not hold"
     )
     override_option(p)
+    robot_option(p)
     return p
 
 
@@ -258,6 +266,7 @@ def add_tune_parser(sub: Any) -> argparse.ArgumentParser:
         "raises them; below 1 the certified gains may track worse, as on UR5)",
     )
     p.add_argument("-o", "--output", type=Path, help="write the scenario here (default: stdout)")
+    robot_option(p)
     return p
 
 

@@ -1,4 +1,5 @@
-"""``ftic check-gains CONFIG [--dc VALUE] [--from-run DIR] [--after S] [--json] [--strict]``.
+"""``ftic check-gains CONFIG [--dc VALUE] [--from-run DIR] [--after S] [--json] [--strict]
+[--robot R]`` (``--robot``: on another arm, as ``ftic run --robot``).
 
 Two reports, side by side. The paper's theory: for each segment's mode, the inequalities of
 (16) with both sides, Q (23), A − E (25, 28) and B (26) with their smallest eigenvalues, λ1, λ2
@@ -34,7 +35,7 @@ from ftic.analysis.gains import (
 )
 from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
-from ftic.scenario.schema import load_scenario
+from ftic.scenario.schema import load_scenario, robot_overrides
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 
@@ -85,7 +86,8 @@ def plain(x: Any) -> Any:
 
 
 def main(args: argparse.Namespace) -> int:
-    doc = evaluate(args.config, args.overrides, args.dc, args.from_run, args.after)
+    overrides = robot_overrides(args.robot) + args.overrides
+    doc = evaluate(args.config, overrides, args.dc, args.from_run, args.after)
     if args.json:
         print(json.dumps(plain(doc), indent=2, allow_nan=False))
     elif doc["certificate"].get("available", True):

@@ -1,5 +1,6 @@
 """``ftic compare CONFIG [--controllers a,b,…] [--phi on|off] [--out DIR] [--scales S,…]
-[--workers N]``: one scenario, several controllers.
+[--workers N] [--robot R]``: one scenario, several controllers (on another arm with
+``--robot``, as ``ftic run --robot``).
 
 Runs the scenario once per controller (:data:`ftic.study.comparison.CONTROLLERS`; by default all of
 them) and writes into ``DIR`` (default ``results/<scenario name>_compare/``) each run's folder,
@@ -17,12 +18,13 @@ With ``--scales``, runs each controller family at each gain scale instead, on th
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
 from ftic.cli.common import held_warnings, release
 from ftic.cli.run import config_path
-from ftic.scenario.schema import load_scenario
+from ftic.scenario.schema import load_scenario, robot_overrides
 from ftic.study.comparison import compare, parse_controllers, phi_overrides, table
 from ftic.study.pareto import parse_scales, run_pareto
 
@@ -30,14 +32,16 @@ from ftic.study.pareto import parse_scales, run_pareto
 def main(args: argparse.Namespace) -> int:
 
     names = parse_controllers(args.controllers)
-    args.overrides = [*args.overrides, *phi_overrides(args.phi)]
+    args.overrides = [*robot_overrides(args.robot), *args.overrides, *phi_overrides(args.phi)]
     path = config_path(args.config)
     with held_warnings() as caught:
         scenario = load_scenario(path, args.overrides)  # refuse bad input before any run
     release(caught)
+    # with --robot the default folder names the arm, as ftic run's does
+    label = scenario.name if args.robot is None else f"{scenario.name}_{_arm(args.robot)}"
     if args.scales is not None:
-        return _pareto(args, names, path, scenario.name)
-    out = args.out if args.out is not None else Path("results") / f"{scenario.name}_compare"
+        return _pareto(args, names, path, label)
+    out = args.out if args.out is not None else Path("results") / f"{label}_compare"
     with held_warnings() as caught:
         runs = compare(path, names, out, args.overrides, args.overwrite)
     release(caught)
@@ -60,3 +64,8 @@ def _pareto(args: argparse.Namespace, names: list[str], path: Path, name: str) -
         file=sys.stdout,
     )
     return 0
+
+
+def _arm(robot: str) -> str:
+    """``--robot``'s name for a folder: a catalogue name as given, a URDF file's stem."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", Path(robot).stem).strip("._") or "robot"

@@ -1,4 +1,6 @@
-"""``ftic tune CONFIG [--target certificate|16] [--margin M] [--rounds N] [--after S] [-o FILE]``.
+"""``ftic tune CONFIG [--target certificate|16] [--margin M] [--rounds N] [--after S] [-o FILE]
+[--robot R]`` (``--robot``: tuned for another arm, as ``ftic run --robot``; the scenario written
+names that arm).
 
 **Target ``certificate``** (the default; :mod:`ftic.analysis.certificate`). Runs the scenario,
 measures
@@ -53,7 +55,7 @@ from ftic.cli.arguments import MARGIN
 from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
 from ftic.files import check_output_file, write_atomic
-from ftic.scenario.schema import load_scenario, validate
+from ftic.scenario.schema import load_scenario, robot_overrides, validate
 from ftic.sim.builder import build
 
 #: ``--target certificate``: the run's needed ``C`` has stopped moving when every joint's moved
@@ -240,7 +242,7 @@ def main(args: argparse.Namespace) -> int:
     if args.output is not None:  # before any round: a link, a FIFO, the config, no write access
         check_output_file(args.output, [path], "output")
     with held_warnings() as caught:
-        scenario = load_scenario(path)
+        scenario = load_scenario(path, robot_overrides(args.robot))
     release(caught)
     if args.target == "certificate":
         return main_certificate(args, scenario, path)
