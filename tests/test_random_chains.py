@@ -89,7 +89,25 @@ def check_all(segments: list[dict]) -> None:
 
 
 #: Chains of the wider family (:func:`urdf_chains.wide_chain`) on which generic_arm does not yet
-#: meet every check (measured; strict).
+#: meet every check (measured; strict). What was measured (issue 23):
+#:
+#: * the model error, not the gains' fit to g: with ``robot.nominal.perturbation.random=0`` wide
+#:   12/0 passes every check (AIM ends with ‖r‖∞ 6e-6, e_im 0.004–0.013). With the 10 % error
+#:   the lumped disturbance on its light joints (``(M0⁻¹)_jj`` 1e4–3e4: j0, j6, j11) reaches
+#:   ``|d|`` 221 rad/s² and ``|ḋ|`` 5e3 rad/s³ in the first AIM, against ``l3 = 8``; ``r``
+#:   drifts (no sign change over AIM's last 0.5 s) while the effort used stays below 1.7 %;
+#: * the input gain is not it: ``g = (M⁻¹M0)_jj`` is 0.84–1.14 and the eigenvalues of ``M⁻¹M0``
+#:   0.94–1.12. The off-diagonal row sums of ``M⁻¹M0 − I`` reach 8 on the failing joints (4.6 on
+#:   random 12/3's j10, 3.9 on wide 6/1's j5), but 14–18 on random 24/0, 24/1, 24/4 and 48/5,
+#:   which pass: no refusal can be drawn from them;
+#: * gains do not fix it: AIM's ``l3`` ×10 to ×250 (with ``l1``, ``l4`` raised) brings ‖r‖∞ at
+#:   its end to 2e-3–5e-3 but e_im to 0.66–6.2 (the relays' chatter in ``q̈``); ``l1``, ``l2``,
+#:   ``l4`` ×10 or ``k = 1`` alone, or a home bent by 0.4 rad, do not either (the bent home
+#:   fixes random 12/3 but makes wide 24/0 diverge at 0.92 s);
+#: * wide 48/0: the first tick saturates 15 joints with ``r = 0``: the admittance's own
+#:   acceleration ``M_d⁻¹τ_h``, on all 48 joints at once, needs ``M0·M_d⁻¹·Jᵀf`` up to 19 times
+#:   the effort margin over gravity for a push of ``PUSH_HELD`` units (baxter and tiago, which
+#:   pass, 5.8; wide 24/0 1.3).
 WIDE_GAPS: dict[tuple[int, int], str] = {
     (6, 1): "PIM ends with e_p 1.26e-3, above 1e-3",
     (12, 0): "neither AIM converges: ‖r‖∞ above 1e-3 at their ends, e_im 3.18 and 0.165",
