@@ -298,34 +298,61 @@ def test_duplicate_frame_names_resolve_by_type(robots):
     assert len(choices) == len(set(choices)) and "gripperStator" in choices
 
 
-def test_ftic_robots_lists_the_arms(capsys):
+@pytest.mark.parametrize("columns", [80, 100])
+def test_ftic_robots_lists_the_arms_in_a_table_that_fits(capsys, monkeypatch, columns):
+    monkeypatch.setenv("COLUMNS", str(columns))
     assert main(["robots"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in lines] == [e.name for e in arms()]
-    panda = next(line for line in lines if line.startswith("panda "))
-    for part in (
-        " 7 DOF",
-        "7 revolute",
-        "frame=panda_hand_tcp",
-        "panda_finger_joint1=0 (gripper)",
-        "panda_finger_joint2=0 (mimic of panda_finger_joint1)",
-        "source=panda_description/urdf/panda.urdf",
-    ):
-        assert part in panda, part
-    assert "3 revolute, 3 continuous" in next(line for line in lines if line.startswith("kinova "))
+    assert max(len(line) for line in lines) <= columns  # it was up to 674 characters
+    assert lines[0].split() == ["arm", "DOF", "joints", "frame", "locked", "home"]
+    rows = lines[1 : lines.index("")]
+    assert [line.split()[0] for line in rows] == [e.name for e in arms()]
+    panda = next(line for line in rows if line.startswith("panda ")).split()
+    # the finger and its mimic: the gripper's two joints
+    assert panda[1:7] == ["7", "7R", "panda_hand_tcp", "2", "gripper", "'default'"]
+    assert next(line for line in rows if line.startswith("kinova ")).split()[1:4] == [
+        "6",
+        "3R",
+        "3C",
+    ]
+    assert any(line.startswith("joints: R revolute") for line in lines)
+    if columns == 100:  # wide enough for every frame name
+        frames = slice(lines[0].index("frame"), lines[0].index("locked"))
+        assert all("…" not in line[frames] for line in rows)
 
 
-def test_ftic_robots_json_and_all(capsys):
+def test_ftic_robots_abridges_long_fields_and_widens_with_the_terminal(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "80")
+    assert main(["robots"]) == 0
+    narrow = capsys.readouterr().out.splitlines()
+    assert any("…" in line for line in narrow)
+    monkeypatch.setenv("COLUMNS", "400")
+    assert main(["robots"]) == 0
+    wide = capsys.readouterr().out.splitlines()
+    assert wide[0].split() == ["arm", "DOF", "joints", "frame", "locked", "home", "also", "source"]
+    assert not any("…" in line for line in wide)
+    panda = next(line for line in wide if line.startswith("panda "))
+    assert panda.endswith("panda_description/urdf/panda.urdf")
+    assert "2 gripper" in panda
+    assert "ur5_robot" in next(line for line in wide if line.startswith("ur5 "))
+    monkeypatch.setenv("COLUMNS", "20")  # never narrower than 80
+    assert main(["robots"]) == 0
+    assert max(len(line) for line in capsys.readouterr().out.splitlines()) <= 80
+
+
+def test_ftic_robots_json_and_all(capsys, monkeypatch):
     assert main(["robots", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert [d["name"] for d in doc] == [e.name for e in arms()]
     panda = next(d for d in doc if d["name"] == "panda")
     assert panda["dof"] == 7 and panda["frame"] == "panda_hand_tcp" and not panda["floating_base"]
     assert panda["locked"]["panda_finger_joint1"] == {"position": 0.0, "reason": "gripper"}
+    monkeypatch.setenv("COLUMNS", "100")
     assert main(["robots", "--all"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == len(catalogue())
-    a1 = next(line for line in lines if line.startswith("a1 "))
-    assert "floating base (runs with robot.fixed_base: true)" in a1
+    assert len(lines[1 : lines.index("")]) == len(catalogue())
+    assert max(len(line) for line in lines) <= 100
+    assert next(line for line in lines if line.startswith("a1 ")).split()[:3] == ["a1", "*", "12"]
+    assert "* a floating-base robot: runs with robot.fixed_base: true" in lines
     romeo = next(line for line in lines if line.startswith("romeo_laas_small "))
-    assert "refused (a floating-base robot too): link 'LHipPitch_link' of the true model" in romeo
+    assert "refused (a floating-base robot too): link 'LHipPitch_link' of" in romeo

@@ -166,6 +166,22 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
         help="an arm to sweep over (repeatable; replaces the file's robot axis): a name from "
         "'ftic robots' or a URDF file",
     )
+    p.add_argument(
+        "--samples",
+        type=_count,
+        metavar="N",
+        help="N random draws instead of the file's random.samples (a quick trial: the draws "
+        "are the full sweep's first N)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="fix a scenario value for every point, e.g. --set sim.duration=9 (repeatable; "
+        "added to the file's set)",
+    )
     p.add_argument("--no-figure", action="store_true", help="skip sweep.png")
     return p
 

@@ -109,6 +109,29 @@ def show_viewer(viewer: Any, wait: bool | None) -> None:
         viewer.wait_for_browser()
 
 
+class StatusLine:
+    """Progress on stderr as ``run`` shows it: one line rewritten in place, in a terminal only
+    (nothing otherwise): ``status("ftic (1/7)", 0.4)`` shows ``comparing …: ftic (1/7) 40%``,
+    ``status.done()`` ends the line."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        self.tty = sys.stderr.isatty()
+        self.width = 0
+
+    def __call__(self, label: str, fraction: float | None = None) -> None:
+        if not self.tty:
+            return
+        text = f"{self.what}: {label}" + ("" if fraction is None else f" {fraction:4.0%}")
+        self.width = max(self.width, len(text))  # spaces over a longer line before
+        print(f"\r{text:<{self.width}}", end="", file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self.tty and self.width:
+            print(file=sys.stderr, flush=True)
+            self.width = 0
+
+
 def config_path(config: str | None) -> Path:
     """The scenario file ``config`` names: a path, or the name of a shipped scenario."""
     try:

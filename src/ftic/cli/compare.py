@@ -6,7 +6,8 @@ them) and writes into ``DIR`` (default ``results/<scenario name>_compare/``) eac
 ``comparison.json``, ``comparison.png`` (Fig. 6 of the paper: each mode's error, the torques
 around each switch), and prints a table (:mod:`ftic.study.comparison`). Every law runs with ϕ
 at its switches as the scenario says, or as ``--phi`` says for all (``ftic_no_phi`` never has
-it); the table and ``comparison.json`` say which.
+it); the table and ``comparison.json`` say which. In a terminal, progress goes to stderr as
+``ftic run``'s does.
 
 With ``--scales``, runs each controller family at each gain scale instead, on the sweep runner
 (Dask), and writes ``pareto.csv``, ``pareto.png`` and ``pareto.txt`` into ``DIR`` (default
@@ -20,7 +21,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ftic.cli.common import held_warnings, release
+from ftic.cli.common import StatusLine, held_warnings, release
 from ftic.cli.run import config_path
 from ftic.scenario.schema import load_scenario
 from ftic.study.comparison import compare, parse_controllers, phi_overrides, table
@@ -38,8 +39,12 @@ def main(args: argparse.Namespace) -> int:
     if args.scales is not None:
         return _pareto(args, names, path, scenario.name)
     out = args.out if args.out is not None else Path("results") / f"{scenario.name}_compare"
+    status = StatusLine(f"comparing {scenario.name}")  # in a terminal, as ftic run
     with held_warnings() as caught:
-        runs = compare(path, names, out, args.overrides, args.overwrite)
+        try:
+            runs = compare(path, names, out, args.overrides, args.overwrite, status)
+        finally:
+            status.done()
     release(caught)
     print(table(runs))
     print(f"comparison of {len(runs)} controllers in {out}/ (comparison.json, comparison.png)")

@@ -1,4 +1,5 @@
-"""``ftic sweep FILE [--out DIR] [--scheduler ADDRESS] [--workers N] [--keep …] [--robot R …]``.
+"""``ftic sweep FILE [--out DIR] [--scheduler ADDRESS] [--workers N] [--keep …] [--robot R …]
+[--samples N] [--set KEY=VALUE …]``.
 
 Runs every point of a sweep file (see :mod:`ftic.study.sweep`) on a Dask cluster: a local one, one
 single-threaded worker process per core (or ``--workers``), or the running cluster at
@@ -12,6 +13,11 @@ on. Rerunning a killed sweep skips the points already done. Progress goes to std
 
 Exit codes: 0 every point has a row (whatever its status); 2 bad input or an unusable folder or
 scheduler; 130 / 143 interrupted (the points done are kept: rerun to resume).
+
+A quick trial: ``--samples N`` draws N random points instead of the file's count (the full
+sweep's first N: rerun without it into the same folder and they are not run again), ``--set
+KEY=VALUE`` fixes a value for every point (``--set sim.duration=9``); ``sweep.yaml`` records
+both.
 """
 
 from __future__ import annotations
@@ -53,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(
             "--workers sets the size of the local cluster; a cluster at --scheduler has its own"
         )
-    sweep = load_sweep(args.file, args.robot)
+    sweep = load_sweep(args.file, args.robot, args.samples, args.overrides)
     started = time.perf_counter()
     with held_warnings() as caught:
         pts = points(sweep)

@@ -25,6 +25,9 @@ gains; when it outgrows them in every round the scenario has no self-consistent 
 (``docs/controllers.md``, "Tuning to (16)"): tune says so in one line, still writes the first
 round's gains (the smallest that satisfy (16) for the d_c of the scenario's own gains) with the
 facts in the header, and exits with status 1.
+
+In a terminal, each round's progress goes to stderr (its run, then the check), as ``ftic
+run``'s does.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from __future__ import annotations
 import argparse
 import copy
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +54,7 @@ from ftic.analysis.gains import (
 )
 from ftic.analysis.metrics import window_max
 from ftic.cli.arguments import MARGIN
-from ftic.cli.common import config_path, held_warnings, release
+from ftic.cli.common import StatusLine, config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
 from ftic.files import check_output_file, write_atomic
 from ftic.scenario.schema import load_scenario, validate
@@ -74,18 +78,36 @@ def judged(result: Any) -> dict[str, float]:
     }
 
 
-def search(data: dict, base: Path, margin: float, rounds: int) -> dict[str, Any]:
+def _run_round(data: dict, base: Path, status: StatusLine | None, label: str) -> tuple[Any, Any]:
+    """One round's experiment and its result (a diverged run's too), its progress shown on
+    ``status`` as ``label: running 40%``."""
+    experiment = build(validate(data, base))
+    shown = None if status is None else partial(status, f"{label}: running")
+    try:
+        result = experiment.run(progress=shown)
+    except SimulationDiverged as exc:
+        result = exc.result
+    return experiment, result
+
+
+def _say(status: StatusLine | None, label: str) -> None:
+    if status is not None:
+        status(label)
+
+
+def search(
+    data: dict, base: Path, margin: float, rounds: int, status: StatusLine | None = None
+) -> dict[str, Any]:
     """The rounds of tuning: ``{"consistent", "data", "rounds"}``, each round with the gains it
-    ran, the d_c per mode its run gives, the check's verdicts and the judged errors."""
+    ran, the d_c per mode its run gives, the check's verdicts and the judged errors (progress
+    on ``status``)."""
     data = copy.deepcopy(data)
     dcs: dict[str, float] = {}
     history: list[dict[str, Any]] = []
-    for _ in range(rounds):
-        experiment = build(validate(data, base))
-        try:
-            result = experiment.run()
-        except SimulationDiverged as exc:
-            result = exc.result
+    for i in range(rounds):
+        label = f"round {i + 1}/{rounds}"
+        experiment, result = _run_round(data, base, status, label)
+        _say(status, f"{label}: (16) and the proof's matrices")
         doc = check(experiment, result)
         history.append(
             {
@@ -117,26 +139,31 @@ def _per_joint(values: list[float]) -> float | list[float]:
 
 
 def search_certificate(
-    data: dict, base: Path, margin: float, rounds: int, after: float, min_scale: float = 1.0
+    data: dict,
+    base: Path,
+    margin: float,
+    rounds: int,
+    after: float,
+    min_scale: float = 1.0,
+    status: StatusLine | None = None,
 ) -> dict[str, Any]:
     """The rounds of tuning to the certificate: ``{"certified", "data", "rounds"}``, each round
     with the gains it ran, per mode the needed ``C`` and the certified ``C`` per joint, the
-    verdicts, the scales chosen for the next round and the judged errors."""
+    verdicts, the scales chosen for the next round and the judged errors (progress on
+    ``status``)."""
     data = copy.deepcopy(data)
     history: list[dict[str, Any]] = []
     base_gains: dict[str, dict[str, np.ndarray]] | None = None
-    for _ in range(rounds):
-        experiment = build(validate(data, base))
+    for i in range(rounds):
+        label = f"round {i + 1}/{rounds}"
+        experiment, result = _run_round(data, base, status, label)
         n = experiment.robot.nv
         if base_gains is None:  # the scenario's own gains: the scale is relative to them
             base_gains = {
                 key: {k: np.broadcast_to(np.asarray(g[k], float), (n,)).copy() for k in GAIN_KEYS}
                 for key, g in experiment.gains.items()
             }
-        try:
-            result = experiment.run()
-        except SimulationDiverged as exc:
-            result = exc.result
+        _say(status, f"{label}: the certificate")
         cert = certificate(experiment, result, after)
         needs = {mode: [x["C_needed"] for x in m["joints"]] for mode, m in cert["modes"].items()}
         entry: dict[str, Any] = {
@@ -162,6 +189,7 @@ def search_certificate(
             if moved and max(moved) < STILL:
                 return {"certified": True, "data": data, "rounds": history}
         scales: dict[str, list[float]] = {}
+        _say(status, f"{label}: the smallest certified gains")
         for mode, m in cert["modes"].items():
             key = MODE_KEY[mode]
             spec = data["controller"].setdefault(key, {})
@@ -201,9 +229,13 @@ def _needs(entry: dict[str, Any]) -> str:
 def main_certificate(args: argparse.Namespace, scenario: Any, path: Path) -> int:
     margin = MARGIN if args.margin is None else args.margin
     after = TRANSIENT if args.after is None else args.after
-    out = search_certificate(
-        scenario.to_dict(), path.parent, margin, args.rounds, after, args.min_scale
-    )
+    progress = StatusLine(f"tuning {scenario.name}")  # in a terminal, as ftic run
+    try:
+        out = search_certificate(
+            scenario.to_dict(), path.parent, margin, args.rounds, after, args.min_scale, progress
+        )
+    finally:
+        progress.done()
     hist = out["rounds"]
     last = next(h for h in reversed(hist) if h["data"] == out["data"])
     errs = ", ".join(f"{k}: {v:.3g}" for k, v in last["judged"].items())
@@ -245,7 +277,11 @@ def main(args: argparse.Namespace) -> int:
     if args.target == "certificate":
         return main_certificate(args, scenario, path)
     args.margin = 1.1 if args.margin is None else args.margin
-    out = search(scenario.to_dict(), path.parent, args.margin, args.rounds)
+    progress = StatusLine(f"tuning {scenario.name}")
+    try:
+        out = search(scenario.to_dict(), path.parent, args.margin, args.rounds, progress)
+    finally:
+        progress.done()
     hist = out["rounds"]
     text = yaml.safe_dump(out["data"], sort_keys=False, allow_unicode=True)
     if out["consistent"]:

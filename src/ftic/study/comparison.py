@@ -26,8 +26,9 @@ from __future__ import annotations
 import io
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -134,16 +135,21 @@ def phi_setting(experiment: Any) -> str:
 
 
 def run_one(
-    config: Path, name: str, overrides: Sequence[str], out: Path | None, overwrite: bool = False
+    config: Path,
+    name: str,
+    overrides: Sequence[str],
+    out: Path | None,
+    overwrite: bool = False,
+    progress: Callable[[float], None] | None = None,
 ) -> Run:
     """Run ``config`` with controller ``name`` (and ``overrides``); write its folder under
-    ``out/name`` (none for ``out = None``)."""
+    ``out/name`` (none for ``out = None``); ``progress`` is called with the fraction run."""
 
     scenario = load_scenario(config, [*overrides, *CONTROLLERS[name]])
     experiment = build(scenario)
     status = "complete"
     try:
-        result = experiment.run()
+        result = experiment.run(progress=progress)
     except SimulationDiverged as exc:
         result, status = exc.result, "diverged"
     folder = None
@@ -162,9 +168,11 @@ def compare(
     out: Path | None,
     overrides: Sequence[str] = (),
     overwrite: bool = False,
+    progress: Callable[[str, float | None], None] | None = None,
 ) -> list[Run]:
     """Run every controller of ``names``; write ``comparison.json`` and ``comparison.png``
-    into ``out`` (nothing for ``None``).
+    into ``out`` (nothing for ``None``). ``progress(label, fraction)``: ``("ftic (1/7)", 0.4)``
+    as each run goes, ``("comparison.png", None)`` while the figure is drawn.
 
     Raises:
         OutputExists: ``out`` is a link or a file, a non-empty folder ``compare`` did not make
@@ -174,7 +182,11 @@ def compare(
     """
     if out is not None:
         check_output_folder(out, names, overwrite)
-    runs = [run_one(config, name, overrides, out, overwrite) for name in names]
+    runs = []
+    for i, name in enumerate(names, 1):
+        label = f"{name} ({i}/{len(names)})"
+        shown = None if progress is None else partial(progress, label)
+        runs.append(run_one(config, name, overrides, out, overwrite, shown))
     if out is not None:
         doc = {
             "scenario": runs[0].experiment.scenario.name,
@@ -194,6 +206,8 @@ def compare(
             },
         }
         write_atomic(out / "comparison.json", (json.dumps(doc, indent=2) + "\n").encode())
+        if progress is not None:
+            progress("comparison.png", None)
         plot(runs, out / "comparison.png")
     return runs
 

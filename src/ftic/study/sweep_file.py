@@ -30,7 +30,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,7 +40,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ftic.errors import ConfigError, FticError
 from ftic.files import FileError, brief, read_text, show_path
 from ftic.resources import scenario_path, shipped_or_path, shipped_sweeps
-from ftic.scenario.schema import MAX_FILE_BYTES, Seed, load_scenario, parse_yaml, robot_overrides
+from ftic.scenario.schema import (
+    MAX_FILE_BYTES,
+    Seed,
+    apply_override,
+    load_scenario,
+    parse_yaml,
+    robot_overrides,
+)
 from ftic.sim.builder import build
 from ftic.version import version
 
@@ -155,13 +162,23 @@ def sweep_path(name: str | Path) -> Path:
         raise ConfigError(str(exc)) from None
 
 
-def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
+def load_sweep(
+    path: str | Path,
+    robots: list[str] | None = None,
+    samples: int | None = None,
+    overrides: Sequence[str] = (),
+) -> Sweep:
     """Read and check a sweep file (its structure; :func:`points` checks each point).
 
     Args:
         path: the file, or the name of a shipped sweep.
         robots: a robot axis that replaces the file's (``ftic sweep --robot``; paths relative
             to the current folder).
+        samples: how many random draws, instead of the file's ``random.samples`` (``ftic sweep
+            --samples``: sample ``i`` is the same draw whatever the count, so a trial's points
+            are the first of the full sweep's).
+        overrides: ``key=value`` assignments added to the file's ``set`` (``ftic sweep
+            --set``), the value read as YAML; a key the sweep sweeps is refused.
 
     Raises:
         ConfigError: the file cannot be read or is invalid; the message starts with its path.
@@ -175,6 +192,7 @@ def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
     raw = parse_yaml(text, where)
     if not isinstance(raw, dict):
         raise ConfigError(f"{where}: a sweep is a mapping of keys, got {type(raw).__name__}")
+    _trial(raw, samples, overrides, where)
     try:
         spec = SweepSpec.model_validate(raw)
     except ValidationError as exc:
@@ -206,6 +224,42 @@ def load_sweep(path: str | Path, robots: list[str] | None = None) -> Sweep:
             f"{where}: {sweep.size:,} points, more than the {MAX_POINTS:,} a sweep may have"
         )
     return sweep
+
+
+def _trial(raw: dict, samples: int | None, overrides: Sequence[str], where: str) -> None:
+    """``--samples`` and ``--set`` applied to the sweep file's data, before it is checked."""
+    if samples is not None:
+        if not isinstance(raw.get("random"), dict):
+            raise ConfigError(
+                f"--samples {samples}: {where} has no random draws (random.samples) to count"
+            )
+        raw["random"]["samples"] = samples
+    if not overrides:
+        return
+    fixed = raw.setdefault("set", {})
+    if not isinstance(fixed, dict):
+        return  # the schema says what is wrong with the file's set
+    random = raw.get("random")
+    swept = {
+        "grid": raw.get("grid"),
+        "zip": raw.get("zip"),
+        "random.draw": random.get("draw") if isinstance(random, dict) else None,
+    }
+    for assignment in overrides:
+        key, _, _ = assignment.partition("=")
+        key = key.strip()
+        parsed: dict[str, Any] = {}
+        apply_override(parsed, assignment)  # the value read as ftic run --set reads it
+        value: Any = parsed
+        for part in key.split("."):
+            value = value[part]
+        for place, keys in swept.items():
+            if isinstance(keys, dict) and key in keys:
+                raise ConfigError(
+                    f"--set {brief(assignment)}: {where} sweeps {key} in its {place}; "
+                    "a --set fixes a key the sweep does not sweep"
+                )
+        fixed[key] = value
 
 
 def _is_path(text: str) -> bool:
