@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,14 @@ from ftic.analysis.stops import (
 )
 from ftic.analysis.stops import window_max as last_second
 from ftic.analysis.units import ACTUATOR_UNITS as ACTUATOR
-from ftic.analysis.units import NAMED_ERROR_UNITS, STOP_UNITS, UNITS, rounded_segment
+from ftic.analysis.units import (
+    ERROR_UNITS,
+    NAMED_ERROR_UNITS,
+    STOP_UNITS,
+    UNITS,
+    known_unit,
+    rounded_segment,
+)
 from ftic.control import Mode
 from ftic.control.continuity import shorter
 from ftic.files import write_atomic
@@ -580,10 +587,16 @@ def save_metrics(
     write_atomic(path, (json.dumps(doc, indent=2, ensure_ascii=False) + "\n").encode())
 
 
-def summary_table(metrics: list[SegmentMetrics]) -> str:
-    """A one-screen text table of the metrics, and a line per stop with its stop figures."""
+def summary_table(metrics: list[SegmentMetrics], joint_types: Sequence[str] | None = None) -> str:
+    """A one-screen text table of the metrics, and a line per stop with its stop figures.
+
+    The error column names each error's unit (``e_p [rad]``): ``rad`` or ``m`` as the
+    ``joint_types`` (``"revolute"``, ``"prismatic"``, ``"continuous"`` per joint) decide it,
+    ``rad or m`` when they are mixed or not given."""
+    units = {name: known_unit(unit, joint_types) for name, unit in ERROR_UNITS.items()}
+    width = max([5] + [len(f"{m.error} [{units.get(m.error, '')}]") for m in metrics])
     head = (
-        f"{'mode':<5} {'start':>6} {'end':>6} {'t_conv':>8} {'error':>5} {'final':>10} "
+        f"{'mode':<5} {'start':>6} {'end':>6} {'t_conv':>8} {'error':>{width}} {'final':>10} "
         f"{'max 1 s':>10} {'max':>10} {'rms':>10} {'switch Δτ':>10} {'max Δτ':>10}"
     )
     lines = [head, "-" * len(head)]
@@ -592,8 +605,9 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
         conv = "never" if m.convergence_time is None else f"{m.convergence_time:.3f}"
         switch = "-" if m.switch_torque_step is None else f"{m.switch_torque_step:.3g}"
         mode = m.mode + ("*" if m.forced else "")
+        error = f"{m.error} [{units[m.error]}]" if m.error in units else m.error
         lines.append(
-            f"{mode:<5} {m.start:>6.2f} {m.end:>6.2f} {conv:>8} {m.error:>5} "
+            f"{mode:<5} {m.start:>6.2f} {m.end:>6.2f} {conv:>8} {error:>{width}} "
             f"{m.final_error:>10.3e} {m.max_error_last_second:>10.3e} {m.max_error:>10.3e} "
             f"{m.rms_error:>10.3e} {switch:>10} {m.max_torque_step:>10.3g}"
         )
@@ -610,7 +624,7 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
             stops.append(
                 f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} rad/s "
                 f"(from {st['speed_at_command']:.3g}{surge}), joint path up to "
-                f"{st['max_joint_distance']:.3g} (rad or m){path}"
+                f"{st['max_joint_distance']:.3g} {_distance(joint_types)}{path}"
             )
     tol = metrics[0].tolerance if metrics else R_TOL
     lines.append(
@@ -618,12 +632,22 @@ def summary_table(metrics: list[SegmentMetrics]) -> str:
         "last second; Δτ in N·m per tick"
         + ("; * stop forced by ‖f_h‖ ≥ R" if any(m.forced for m in metrics) else "")
     )
-    return "\n".join(lines + named_error_lines(metrics) + stops)
+    return "\n".join(lines + named_error_lines(metrics, joint_types) + stops)
 
 
-def named_error_lines(metrics: list[SegmentMetrics]) -> list[str]:
+def _distance(joint_types: Sequence[str] | None) -> str:
+    """A joint path's unit in the stop line: ``rad``, ``m``, or ``(rad or m)`` for mixed or
+    unknown joints."""
+    unit = known_unit("rad or m", joint_types)
+    return f"({unit})" if " or " in unit else unit
+
+
+def named_error_lines(
+    metrics: list[SegmentMetrics], joint_types: Sequence[str] | None = None
+) -> list[str]:
     """The summary's lines of each segment's named errors and actuator cost (one per error),
-    indented: the main table's rows are the only lines that start with a mode's name."""
+    indented: the main table's rows are the only lines that start with a mode's name. The
+    units are the joints' where ``joint_types`` decide them (:func:`summary_table`)."""
     head = (
         f"  {'mode':<5} {'start':>6} {'error':<5} {'unit':<12} {'threshold':>9} {'t_conv':>8} "
         f"{'k_floor':>7} {'final':>10} {'rms':>10} {'max':>10}"
@@ -635,7 +659,8 @@ def named_error_lines(metrics: list[SegmentMetrics]) -> list[str]:
             floor = e.get("k_floor")
             floor_text = "-" if floor is None else f"{floor:.3f}"
             lines.append(
-                f"  {m.mode:<5} {m.start:>6.2f} {name:<5} {e['unit']:<12} {e['threshold']:>9.0e} "
+                f"  {m.mode:<5} {m.start:>6.2f} {name:<5} "
+                f"{known_unit(e['unit'], joint_types):<12} {e['threshold']:>9.0e} "
                 f"{conv:>8} {floor_text:>7} {e['final']:>10.3e} {e['rms']:>10.3e} "
                 f"{e['max']:>10.3e}"
             )

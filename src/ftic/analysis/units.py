@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "STOP_UNITS",
     "TIME_FIELDS",
     "UNITS",
+    "known_unit",
     "rounded",
     "rounded_segment",
     "segment_units",
@@ -34,6 +35,20 @@ ERROR_UNITS: dict[str, str] = {
     "e_p": "rad or m",  # the position error (PIM)
     "v": "rad/s or m/s",  # the joint velocity (SSM)
 }
+
+
+def known_unit(unit: str, joint_types: Sequence[str] | None) -> str:
+    """``unit`` where the joints' kinds decide it: ``"rad or m"`` is ``"rad"`` when no joint is
+    prismatic (revolute, continuous), ``"m"`` when all are; unchanged for mixed or unknown
+    joints (``None``), and for a unit that does not depend on them."""
+    first, sep, second = unit.partition(" or ")
+    if not sep or not joint_types:
+        return unit
+    prismatic = [kind == "prismatic" for kind in joint_types]
+    if not any(prismatic):
+        return first
+    return second if all(prismatic) else unit
+
 
 #: The unit of every :class:`~ftic.analysis.metrics.SegmentMetrics` field ("" for a plain number or
 #: a

@@ -229,7 +229,7 @@ def _report(
     _unclamped_warning(experiment.robot)
     for text in run.warnings:
         print_warning(text)
-    print(summary_table(metrics))
+    print(summary_table(metrics, experiment.robot.joint_types))
     result, steps = run.result, run.result.ticks
     wall = max(run.wall - compiled[0], 1e-9)  # the simulation, its compilation apart
     simulated = steps * result.dt
