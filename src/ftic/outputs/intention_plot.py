@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from ftic.files import write_atomic
-from ftic.outputs.plots import DPI, MAX_POINTS, decimate
+from ftic.outputs.plots import DPI, MAX_POINTS, MODE_COLOURS, decimate
 from ftic.outputs.png import canvas
 
-_COLOURS = {0: "#2ca02c", 1: "#1f77b4", 2: "#d62728"}  # AIM, PIM, SSM
+_COLOURS = MODE_COLOURS  # AIM green, PIM blue, SSM red, as the run figures shade them
 _NAMES = {0: "AIM", 1: "PIM", 2: "SSM"}
 _SIZE = (7.5, 6.5)
 _MARGINS = {"left": 0.11, "right": 0.975, "bottom": 0.075, "top": 0.94, "hspace": 0.12}

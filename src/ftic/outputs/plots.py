@@ -1,12 +1,18 @@
 """Figures in the spirit of the paper's Figs. 2–5, drawn with matplotlib (Agg, no screen).
 
-* ``aim.png`` (Fig. 2): impedance errors ``e_im`` and the control inputs during AIM;
-* ``pim.png`` (Fig. 3): tracking errors ``e_p`` and the control inputs during PIM;
-* ``ssm.png`` (Fig. 4): joint velocities ``q̇`` and the control inputs during SSM;
+* ``aim.png`` (Fig. 2): impedance errors ``|e_im|`` and the control inputs during AIM;
+* ``pim.png`` (Fig. 3): tracking errors ``|e_p|`` and the control inputs during PIM;
+* ``ssm.png`` (Fig. 4): joint velocities ``|q̇|`` and the control inputs during SSM;
 * ``torque.png`` (Fig. 5): the joint torques over the whole run with the switches marked, and the
   continuity term ``M0 ϕ`` below;
 * ``force.png``: the human force's norm ``‖f_h‖`` with the stop threshold ``R`` and the forced
   stop marked, and the force's components below.
+
+The errors are drawn on log axes (finite-time convergence is a fall to the floor, which a linear
+axis flattens into zero), at most :data:`_DECADES` decades deep. ``torque.png`` and
+``force.png`` shade each segment in its mode's colour (:data:`MODE_COLOURS`, as
+``intention.png``) and name the modes of the segments wide enough to hold a name, so that close
+switches never overprint.
 
 Each axis names its unit; the legend sits right of the axes, outside the data, whatever the
 number of joints (the figure widens to hold it). ``fmt`` writes SVG or PDF instead of PNG.
@@ -54,10 +60,21 @@ _MARGINS = {"left": 0.125, "right": 0.975, "bottom": 0.09, "top": 0.925, "hspace
 #: By mode code of the log (``ftic.control.Mode``: 0 AIM, 1 PIM, 2 SSM; not imported, since
 #: :mod:`ftic.control` loads Pinocchio): file stem, array, axis label, title.
 _TITLES = {
-    0: ("aim", "e_im", "impedance error eᵢₘ [N·m]", "Active interaction mode (cf. Fig. 2)"),
-    1: ("pim", "e_p", "tracking error eₚ [rad]", "Passive interaction mode (cf. Fig. 3)"),
-    2: ("ssm", "v", "joint velocity q̇ [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
+    0: ("aim", "e_im", "impedance error |eᵢₘ| [N·m]", "Active interaction mode (cf. Fig. 2)"),
+    1: ("pim", "e_p", "tracking error |eₚ| [rad]", "Passive interaction mode (cf. Fig. 3)"),
+    2: ("ssm", "v", "joint velocity |q̇| [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
 }
+#: The modes' background colours, by mode code (AIM green, PIM blue, SSM red, as
+#: ``intention.png`` and the replay page colour them), and their opacity.
+MODE_COLOURS = {0: "#2ca02c", 1: "#1f77b4", 2: "#d62728"}
+SHADE_ALPHA = 0.12
+#: Decades a log error axis shows at most below its largest value: a floor at 1e-15 would
+#: squeeze the convergence into the top few pixels.
+_DECADES = 9
+#: A mode's name is written above a segment at least this fraction of the time axis wide (the
+#: width of "SSM" at font size 8, with room): a narrower one has its colour only, so that close
+#: switches' names never overprint.
+_LABEL_SPAN = 0.05
 _TORQUE = "joint torque τ [N·m]"
 #: Figure formats :func:`save_figures` writes.
 FORMATS = ("png", "svg", "pdf")
@@ -255,8 +272,9 @@ class _Sheet:
 
     def clear(self) -> None:
         for ax in (self.ax1, self.ax2):
-            for artist in [*ax.lines, *ax.texts]:
+            for artist in [*ax.lines, *ax.texts, *ax.patches]:
                 artist.remove()
+            ax.set_yscale("linear")
             legend = ax.get_legend()
             if legend is not None:
                 legend.remove()
@@ -303,7 +321,9 @@ def _draw(
         if not sel.any():
             continue
         sheet.clear()
-        _plot(ax1, *_select(t, np.asarray(getattr(result, attr)), sel, max_points), names)
+        size = np.abs(np.asarray(getattr(result, attr), dtype=float))
+        _plot(ax1, *_select(t, size, sel, max_points), names)
+        _log_axis(ax1, size[sel])  # finite-time convergence: a fall to the floor
         _plot(ax2, *_select(t, np.asarray(result.tau), sel, max_points), names)
         ax1.set_ylabel(ylabel)
         ax2.set_ylabel(_TORQUE)
@@ -315,16 +335,47 @@ def _draw(
     _plot(ax1, *decimate(t, result.tau, max_points), names)
     _plot(ax2, *decimate(t, result.phi, max_points), names)
     for ax in (ax1, ax2):
+        _shade(ax, result.segments)
         for seg in result.segments[1:]:
             ax.axvline(seg.start, color="0.5", lw=0.8, ls="--")
-    for seg in result.segments:
-        ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
+    _mode_names(ax1, result.segments, t)
     ax1.set_ylabel(_TORQUE)
     ax2.set_ylabel("continuity term M₀ϕ [N·m]")
     _legend(ax1, names)
     fig.suptitle(_titled("Control inputs over the run, switches dashed (cf. Fig. 5)", result))
     yield "torque", fig
     yield "force", _force(sheet, result, max_points, R, stop)
+
+
+def _log_axis(ax: Any, values: np.ndarray) -> None:
+    """``ax`` on a log scale over the positive ``values``, at most :data:`_DECADES` decades
+    below the largest (nothing positive: left linear)."""
+    positive = values[np.isfinite(values) & (values > 0)]
+    if not positive.size:
+        return
+    ax.set_yscale("log", nonpositive="mask")
+    top = float(positive.max())
+    bottom = max(float(positive.min()), top * 10.0**-_DECADES)
+    ax.set_ylim(bottom / 2, top * 2)
+
+
+def _shade(ax: Any, segments: list[Any]) -> None:
+    """Each segment's stretch of ``ax`` in its mode's colour (:data:`MODE_COLOURS`)."""
+    for seg in segments:
+        colour = MODE_COLOURS[int(seg.mode)]
+        ax.axvspan(seg.start, seg.end, color=colour, alpha=SHADE_ALPHA, lw=0)
+
+
+def _mode_names(ax: Any, segments: list[Any], t: np.ndarray) -> None:
+    """The modes' names above ``ax``, in their colours, over the segments wide enough for one
+    (:data:`_LABEL_SPAN`): close switches' names never overprint."""
+    span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
+    for seg in segments:
+        if seg.end - seg.start < _LABEL_SPAN * span:
+            continue
+        colour = MODE_COLOURS[int(seg.mode)]
+        transform = ax.get_xaxis_transform()
+        ax.text(seg.start, 1.01, seg.mode.name, transform=transform, fontsize=8, color=colour)
 
 
 def _force(
@@ -345,10 +396,11 @@ def _force(
     if stop is not None:
         ax1.axvline(stop, color="k", lw=1, ls=":", label="forced stop")
         ax2.axvline(stop, color="k", lw=1, ls=":")
+    for ax in (ax1, ax2):
+        _shade(ax, result.segments)
     for seg in result.segments[1:]:
         ax2.axvline(seg.start, color="0.5", lw=0.8, ls="--")
-    for seg in result.segments:
-        ax1.text(seg.start, 1.01, seg.mode.name, transform=ax1.get_xaxis_transform(), fontsize=8)
+    _mode_names(ax1, result.segments, t)
     parts = ["fx", "fy", "fz", "mx", "my", "mz"][: f.shape[1]]
     _plot(ax2, *decimate(t, f, max_points), parts)
     ax1.set_ylabel("human force ‖fₕ‖ [N]")
