@@ -131,6 +131,7 @@ def test_full_default_run_writes_figures(full_run: Path) -> None:
     assert sorted(p.name for p in figures.iterdir()) == [
         "aim.png",
         "force.png",
+        "joints.png",
         "pim.png",
         "ssm.png",
         "torque.png",
@@ -330,6 +331,7 @@ def test_rerun_leaves_no_stale_outputs(tmp_path: Path) -> None:
     assert sorted(p.name for p in (out / "figures").iterdir()) == [
         "aim.png",
         "force.png",
+        "joints.png",
         "torque.png",
     ]
     user_note = out / "figures" / "notes.txt"  # not ours: stays
@@ -457,7 +459,7 @@ def test_figure_format(tmp_path: Path, fmt: str) -> None:
     args = ["run", "--out", str(out), "--set", "sim.duration=0.1", "--no-replay"]
     assert main([*args, "--figure-format", fmt]) == 0
     names = sorted(p.name for p in (out / "figures").iterdir())
-    assert names == [f"aim.{fmt}", f"force.{fmt}", f"torque.{fmt}"]
+    assert names == [f"aim.{fmt}", f"force.{fmt}", f"joints.{fmt}", f"torque.{fmt}"]
 
 
 def test_a_closed_stdout_ends_quietly() -> None:

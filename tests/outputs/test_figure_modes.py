@@ -84,3 +84,23 @@ def test_close_switches_names_do_not_overprint() -> None:
         assert [to_hex(x.get_color()) for x in texts] == [
             to_hex(plots.MODE_COLOURS[c]) for c in (1, 0, 2)
         ]
+
+
+def test_joints_png_draws_q_over_its_reference_and_their_distance_on_a_log_axis() -> None:
+    data = _data([(0.0, 8.0, 0), (8.0, 15.0, 1), (15.0, 20.0, 2)])
+    assert "joints" not in dict(plots.figures(data))  # no q in the data: not drawn
+    ref = np.sin(data.t)[:, None] * np.array([[1.0, 0.5]])
+    data.q = ref - 0.1 * np.exp(-data.t)[:, None]
+    data.q_ref = np.where((data.mode == 2)[:, None], np.nan, ref)  # no reference in SSM
+    data.position_unit = "rad"
+    stems = [stem for stem, _ in plots.figures(data)]
+    assert stems == ["aim", "pim", "ssm", "torque", "force", "joints"]
+    fig = dict(plots.figures(data))["joints"]
+    top, bottom = fig.axes
+    solid = [line for line in top.lines if line.get_linestyle() == "-"]
+    dashed = [line for line in top.lines if line.get_linestyle() == "--"]
+    assert len(solid) == len(dashed) == 2
+    assert [d.get_color() for d in dashed] == [s.get_color() for s in solid]  # a joint's colour
+    np.testing.assert_allclose(dashed[1].get_ydata()[:10], data.q_ref[:10, 1])
+    assert bottom.get_yscale() == "log" and bottom.get_ylabel() == "|q_ref − q| [rad]"
+    assert top.get_ylabel() == "joint position q [rad]" and len(top.patches) == 3

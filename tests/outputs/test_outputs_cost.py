@@ -138,7 +138,7 @@ def test_fixed_layout_cuts_nothing_off(n_joints: int, scale: float) -> None:
             assert all(lab.get_window_extent(renderer).x0 >= 0 for lab in labels), stem
             for line in ax.lines:
                 assert len(line.get_xdata()) <= plots.MAX_POINTS + 2, stem  # + gaps
-    assert stems == ["aim", "pim", "ssm", "torque", "force"]
+    assert stems == ["aim", "pim", "ssm", "torque", "force", "joints"]
 
 
 @pytest.mark.parametrize("n_joints", [1, 2, 7, 17, 30])
@@ -162,8 +162,8 @@ def test_legends_sit_outside_the_data_for_any_n(n_joints: int) -> None:
 
 def test_force_figure_marks_R_and_the_forced_stop() -> None:
     result = _result(2, 3000, 1.0)
-    stems = dict(plots.figures(result, R=15.0, stop=1.25))
-    fig = stems["force"]
+    # one sheet redrawn for each figure: taken while it is the force figure
+    fig = next(f for stem, f in plots.figures(result, R=15.0, stop=1.25) if stem == "force")
     ax = fig.axes[0]
     labels = [line.get_label() for line in ax.lines]
     assert "R = 15 N" in labels and "forced stop" in labels
@@ -177,7 +177,7 @@ def test_force_figure_marks_R_and_the_forced_stop() -> None:
 def test_save_figures_writes_svg_and_pdf(tmp_path: Path, fmt: str, magic: bytes) -> None:
     written = plots.save_figures(_result(2, 2000, 1.0), tmp_path, fmt=fmt)
     assert [p.name for p in written] == [
-        f"{s}.{fmt}" for s in ("aim", "pim", "ssm", "torque", "force")
+        f"{s}.{fmt}" for s in ("aim", "pim", "ssm", "torque", "force", "joints")
     ]
     for p in written:
         assert p.read_bytes().startswith(magic), p
@@ -187,7 +187,8 @@ def test_save_figures_writes_svg_and_pdf(tmp_path: Path, fmt: str, magic: bytes)
 
 def test_save_figures_writes_pngs(tmp_path: Path) -> None:
     written = plots.save_figures(_result(3, 3000, 1.0), tmp_path / "figures")
-    assert [p.name for p in written] == ["aim.png", "pim.png", "ssm.png", "torque.png", "force.png"]
+    stems = ["aim", "pim", "ssm", "torque", "force", "joints"]
+    assert [p.name for p in written] == [f"{stem}.png" for stem in stems]
     assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(
         p.name for p in written
     )

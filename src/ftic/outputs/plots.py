@@ -6,7 +6,10 @@
 * ``torque.png`` (Fig. 5): the joint torques over the whole run with the switches marked, and the
   continuity term ``M0 ϕ`` below;
 * ``force.png``: the human force's norm ``‖f_h‖`` with the stop threshold ``R`` and the forced
-  stop marked, and the force's components below.
+  stop marked, and the force's components below;
+* ``joints.png``: each joint's position ``q`` over the active law's reference (AIM ``q_r``, PIM
+  ``q̄_r``, dashed in the joint's colour), and below their distance ``|q_ref − q|`` on a log axis,
+  over the whole run (drawn when the run's data has ``q`` and ``q_ref``).
 
 The errors are drawn on log axes (finite-time convergence is a fall to the floor, which a linear
 axis flattens into zero), at most :data:`_DECADES` decades deep. ``torque.png`` and
@@ -34,7 +37,7 @@ pixels.
 from __future__ import annotations
 
 import io
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -126,11 +129,24 @@ class FigureData:
     segments: list[FigureSegment]
     #: the arm's name, which the titles end with (``""``: none)
     robot: str = ""
+    #: the joints' positions as angles [rad or m], ``(N, nv)``, and the active law's reference
+    #: (NaN in SSM): ``joints.png`` (``None``: not drawn)
+    q: np.ndarray | None = None
+    q_ref: np.ndarray | None = None
+    #: the unit of ``q``: ``rad``, ``m``, or ``rad or m`` for mixed joints
+    position_unit: str = "rad or m"
 
 
-def figure_data(result: Any, robot: str = "") -> FigureData:
+def figure_data(
+    result: Any,
+    robot: str = "",
+    to_angles: Callable[[np.ndarray], np.ndarray] | None = None,
+    position_unit: str = "rad or m",
+) -> FigureData:
     """The arrays and segments of ``result`` (a :class:`~ftic.sim.loop.Result`) the figures
-    draw; ``robot``, the arm's name, goes into their titles."""
+    draw; ``robot``, the arm's name, goes into their titles; ``to_angles`` turns its
+    configurations into angles (continuous joints: :meth:`ftic.robot.model.Robot.to_angles`;
+    without it, ``q`` is drawn only when it has one coordinate per joint)."""
     names = ("t", "mode", "v", "tau", "phi", "f_h", "e_im", "e_p")
     arrays = {k: np.asarray(getattr(result, k)) for k in names}
     segments = [
@@ -138,7 +154,21 @@ def figure_data(result: Any, robot: str = "") -> FigureData:
         for s in result.segments
     ]
     joints = list(result.joint_names)
-    return FigureData(**arrays, joint_names=joints, segments=segments, robot=robot)
+    q = getattr(result, "q", None)
+    q_ref = getattr(result, "q_ref", None)
+    if q is not None:
+        q = to_angles(np.asarray(q)) if to_angles is not None else np.asarray(q)
+        if q.shape[-1] != len(joints) or q_ref is None:
+            q = None
+    return FigureData(
+        **arrays,
+        joint_names=joints,
+        segments=segments,
+        robot=robot,
+        q=q,
+        q_ref=None if q is None else np.asarray(q_ref),
+        position_unit=position_unit,
+    )
 
 
 def _titled(title: str, result: Any) -> str:
@@ -345,6 +375,36 @@ def _draw(
     fig.suptitle(_titled("Control inputs over the run, switches dashed (cf. Fig. 5)", result))
     yield "torque", fig
     yield "force", _force(sheet, result, max_points, R, stop)
+    q, q_ref = getattr(result, "q", None), getattr(result, "q_ref", None)
+    if q is not None and q_ref is not None:
+        yield "joints", _joints(sheet, result, np.asarray(q), np.asarray(q_ref), max_points)
+
+
+def _joints(
+    sheet: _Sheet, result: Any, q: np.ndarray, q_ref: np.ndarray, max_points: int
+) -> Figure:
+    """q over the active law's reference above, their distance on a log axis below."""
+    sheet.clear()
+    fig, ax1, ax2 = sheet.fig, sheet.ax1, sheet.ax2
+    t = np.asarray(result.t)
+    names = list(result.joint_names)
+    _plot(ax1, *decimate(t, q, max_points), names)
+    xs, ys = decimate(t, q_ref, max_points)
+    for j, line in enumerate(list(ax1.lines)):
+        ax1.plot(xs[:, j], ys[:, j], lw=1, ls="--", color=line.get_color())
+    distance = np.abs(q_ref - q)
+    _plot(ax2, *decimate(t, distance, max_points), names)
+    _log_axis(ax2, distance)
+    for ax in (ax1, ax2):
+        _shade(ax, result.segments)
+    _mode_names(ax1, result.segments, t)
+    unit = getattr(result, "position_unit", "rad or m")
+    ax1.set_ylabel(f"joint position q [{unit}]")
+    ax2.set_ylabel(f"|q_ref − q| [{unit}]")
+    _legend(ax1, names)
+    title = "Positions q (solid) over the reference q_r / q̄_r (dashed); modes shaded"
+    fig.suptitle(_titled(title, result))
+    return fig
 
 
 def _log_axis(ax: Any, values: np.ndarray) -> None:

@@ -31,6 +31,7 @@ import numpy as np
 import yaml
 
 from ftic.analysis.metrics import Limits, SegmentAccumulator, save_metrics
+from ftic.analysis.units import known_unit
 from ftic.errors import FticError, OutputExists, RunInterrupted, SimulationDiverged
 from ftic.files import FileError, FolderLock, exchange, show_path, write_atomic
 from ftic.outputs.extras import Extras, write_extras
@@ -372,11 +373,17 @@ def extras(result: Any, experiment: Any, *, figures: bool, urdf: bool, fmt: str 
     draw = figures and len(result.t) > 1
     return Extras(
         description=nominal_description(experiment.robot) if urdf else None,
-        data=figure_data(result, experiment.robot.name) if draw else None,
+        data=_figure_data(result, experiment.robot) if draw else None,
         limits=thresholds(experiment.controller),
         intention=experiment.scenario.supervisor.type == "intention",
         fmt=fmt,
     )
+
+
+def _figure_data(result: Any, robot: Any) -> Any:
+    """What the figures draw of ``result``: titled with the arm, ``q`` as angles in its unit."""
+    unit = known_unit("rad or m", robot.joint_types)
+    return figure_data(result, robot.name, robot.to_angles, unit)
 
 
 def run_limits(experiment: Any) -> Any:
