@@ -339,6 +339,28 @@ def test_rerun_leaves_no_stale_outputs(tmp_path: Path) -> None:
     assert user_note.read_text() == "mine"
 
 
+def test_rerun_drops_derived_files_and_keeps_the_users(tmp_path: Path) -> None:
+    # Issue 25 item 5: an export of the old run disagrees with the new log, so it goes; a figure
+    # the user copied under a name of their own is theirs, so it stays.
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--set", "sim.duration=0.1"]) == 0
+    assert main(["export", str(out)]) == 0
+    assert (out / "log.csv").is_file()
+    mine = out / "figures" / "mine.png"
+    mine.write_bytes((out / "figures" / "torque.png").read_bytes())
+    (out / "figures" / "pim.svg").write_text("an old run's figure")
+    assert main(["run", "--out", str(out), "--set", "sim.duration=0.2"]) == 0
+    assert not (out / "log.csv").exists()  # it would disagree with the new log.npz
+    assert not (out / "figures" / "pim.svg").exists()
+    assert mine.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in (out / "figures").iterdir()) == [
+        "aim.png",
+        "force.png",
+        "mine.png",
+        "torque.png",
+    ]
+
+
 def test_usage_errors_are_one_line() -> None:
     proc = run_cli("run", "--bogus")
     assert proc.returncode == 2

@@ -33,7 +33,7 @@ import numpy as np
 
 from ftic.errors import ConfigError, FticError
 from ftic.files import atomic_file, check_output_file, show_path
-from ftic.outputs.run import MARKER, OUTPUTS
+from ftic.outputs.run import EXPORT_SUFFIXES, MARKER, OUTPUTS
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import scenario_robot
 from ftic.sim.logfile import read_log
@@ -42,7 +42,7 @@ __all__ = ["FORMATS", "SUFFIXES", "export_log", "load_log", "read_csv_units", "t
 
 #: Output formats, and the file suffix of each.
 FORMATS = ("csv", "hdf5", "parquet")
-SUFFIXES = {"csv": ".csv", "hdf5": ".h5", "parquet": ".parquet"}
+SUFFIXES = EXPORT_SUFFIXES
 _EXTRAS = {"hdf5": ("h5py", "hdf5"), "parquet": ("pyarrow", "parquet")}
 
 # unit of each array per kind of joint coordinate: (revolute, prismatic)

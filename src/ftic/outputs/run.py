@@ -35,6 +35,7 @@ from ftic.errors import FticError, OutputExists, RunInterrupted, SimulationDiver
 from ftic.files import FileError, FolderLock, exchange, show_path, write_atomic
 from ftic.outputs.extras import Extras, write_extras
 from ftic.outputs.intention_plot import thresholds
+from ftic.outputs.plots import FORMATS as FIGURE_FORMATS
 from ftic.outputs.plots import figure_data
 from ftic.outputs.provenance import provenance
 from ftic.resources import data_dir
@@ -48,6 +49,18 @@ from ftic.viz.replay import write_replay
 MARKER = ".ftic-run"
 #: What a run writes into its folder (and figures/).
 OUTPUTS = ("log.npz", "metrics.json", "scenario.yaml", "nominal.urdf", "replay.html", "figures")
+#: Suffix of each format ``ftic export`` writes the log in (``log.csv``…, beside ``log.npz``);
+#: here, not in :mod:`ftic.outputs.export` (which imports this module), so that a rerun can drop
+#: the exports of the run it replaces.
+EXPORT_SUFFIXES = {"csv": ".csv", "hdf5": ".h5", "parquet": ".parquet"}
+#: What was derived from a run and so goes with it: ``ftic export``'s logs beside ``log.npz``,
+#: and the figures a run draws (``figures/<stem>.<fmt>``). Any other file is the user's.
+DERIVED = frozenset(f"log{suffix}" for suffix in EXPORT_SUFFIXES.values())
+FIGURES = frozenset(
+    f"{stem}.{fmt}"
+    for stem in ("aim", "pim", "ssm", "torque", "force", "intention")
+    for fmt in FIGURE_FORMATS
+)
 Status = Literal["complete", "diverged", "interrupted"]
 
 
@@ -228,17 +241,19 @@ def _link_or_copy(src: str, dst: str) -> None:
 
 
 def _carry_over(old: Path, new: Path) -> None:
-    """Give ``new`` the entries of ``old`` that ftic did not write (a user's notes…).
+    """Give ``new`` the entries of ``old`` that ftic did not write (a user's notes, a figure of
+    their own in ``figures/``…); what the old run wrote or was derived from it (:data:`DERIVED`,
+    :data:`FIGURES`) is dropped, as it would disagree with the new run.
 
     They are hard-linked (copied where links are impossible), so ``old`` keeps them until it is
     deleted: a crash at any point loses none of them.
     """
     for entry in old.iterdir():
-        if entry.name == MARKER or (entry.name in OUTPUTS and entry.name != "figures"):
+        if entry.name in (MARKER, *DERIVED) or (entry.name in OUTPUTS and entry.name != "figures"):
             continue
         if entry.name == "figures" and entry.is_dir() and not entry.is_symlink():
             for f in entry.iterdir():
-                if f.suffix not in (".png", ".svg", ".pdf"):  # not ftic's figures: the user's
+                if f.name not in FIGURES and not (new / "figures" / f.name).exists():
                     (new / "figures").mkdir(exist_ok=True)
                     _copy_entry(f, new / "figures" / f.name)
         elif not (new / entry.name).exists():
