@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from pathlib import Path
 
 import pytest
 import yaml
 
 from ftic.cli import main
-from ftic.study.sweep import Table
+from ftic.study.sweep import JOURNAL, SweepFolder, Table
 from ftic.study.sweep_file import Point
 
 
@@ -60,3 +61,62 @@ def test_string_values_cannot_become_spreadsheet_formulas():
     assert rows[0]["robot.interaction_frame"] == "'" + values["robot.interaction_frame"]
     assert rows[0]["name"] == "'@cmd"
     assert rows[0]["k"] == "-1.5"  # a number is not quoted
+
+
+@pytest.mark.parametrize("address", ["tls://127.0.0.1:8786", "ucx://127.0.0.1:8786", "ws://h:1"])
+def test_a_scheduler_of_another_protocol_is_refused_first(tmp_path, capsys, address):
+    # tls:// raised Dask's TypeError (no ssl_context), ucx:// an abstract-class TypeError. The
+    # address is checked before the sweep file, so a bad file cannot hide it.
+    out = tmp_path / "out"
+    assert (
+        main(["sweep", str(tmp_path / "missing.yaml"), "--out", str(out), "--scheduler", address])
+        == 2
+    )
+    assert _one_line(capsys) == (
+        "error: --scheduler: only tcp:// addresses are supported (tcp://host:8786), "
+        f"got {address!r}"
+    )
+    assert not out.exists()
+
+
+#: Lines of a journal that are not a point's record (6 of these raised, so that the sweep could
+#: not resume until the journal was edited by hand).
+_CORRUPT = [
+    b"not json",
+    b"\xff\xfe",
+    b"[1, 2]",
+    b'"a string"',
+    b"null",
+    b'{"digest": ["unhashable"], "status": "ok", "message": "", "wall_time": 1.0}',
+    b'{"digest": "DIGEST"}',
+    b'{"digest": "DIGEST", "status": "complete", "message": "", "wall_time": 1.0}',
+    b'{"digest": "DIGEST", "status": "ok", "wall_time": 1.0}',
+    b'{"digest": "DIGEST", "status": "ok", "message": 5, "wall_time": 1.0}',
+    b'{"digest": "DIGEST", "status": "ok", "message": "", "wall_time": "fast"}',
+    b'{"digest": "DIGEST", "status": "ok", "message": "", "wall_time": 1.0, "metrics": [1]}',
+    b'{"digest": "DIGEST", "status": "ok", "message": "", "wall_time": 1.0, '
+    b'"metrics": {"segments": [{"mode": "AIM", "e": [1, "x"]}]}}',
+    b'{"digest": "DIGEST", "status": "ok", "message": "", "wall_time": 1.0, '
+    b'"metrics": {"segments": 7}}',
+    b"[" * 100_000,
+]
+
+
+def test_corrupt_journal_lines_are_skipped_and_their_points_run_again(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    good, bad = Point(0, {}, (), digest="a" * 64), Point(1, {}, (), digest="b" * 64)
+    record = {"digest": good.digest, "status": "ok", "message": "", "wall_time": 1.0}
+    lines = [json.dumps(record).encode()]
+    lines += [line.replace(b"DIGEST", bad.digest.encode()) for line in _CORRUPT]
+    (out / JOURNAL).write_bytes(b"\n".join(lines) + b"\n" + b'{"digest": "torn')
+    with pytest.warns(UserWarning) as caught:
+        entries = SweepFolder(out).journal()
+    assert list(entries) == [good.digest]  # the bad point is not done: a resume runs it again
+    (warning,) = caught
+    assert str(warning.message) == (
+        f"{str(out / JOURNAL)!r}: line 2 (and {len(_CORRUPT) - 1} more) is not a point's record; "
+        "skipped (its point runs again)"
+    )
+    rows = list(csv.DictReader(io.StringIO(Table([good, bad], entries).csv_text([]))))
+    assert [r["status"] for r in rows] == ["ok"]

@@ -24,7 +24,7 @@ from typing import Any
 
 from ftic.cli.common import exit_code, held_warnings, print_error, release, signal_name
 from ftic.errors import ConfigError
-from ftic.study.sweep import load_sweep, points, run_sweep
+from ftic.study.sweep import check_scheduler, load_sweep, points, run_sweep
 
 
 class _Printer:
@@ -53,6 +53,7 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(
             "--workers sets the size of the local cluster; a cluster at --scheduler has its own"
         )
+    check_scheduler(args.scheduler)
     sweep = load_sweep(args.file, args.robot)
     started = time.perf_counter()
     with held_warnings() as caught:

@@ -295,6 +295,33 @@ def _csv_cell(value: Any) -> str:
 
 # --------------------------------------------------------------------------- the output folder
 
+_STATUSES = ("ok", "diverged", "error")
+
+
+def journal_entry(line: bytes) -> dict[str, Any] | None:
+    """One line of the journal as a finished point's record, or ``None`` if it is not one (a
+    line torn by a kill, or edited by hand): every field the table reads has its type, and its
+    metrics flatten into columns."""
+    try:
+        e = json.loads(line)
+    except (ValueError, RecursionError):
+        return None
+    if not (
+        isinstance(e, dict)
+        and isinstance(e.get("digest"), str)
+        and e.get("status") in _STATUSES
+        and isinstance(e.get("message", 0), str | None)
+        and "wall_time" in e
+        and (e["wall_time"] is None or is_number(e["wall_time"]))
+        and isinstance(e.get("metrics"), dict | None)
+    ):
+        return None
+    try:
+        flatten(e.get("metrics"))
+    except Exception:  # any shape flatten cannot read (a list of mixed values, bad segments…)
+        return None
+    return e
+
 
 class SweepFolder:
     """A sweep's output folder (a context manager holding its lock): the journal of finished
@@ -342,17 +369,26 @@ class SweepFolder:
         path = self.out / JOURNAL
         if not os.path.lexists(path):
             return entries
+        bad: list[int] = []
         with os.fdopen(open_regular(path, os.O_RDONLY), "rb") as f:
-            for line in f:
-                try:
-                    e = json.loads(line)
-                    key = e["digest"]
-                except (ValueError, KeyError, TypeError):
+            for number, line in enumerate(f, 1):
+                e = journal_entry(line)
+                if e is None:
+                    if line.endswith(b"\n"):  # not the torn last line of a killed sweep
+                        bad.append(number)
                     continue
+                key = e["digest"]
                 if e.get("lost"):
                     entries.pop(key, None)
                 else:
                     entries[key] = e
+        if bad:
+            more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+            warnings.warn(
+                f"{show_path(path)}: line {bad[0]}{more} is not a point's record; skipped "
+                "(its point runs again)",
+                stacklevel=2,
+            )
         return entries
 
     def record(self, entry: dict[str, Any]) -> None:
@@ -454,6 +490,24 @@ class Summary:
     out: Path
 
 
+def check_scheduler(scheduler: str | None) -> None:
+    """Refuse a ``--scheduler`` address ftic cannot connect to: only ``tcp://host:port`` (or
+    ``host:port``, which Dask reads as tcp). ``tls://`` needs a security configuration ftic does
+    not pass, ``ucx://`` the UCX library; Dask fails on them with a traceback.
+
+    Raises:
+        ConfigError: another protocol.
+    """
+    if scheduler is None:
+        return
+    protocol, sep, _ = scheduler.partition("://")
+    if sep and protocol.lower() != "tcp":
+        raise ConfigError(
+            f"--scheduler: only tcp:// addresses are supported (tcp://host:8786), got "
+            f"{brief(scheduler)}"
+        )
+
+
 @contextlib.contextmanager
 def cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     """A Dask client: of a ``LocalCluster`` (one single-threaded worker process per core, or
@@ -469,6 +523,7 @@ def cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError, ValueError) as exc:
