@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from ftic.cli import main
+from ftic.cli.sweep import _Validating
 from ftic.study.sweep import JOURNAL, SweepFolder, Table
 from ftic.study.sweep_file import Point
 
@@ -120,3 +121,33 @@ def test_corrupt_journal_lines_are_skipped_and_their_points_run_again(tmp_path):
     )
     rows = list(csv.DictReader(io.StringIO(Table([good, bad], entries).csv_text([]))))
     assert [r["status"] for r in rows] == ["ok"]
+
+
+# --------------------------------------------------------------------------- item 9: validation
+
+
+def test_the_output_is_checked_before_the_points_are_validated(tmp_path, capsys):
+    # Validation takes ~28 ms a point: a bad --out must not wait behind 100,000 of them (here,
+    # a bad point stands for them: the old order reported it, not the output).
+    data = {"base": "paper_two_link", "grid": {"sim.duration": [0.01, -1.0]}}
+    file = tmp_path / "s.yaml"
+    file.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    out.write_text("a file")
+    assert main(["sweep", str(file), "--out", str(out)]) == 2
+    assert _one_line(capsys) == f"error: output {str(out)!r} exists and is not a folder"
+    assert out.read_text() == "a file"
+
+
+def test_validation_shows_its_progress_and_the_time_left(capsys):
+    now = [100.0]
+    shown = _Validating("big", 100_000, clock=lambda: now[0])
+    for done, t in [(1, 100.5), (50, 101.9), (72, 102.0), (100, 104.0), (250, 107.0)]:
+        now[0] = t
+        shown(done)
+    shown.end()
+    # nothing in the first 2 s, then a line every 5 s (stderr is not a terminal here)
+    assert capsys.readouterr().err.splitlines() == [
+        "big: validating the points: 72 of 100,000 (28 ms each; about 46 min left)",
+        "big: validating the points: 250 of 100,000 (28 ms each; about 47 min left)",
+    ]

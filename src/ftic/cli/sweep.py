@@ -19,12 +19,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from ftic.cli.common import exit_code, held_warnings, print_error, release, signal_name
 from ftic.errors import ConfigError
-from ftic.study.sweep import check_scheduler, load_sweep, points, run_sweep
+from ftic.study.sweep import SweepFolder, check_scheduler, load_sweep, points, run_sweep
 
 
 class _Printer:
@@ -47,6 +48,48 @@ class _Printer:
         self.text = text
 
 
+class _Validating:
+    """Progress of the validation on stderr, from 2 s on: the points checked and the time left,
+    a line every 5 s (rewritten in place every 0.5 s on a terminal)."""
+
+    def __init__(self, name: str, total: int, clock: Callable[[], float] = time.monotonic):
+        self.name, self.total, self.clock = name, total, clock
+        self.tty = sys.stderr.isatty()
+        self.start = clock()
+        self.due = self.start + 2.0
+        self.shown = False
+
+    def __call__(self, done: int) -> None:
+        now = self.clock()
+        if now < self.due or done >= self.total:
+            return
+        each = (now - self.start) / done
+        left = each * (self.total - done)
+        text = (
+            f"{self.name}: validating the points: {done:,} of {self.total:,} "
+            f"({each * 1e3:.0f} ms each; about {_duration(left)} left)"
+        )
+        if self.tty:
+            print(f"\r{text:<78}", end="", file=sys.stderr, flush=True)
+        else:
+            print(text, file=sys.stderr, flush=True)
+        self.shown = True
+        self.due = now + (0.5 if self.tty else 5.0)
+
+    def end(self) -> None:
+        """End the line rewritten in place, if any."""
+        if self.tty and self.shown:
+            print(file=sys.stderr, flush=True)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
 def main(args: argparse.Namespace) -> int:
 
     if args.scheduler is not None and args.workers is not None:
@@ -55,16 +98,21 @@ def main(args: argparse.Namespace) -> int:
         )
     check_scheduler(args.scheduler)
     sweep = load_sweep(args.file, args.robot)
+    out: Path = args.out if args.out is not None else Path("results") / sweep.name
+    SweepFolder.check(out)  # the cheap arguments first: validating can take minutes
     started = time.perf_counter()
+    shown = _Validating(sweep.name, sweep.size)
     with held_warnings() as caught:
-        pts = points(sweep)
+        try:
+            pts = points(sweep, shown)
+        finally:
+            shown.end()
     release(caught)
     print(
         f"{sweep.name}: {len(pts)} points validated in {time.perf_counter() - started:.1f} s",
         file=sys.stderr,
         flush=True,
     )
-    out: Path = args.out if args.out is not None else Path("results") / sweep.name
     try:
         summary = run_sweep(
             sweep,

@@ -336,17 +336,28 @@ class SweepFolder:
         self.out = Path(out)
         self._lock = FolderLock(self.out)
 
-    def __enter__(self) -> SweepFolder:
-        out = self.out
+    @staticmethod
+    def check(out: Path) -> None:
+        """Refuse an output that is a file, or a non-empty folder that is not a sweep's (cheap:
+        ``ftic sweep`` checks it before it validates the points).
+
+        Raises:
+            OutputExists: it cannot be a sweep's folder.
+        """
         if out.exists() and not out.is_dir():
             raise OutputExists(f"output {show_path(out)} exists and is not a folder")
+        if out.is_dir() and any(out.iterdir()) and not (out / SWEEP_MARKER).is_file():
+            raise OutputExists(
+                f"output folder {show_path(out)} is not empty and is not a sweep's; "
+                "choose another --out"
+            )
+
+    def __enter__(self) -> SweepFolder:
+        out = self.out
+        self.check(out)
         self._lock.__enter__()
         try:
-            if out.is_dir() and any(out.iterdir()) and not (out / SWEEP_MARKER).is_file():
-                raise OutputExists(
-                    f"output folder {show_path(out)} is not empty and is not a sweep's; "
-                    "choose another --out"
-                )
+            self.check(out)  # again, under the lock: another process may have written it since
             try:
                 out.mkdir(parents=True, exist_ok=True)
                 write_atomic(out / SWEEP_MARKER, b'{"kind": "sweep"}\n')
