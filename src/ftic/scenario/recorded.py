@@ -25,9 +25,11 @@ their line number in the file (1-based). NPZ: rows are named by their 0-based in
 
 from __future__ import annotations
 
+import hashlib
 import io
 import math
 import zipfile
+from collections import OrderedDict
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -44,6 +46,10 @@ MAX_FILE_BYTES = 50_000_000
 MAX_ARRAY_BYTES = 400_000_000
 #: Most rows (samples) of a recording.
 MAX_ROWS = 2_000_000
+#: Most bytes of parsed recordings a process keeps, so that the points of a sweep (each loads
+#: its scenario) parse a recording once: by the file's SHA-256 and how it is read.
+CACHE_BYTES = 64_000_000
+_parsed: OrderedDict[tuple[Any, ...], tuple[np.ndarray, np.ndarray]] = OrderedDict()
 
 
 class RecordingError(FticError, ValueError):
@@ -79,6 +85,36 @@ def read_recording(
     except FileError as exc:
         raise RecordingError(str(exc)) from None
     suffix = file.suffix.lower()
+    how = tuple((type(c), c) for c in (time, *_column_list(columns)))
+    key = (hashlib.sha256(data).digest(), suffix, how, header, MAX_ROWS, MAX_ARRAY_BYTES)
+    if key in _parsed:
+        _parsed.move_to_end(key)
+        times, values = _parsed[key]
+        return times.copy(), values.copy()
+    times, values = _parse(data, name, suffix, time, columns, header)
+    _keep(key, times, values)
+    return times.copy(), values.copy()
+
+
+def _keep(key: tuple[Any, ...], times: np.ndarray, values: np.ndarray) -> None:
+    """Cache a parsed recording, dropping the least recently used past :data:`CACHE_BYTES`."""
+    size = times.nbytes + values.nbytes
+    if size > CACHE_BYTES:
+        return
+    _parsed[key] = (times, values)
+    while sum(t.nbytes + v.nbytes for t, v in _parsed.values()) > CACHE_BYTES:
+        _parsed.popitem(last=False)
+
+
+def _parse(
+    data: bytes,
+    name: str,
+    suffix: str,
+    time: Column,
+    columns: Column | Sequence[Column],
+    header: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The checked times and values of a recording's bytes (see :func:`read_recording`)."""
     if suffix == ".npz":
         times, values, rows = _npz(data, name, time, columns)
     elif suffix in (".csv", ".txt"):
