@@ -79,9 +79,11 @@ def test_the_journal_is_not_appended_through_a_symlink(tmp_path, victim):
 
 def test_the_journal_still_appends_and_reads_back(tmp_path):
     with SweepFolder(_sweep_folder(tmp_path)) as folder:
-        folder.record({"digest": "a", "v": 1})
-        folder.record({"digest": "b", "v": 2})
-        assert folder.journal() == {"a": {"digest": "a", "v": 1}, "b": {"digest": "b", "v": 2}}
+        a = {"digest": "a", "status": "ok", "message": "", "wall_time": 1.0}
+        b = {"digest": "b", "status": "error", "message": "bad", "wall_time": None}
+        folder.record(a)
+        folder.record(b)
+        assert folder.journal() == {"a": a, "b": b}
 
 
 def test_a_fifo_journal_is_refused_when_read_before_any_point(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
@@ -91,6 +92,55 @@ def test_a_bad_log_is_one_line(tmp_path: Path, capsys) -> None:
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith(f"error: {str(tmp_path / 'log.npz')!r}") or "log.npz" in line
     assert not (tmp_path / "log.csv").exists()
+
+
+def _crafted(run: Path, folder: Path, change) -> Path:
+    """A copy of ``run`` whose log's arrays ``change`` edited."""
+    shutil.copytree(run, folder, ignore=shutil.ignore_patterns("log.csv"))  # another test's
+    with np.load(run / "log.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    change(arrays)
+    np.savez(folder / "log.npz", **arrays)
+    return folder
+
+
+@pytest.mark.parametrize(
+    ("case", "change", "message"),
+    [
+        ("short", lambda a: a.update(joint_names=np.array(["j1"])), "has length 1, expected 2"),
+        ("long", lambda a: a.update(joint_names=np.array(list("abc"))), "has length 3, expected 2"),
+        ("missing", lambda a: a.pop("joint_names"), "it has no 'joint_names' array"),
+        ("shaped", lambda a: a.update(joint_names=np.full((1, 2), "j")), "has shape (1, 2)"),
+    ],
+)
+def test_joint_names_of_the_wrong_length_or_shape_are_one_line(
+    run: Path, tmp_path: Path, capsys, case, change, message
+) -> None:
+    # Issue 25 item 7: too short dropped columns silently (or raised from zip); missing raised a
+    # KeyError.
+    folder = _crafted(run, tmp_path / case, change)
+    assert main(["export", str(folder)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"error: {str(folder / 'log.npz')!r} is not a valid ftic log: ")
+    assert message in line
+    assert not (folder / "log.csv").exists()
+
+
+def test_big_endian_arrays_export_to_parquet(run: Path, tmp_path: Path) -> None:
+    pq = pytest.importorskip("pyarrow.parquet")
+
+    def swap(arrays: dict[str, np.ndarray]) -> None:
+        for k, v in arrays.items():
+            if v.dtype.kind in "fi":
+                arrays[k] = v.astype(v.dtype.newbyteorder(">"))
+
+    folder = _crafted(run, tmp_path / "big_endian", swap)
+    assert main(["export", str(folder), "--to", "parquet"]) == 0  # Arrow raised on them
+    frame = pq.read_table(folder / "log.parquet")
+    expected = _expected(run)
+    assert frame.column_names == list(expected)
+    for name, col in expected.items():
+        np.testing.assert_array_equal(frame[name].to_numpy(), col, err_msg=name)
 
 
 def test_continuous_joints_and_wrenches_get_their_own_columns() -> None:

@@ -36,7 +36,7 @@ from ftic.files import atomic_file, check_output_file, show_path
 from ftic.outputs.run import EXPORT_SUFFIXES, MARKER, OUTPUTS
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import scenario_robot
-from ftic.sim.logfile import read_log
+from ftic.sim.logfile import LogError, read_log
 
 __all__ = ["FORMATS", "SUFFIXES", "export_log", "load_log", "read_csv_units", "table"]
 
@@ -92,6 +92,7 @@ def table(
         if array not in log:
             continue
         data = np.asarray(log[array])
+        data = data.astype(data.dtype.newbyteorder("="), copy=False)  # Arrow: native order only
         if array in _SCALARS:
             columns[array], units[array] = data, _SCALARS[array]
             continue
@@ -184,6 +185,11 @@ def export_log(
     target = Path(out) if out is not None else folder / f"log{SUFFIXES[fmt]}"
     check_output_file(target, _run_files(folder), "export")  # before any work
     log = read_log(folder / "log.npz")
+    if "joint_names" not in log:  # read_log allows it (ftic view draws without names)
+        where = show_path(folder / "log.npz")
+        raise LogError(f"{where} is not a valid ftic log: it has no 'joint_names' array")
+    if joint_types is not None and len(joint_types) != len(log["joint_names"]):
+        joint_types = None  # the scenario's robot is not the log's: units of unknown joints
     columns, units = table(log, joint_types)
     with atomic_file(target) as f:
         if fmt == "csv":

@@ -224,6 +224,8 @@ def _check_headers(
         if name == "joint_names":
             if len(shape) != 1 or dtype.kind != "U":
                 raise LogError(f"joint_names has shape {shape} and dtype {dtype}")
+            if shape[0] != nv:  # one a velocity coordinate (a continuous joint has 2 in q)
+                raise LogError(f"joint_names has length {shape[0]}, expected {nv} (a name a joint)")
             continue
         if name not in ROW_ARRAYS:
             continue  # an array of a newer ftic: ignored
