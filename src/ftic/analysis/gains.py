@@ -35,6 +35,7 @@ from ftic.control.continuity import shorter
 from ftic.control.modes import SafetyStop
 from ftic.control.multimodal import FRICTION, IMPLICIT
 from ftic.robot.statics import NominalInverse
+from ftic.sim.logfile import ROW_ARRAYS, LogError
 from ftic.sim.loop import Result, find_segments
 
 #: ``5^¼``, the factor of eq. (16)'s first condition.
@@ -289,10 +290,31 @@ def scenario_gains(experiment: Any, mode: str) -> dict[str, float]:
 
 def result_from_log(log: dict[str, np.ndarray], experiment: Any) -> Any:
     """A :class:`~ftic.sim.loop.Result` from the arrays of a ``log.npz`` of ``experiment``'s
-    scenario, with its segments."""
+    scenario, with its segments.
 
+    Raises:
+        LogError: an array the report needs is missing, ``q``, ``v`` or ``a`` is not finite (they
+            go to Pinocchio), or ``law`` names a law the scenario does not have.
+    """
+    missing = [n for n in Result.ARRAYS if n not in log and n != "saturated"]
+    if missing:
+        raise LogError(
+            f"it has no {', '.join(map(repr, missing))} array" + "s" * (len(missing) > 1)
+        )
     names = [n for n in Result.ARRAYS if n in log]
     arrays: dict[str, Any] = {n: np.asarray(log[n]) for n in names}
+    for n in names:  # float16 or float32 logs: Pinocchio takes float64
+        if ROW_ARRAYS.get(n) == "f":
+            arrays[n] = arrays[n].astype(np.float64)
+    for n in ("q", "v", "a"):
+        rows = np.flatnonzero(~np.isfinite(arrays[n]).all(axis=1))
+        if len(rows):
+            raise LogError(f"{n} is not finite at row {rows[0]} (t = {arrays['t'][rows[0]]:.6g} s)")
+    n_laws = len(experiment.controller.laws)
+    law = arrays["law"]
+    if len(law) and (law.min() < 0 or law.max() >= n_laws):
+        bad = law[(law < 0) | (law >= n_laws)][0]
+        raise LogError(f"law holds {bad}, expected 0 to {n_laws - 1} (the scenario's laws)")
     result = Result(
         **arrays,
         joint_names=list(experiment.robot.joint_names),

@@ -34,9 +34,10 @@ from ftic.analysis.gains import (
 )
 from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
+from ftic.files import show_path
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
-from ftic.sim.logfile import read_log
+from ftic.sim.logfile import LogError, read_log
 
 
 def evaluate(
@@ -52,7 +53,11 @@ def evaluate(
     release(caught)
     if from_run is not None:
         log = read_log(from_run / "log.npz", nq=experiment.robot.nq)
-        result = result_from_log(log, experiment)
+        try:
+            result = result_from_log(log, experiment)
+        except LogError as exc:
+            where = show_path(from_run / "log.npz")
+            raise LogError(f"{where} is not a valid log of its scenario: {exc}") from None
         source = f"the run in {from_run}/"
     else:
         try:
