@@ -358,6 +358,7 @@ def test_rerun_drops_derived_files_and_keeps_the_users(tmp_path: Path) -> None:
     assert sorted(p.name for p in (out / "figures").iterdir()) == [
         "aim.png",
         "force.png",
+        "joints.png",
         "mine.png",
         "torque.png",
     ]

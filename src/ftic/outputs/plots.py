@@ -67,6 +67,9 @@ _TITLES = {
     1: ("pim", "e_p", "tracking error |eₚ| [rad]", "Passive interaction mode (cf. Fig. 3)"),
     2: ("ssm", "v", "joint velocity |q̇| [rad/s]", "Safety-stop mode (cf. Fig. 4)"),
 }
+#: The names (stems) of the figures :func:`figures` draws, in order (``intention`` is
+#: :mod:`ftic.outputs.intention_plot`'s).
+FIGURE_STEMS = (*(stem for stem, *_ in _TITLES.values()), "torque", "force", "joints")
 #: The modes' background colours, by mode code (AIM green, PIM blue, SSM red, as
 #: ``intention.png`` and the replay page colour them), and their opacity.
 MODE_COLOURS = {0: "#2ca02c", 1: "#1f77b4", 2: "#d62728"}

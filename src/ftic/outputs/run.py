@@ -36,8 +36,8 @@ from ftic.errors import FticError, OutputExists, RunInterrupted, SimulationDiver
 from ftic.files import FileError, FolderLock, exchange, show_path, write_atomic
 from ftic.outputs.extras import Extras, write_extras
 from ftic.outputs.intention_plot import thresholds
+from ftic.outputs.plots import FIGURE_STEMS, figure_data
 from ftic.outputs.plots import FORMATS as FIGURE_FORMATS
-from ftic.outputs.plots import figure_data
 from ftic.outputs.provenance import provenance
 from ftic.resources import data_dir
 from ftic.robot.description import nominal_description
@@ -58,9 +58,7 @@ EXPORT_SUFFIXES = {"csv": ".csv", "hdf5": ".h5", "parquet": ".parquet"}
 #: and the figures a run draws (``figures/<stem>.<fmt>``). Any other file is the user's.
 DERIVED = frozenset(f"log{suffix}" for suffix in EXPORT_SUFFIXES.values())
 FIGURES = frozenset(
-    f"{stem}.{fmt}"
-    for stem in ("aim", "pim", "ssm", "torque", "force", "intention")
-    for fmt in FIGURE_FORMATS
+    f"{stem}.{fmt}" for stem in (*FIGURE_STEMS, "intention") for fmt in FIGURE_FORMATS
 )
 Status = Literal["complete", "diverged", "interrupted"]
 
