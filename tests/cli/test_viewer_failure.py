@@ -7,7 +7,6 @@ from __future__ import annotations
 import os
 import re
 import select
-import shutil
 import signal
 import subprocess
 import sys
@@ -17,7 +16,8 @@ from typing import IO
 
 import pytest
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+from browser import CHROMIUM, HEADLESS
+
 FTIC = [sys.executable, "-m", "ftic.cli"]
 #: 6 s of the paper's scenario at real time: the AIM → PIM switch at 8 s is not reached, but
 #: the browser is killed while frames flow, which is what broke the run
@@ -80,15 +80,8 @@ def _browser(url: str, profile: Path) -> subprocess.Popen[bytes]:
     """A headless Chromium on ``url`` that stays open (its remote-debugging port keeps it)."""
     return subprocess.Popen(
         [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
+            *HEADLESS,
             "--disable-gpu",
-            "--use-angle=swiftshader",
-            "--enable-unsafe-swiftshader",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--no-first-run",
             "--remote-debugging-port=0",
             f"--user-data-dir={profile}",
             url,

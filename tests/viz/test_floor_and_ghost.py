@@ -5,7 +5,6 @@ looked at in headless Chromium."""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 from pathlib import Path
@@ -14,13 +13,13 @@ import numpy as np
 import pytest
 from matplotlib import image
 
+from browser import CHROMIUM, HEADLESS
 from ftic.cli import main
 from ftic.robot import load_robot
 from ftic.sim.logfile import read_log
 from ftic.viz.scene import GHOST_COLOR, Scene
 
 ROOT = Path(__file__).resolve().parents[2]
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 @pytest.fixture(scope="module")
@@ -45,15 +44,8 @@ def _screenshot(url: str, tmp: Path) -> np.ndarray:
     for attempt in range(3):  # headless Chromium now and then hangs at start-up: try again
         proc = subprocess.Popen(
             [
-                CHROMIUM,
-                "--headless",
-                "--no-sandbox",
+                *HEADLESS,
                 "--disable-gpu",
-                "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--no-first-run",
                 f"--user-data-dir={tmp / f'profile{attempt}'}",
                 "--window-size=1200,800",
                 "--hide-scrollbars",

@@ -37,6 +37,7 @@ import pytest
 import umsgpack
 from matplotlib import image
 
+from browser import CHROMIUM, HEADLESS
 from ftic.cli import main
 from ftic.errors import FticError, FticWarning
 from ftic.robot import Robot, load_robot
@@ -45,7 +46,6 @@ from ftic.viz import replay as replay_page
 from ftic.viz import scene as viz
 
 ROOT = Path(__file__).resolve().parents[2]
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 needs_chromium = pytest.mark.skipif(
     not Path(CHROMIUM).is_file(), reason="no Chromium (apt-get install chromium) to render with"
 )
@@ -230,15 +230,8 @@ def run_chromium(
 ) -> str:
     """Load ``url`` in headless Chromium with ``outputs`` (``--screenshot=…``…); its stdout."""
     args = [
-        CHROMIUM,
-        "--headless",
-        "--no-sandbox",
-        "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader",
-        "--disable-background-networking",
-        "--disable-component-update",
+        *HEADLESS,
         "--disable-sync",
-        "--no-first-run",
         "--disable-quic",
         f"--window-size={size[0]},{size[1]}",
         "--hide-scrollbars",
