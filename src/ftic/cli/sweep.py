@@ -31,7 +31,14 @@ from typing import Any
 
 from ftic.cli.common import exit_code, held_warnings, print_error, release, signal_name
 from ftic.errors import ConfigError
-from ftic.study.sweep import SweepFolder, check_scheduler, load_sweep, points, run_sweep
+from ftic.study.sweep import (
+    SweepFolder,
+    Workers,
+    check_scheduler,
+    load_sweep,
+    points,
+    run_sweep,
+)
 
 
 class _Printer:
@@ -96,6 +103,32 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
+def _validated(sweep: Any, pool: Workers) -> list[Any]:
+    """The sweep's points, validated with progress. The cluster starts once the first point is
+    valid, and its workers start while the others are validated; a cluster that could not start
+    stops the validation at once (a scheduler that cannot be reached is known in seconds)."""
+    started = time.perf_counter()
+    shown = _Validating(sweep.name, sweep.size)
+
+    def on_point(done: int) -> None:
+        pool.start()
+        pool.check()
+        shown(done)
+
+    with held_warnings() as caught:
+        try:
+            pts = points(sweep, on_point)
+        finally:
+            shown.end()
+    release(caught)
+    print(
+        f"{sweep.name}: {len(pts)} points validated in {time.perf_counter() - started:.1f} s",
+        file=sys.stderr,
+        flush=True,
+    )
+    return pts
+
+
 def main(args: argparse.Namespace) -> int:
 
     if args.scheduler is not None and args.workers is not None:
@@ -106,30 +139,18 @@ def main(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.file, args.robot, args.samples, args.overrides)
     out: Path = args.out if args.out is not None else Path("results") / sweep.name
     SweepFolder.check(out)  # the cheap arguments first: validating can take minutes
-    started = time.perf_counter()
-    shown = _Validating(sweep.name, sweep.size)
-    with held_warnings() as caught:
-        try:
-            pts = points(sweep, shown)
-        finally:
-            shown.end()
-    release(caught)
-    print(
-        f"{sweep.name}: {len(pts)} points validated in {time.perf_counter() - started:.1f} s",
-        file=sys.stderr,
-        flush=True,
-    )
     try:
-        summary = run_sweep(
-            sweep,
-            pts,
-            out,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            keep=args.keep,
-            progress=_Printer(),
-            figure=not args.no_figure,
-        )
+        with Workers(args.scheduler, args.workers, start=False) as pool:
+            pts = _validated(sweep, pool)
+            summary = run_sweep(
+                sweep,
+                pts,
+                out,
+                keep=args.keep,
+                progress=_Printer(),
+                figure=not args.no_figure,
+                pool=pool,
+            )
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", None)
         print_error(

@@ -420,6 +420,7 @@ def write_outputs(
     urdf: bool = True,
     fmt: str = "png",
     command: list[str] | None = None,
+    log: bool = True,
 ) -> list[Any]:
     """Write a run's files into ``folder``; returns its segment metrics (for the summary).
 
@@ -439,6 +440,8 @@ def write_outputs(
         fmt: the figures' file format, ``png``, ``svg`` or ``pdf``.
         command: the command line ``metrics.json``'s provenance names (default: this
             process's, as ``ftic …``).
+        log: write ``log.npz`` (``False`` for a sweep's point whose folder is not kept:
+            ``metrics`` must then be given).
 
     Raises:
         FileError: a file cannot be written (disk full…), naming it.
@@ -446,7 +449,7 @@ def write_outputs(
     with np.errstate(all="ignore"):  # metrics of a run that blew up are inf, not warnings
         return _write_outputs(
             result, experiment, folder, figures, replay, metrics, chunks, warnings, urdf, fmt,
-            command,
+            command, log,
         )  # fmt: skip
 
 
@@ -462,14 +465,15 @@ def _write_outputs(
     urdf: bool,
     fmt: str,
     command: list[str] | None,
+    log: bool,
 ) -> list[Any]:
 
     s = experiment.scenario
     target = folder / "log.npz"
     try:
-        if chunks is not None and result.bin != 1:  # an envelope in memory: the log is on disk
+        if log and chunks is not None and result.bin != 1:  # an envelope: the log is on disk
             write_log_from_chunks(target, chunks, result.ARRAYS, result.joint_names, result.dt)
-        else:  # every row is in memory: the same file, without reading the chunks back
+        elif log:  # every row is in memory: the same file, without reading the chunks back
             result.save(target)
         if metrics is None:  # from the rows in memory (every tick), as from the stream
             accumulator = metrics_accumulator(experiment)

@@ -1,12 +1,12 @@
 """Sweeps: one scenario run over many points (gains, perturbations, arms) on a Dask cluster.
 
 The sweep file and its points are :mod:`ftic.study.sweep_file`'s (its docstring has the format);
+a point's run on a worker is :mod:`ftic.study.point`'s, the cluster :mod:`ftic.study.cluster`'s;
 :mod:`ftic.study.sweep_plot` draws ``sweep.png``.
 
-:func:`run_sweep` sits on top of the single-run API (:func:`~ftic.scenario.load_scenario`,
-:func:`~ftic.sim.builder.build`, :func:`~ftic.outputs.run.write_outputs`,
-:class:`~ftic.outputs.run.RunFolder`): a Dask task (:func:`run_point`) runs one point in a
-temporary folder and returns its metrics (and its files, if they are kept); the client appends
+:func:`run_sweep` sits on top of the single-run API: a Dask task
+(:func:`~ftic.study.point.run_point`) runs one point as ``ftic run`` does, in a temporary folder,
+and returns its metrics (and its files, if they are kept); the client appends
 each result to a journal as it arrives and rewrites ``results.csv`` from it. A point is known by
 the hash of its resolved scenario (:func:`digest`): rerunning a killed sweep skips the points
 the journal holds.
@@ -16,33 +16,31 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import importlib
 import io
 import json
-import logging
 import math
 import os
-import socket
-import tempfile
+import threading
 import time
 import uuid
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
 
-from ftic.errors import ConfigError, FticError, OutputExists
-from ftic.files import FileError, FolderLock, brief, open_regular, show_path, write_atomic
-from ftic.outputs.run import RunFolder, stream_run, write_outputs
-from ftic.scenario.schema import load_scenario
-from ftic.sim.builder import build
+from ftic.errors import OutputExists
+from ftic.files import FileError, FolderLock, open_regular, show_path, write_atomic
+from ftic.outputs.run import RunFolder
+from ftic.study.cluster import Workers, check_scheduler, cluster
+from ftic.study.point import KEEP, STATUSES, Keep, Task, run_point
 from ftic.study.sweep_file import (
     Point,
     Sweep,
     cell_text,
-    digest,
     expand,
     is_number,
     load_sweep,
@@ -52,9 +50,15 @@ from ftic.study.sweep_file import (
 )
 from ftic.study.sweep_plot import save_figure
 
-__all__ = [  # the sweep file's API, for ``from ftic.study.sweep import …``
+__all__ = [  # the sweep's API, for ``from ftic.study.sweep import …``
+    "KEEP",
+    "STATUSES",
     "Point",
     "Sweep",
+    "Task",
+    "Workers",
+    "check_scheduler",
+    "cluster",
     "expand",
     "load_sweep",
     "points",
@@ -64,10 +68,6 @@ __all__ = [  # the sweep file's API, for ``from ftic.study.sweep import …``
     "value_text",
 ]
 
-Keep = Literal["none", "failed", "all"]
-KEEP: tuple[Keep, ...] = ("none", "failed", "all")
-#: A point's status: it ran to the end, its simulation diverged, or it could not run.
-STATUSES = ("ok", "diverged", "error")
 #: Written into a sweep's output folder, so that a folder of something else is never used.
 SWEEP_MARKER = ".ftic-sweep"
 JOURNAL = ".journal.jsonl"
@@ -77,90 +77,6 @@ TAIL = ("status", "message", "wall_time")
 #: Metric fields left out of the flattened columns: they name the segment's mode and error,
 #: which the column's segment label already says.
 _NOT_COLUMNS = ("mode", "error")
-
-# --------------------------------------------------------------------------- one point (a task)
-
-
-@dataclass(frozen=True)
-class Task:
-    """What a worker needs to run one point (plain data: it travels to the cluster).
-
-    Attributes:
-        base: the base scenario (an absolute path or a shipped name).
-        overrides: the point's ``--set`` assignments.
-        digest: the hash the client computed, which the worker's scenario must match.
-        keep: which folders to send back (``none``, ``failed``, ``all``).
-    """
-
-    base: str
-    overrides: tuple[str, ...]
-    digest: str
-    keep: Keep
-
-
-def _set_options(overrides: tuple[str, ...]) -> list[str]:
-    """The point's overrides as ``ftic run`` options: ``--set A --set B…``."""
-    return [x for assignment in overrides for x in ("--set", assignment)]
-
-
-def run_point(task: Task) -> dict[str, Any]:
-    """Run one point as ``ftic run`` does, into a temporary folder (the Dask task).
-
-    Never raises for what a point can do wrong: the outcome is in the returned dict, ``status``
-    (``ok``, ``diverged``, ``error``), ``message``, ``wall_time`` [s], ``metrics`` (the text of
-    ``metrics.json``, or ``None``), ``files`` (the folder's files, relative path → bytes, when
-    ``keep`` asks for them, else ``None``), ``cpu_time`` [s] (the worker process's) and
-    ``worker`` (host and pid).
-    """
-
-    start, cpu = time.perf_counter(), time.process_time()
-    out: dict[str, Any] = {"status": "error", "message": "", "metrics": None, "files": None}
-    out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    try:
-        with warnings.catch_warnings(), tempfile.TemporaryDirectory(prefix="ftic-point-") as tmp:
-            warnings.simplefilter("ignore")  # the client showed them when it validated the point
-            scenario = load_scenario(task.base, list(task.overrides))
-            mine = digest(scenario)
-            if mine != task.digest:
-                raise ConfigError(
-                    f"this worker resolves the point to another scenario (hash {mine[:12]}, the "
-                    f"client's {task.digest[:12]}): workers need the same ftic and the same files "
-                    "at the same paths as the client"
-                )
-            experiment = build(scenario)
-            folder = Path(tmp)
-            run = stream_run(experiment, folder)  # as ftic run: the same metrics, bit for bit
-            if run.status == "interrupted":
-                raise run.failure
-            status = "ok" if run.status == "complete" else "diverged"
-            if run.failure is not None:
-                out["message"] = str(run.failure)
-            write_outputs(
-                run.result,
-                experiment,
-                folder,
-                figures=False,
-                replay=False,
-                metrics=run.metrics,
-                chunks=run.chunks.folder,
-                warnings=run.warnings,
-                command=["ftic", "run", str(task.base), *_set_options(task.overrides)],
-            )
-            run.chunks.remove()
-            out["metrics"] = (folder / "metrics.json").read_text("utf-8")
-            if task.keep == "all" or (task.keep == "failed" and status != "ok"):
-                out["files"] = {
-                    str(f.relative_to(folder)): f.read_bytes()
-                    for f in sorted(folder.rglob("*"))
-                    if f.is_file()
-                }
-            out["status"] = status
-    except Exception as exc:  # a point that cannot run is a row, not the end of the sweep
-        out["message"] = str(exc) if isinstance(exc, FticError) else f"{type(exc).__name__}: {exc}"
-    out["wall_time"] = time.perf_counter() - start
-    out["cpu_time"] = time.process_time() - cpu
-    return out
-
 
 # --------------------------------------------------------------------------- the table
 
@@ -295,8 +211,6 @@ def _csv_cell(value: Any) -> str:
 
 # --------------------------------------------------------------------------- the output folder
 
-_STATUSES = ("ok", "diverged", "error")
-
 
 def journal_entry(line: bytes) -> dict[str, Any] | None:
     """One line of the journal as a finished point's record, or ``None`` if it is not one (a
@@ -309,7 +223,7 @@ def journal_entry(line: bytes) -> dict[str, Any] | None:
     if not (
         isinstance(e, dict)
         and isinstance(e.get("digest"), str)
-        and e.get("status") in _STATUSES
+        and e.get("status") in STATUSES
         and isinstance(e.get("message", 0), str | None)
         and "wall_time" in e
         and (e["wall_time"] is None or is_number(e["wall_time"]))
@@ -480,7 +394,8 @@ class Summary:
     Attributes:
         total, skipped, ok, diverged, error: point counts (``skipped``: done before, resumed).
         workers: worker threads of the cluster.
-        startup: seconds to start (or reach) the cluster and warm its workers.
+        startup: seconds waited for the cluster to start (or be reached) and its workers to
+            warm up, beyond the time it started in while the points were validated.
         elapsed: seconds from the first point submitted to the last result.
         task_times: each point's ``wall_time`` on its worker, for the points run now.
         cpu_times: the same points' CPU time on their worker (below ``task_times`` when the
@@ -501,72 +416,6 @@ class Summary:
     out: Path
 
 
-def check_scheduler(scheduler: str | None) -> None:
-    """Refuse a ``--scheduler`` address ftic cannot connect to: only ``tcp://host:port`` (or
-    ``host:port``, which Dask reads as tcp). ``tls://`` needs a security configuration ftic does
-    not pass, ``ucx://`` the UCX library; Dask fails on them with a traceback.
-
-    Raises:
-        ConfigError: another protocol.
-    """
-    if scheduler is None:
-        return
-    protocol, sep, _ = scheduler.partition("://")
-    if sep and protocol.lower() != "tcp":
-        raise ConfigError(
-            f"--scheduler: only tcp:// addresses are supported (tcp://host:8786), got "
-            f"{brief(scheduler)}"
-        )
-
-
-@contextlib.contextmanager
-def cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
-    """A Dask client: of a ``LocalCluster`` (one single-threaded worker process per core, or
-    ``workers``), or of the running cluster at ``scheduler``.
-
-    A task whose worker dies is run again on another one once (``allowed-failures: 1`` for the
-    local cluster's scheduler; a cluster of your own has its own setting), then reported.
-
-    Raises:
-        FileError: the scheduler cannot be reached.
-    """
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        check_scheduler(scheduler)
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise FileError(
-                f"cannot connect to the Dask scheduler at {brief(scheduler)}: {exc}"
-            ) from None
-        with client:
-            yield client
-        return
-    n = workers if workers is not None else len(os.sched_getaffinity(0))
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        local = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,  # not Dask's warnings of tasks cancelled at the end
-        )
-    with local, Client(local) as client:
-        yield client
-
-
-def _warm() -> None:
-    """Run a 10 ms point of the paper's scenario, perturbed, on a worker: its imports
-    (Pinocchio, the URDF writer) and caches are then loaded, so that the first point's time is
-    its own."""
-    base = "paper_two_link"
-    overrides = ("sim.duration=0.01", "robot.nominal.urdf=null", "robot.nominal.perturbation={}")
-    run_point(Task(base, overrides, digest(load_scenario(base, list(overrides))), "none"))
-
-
 def run_sweep(
     sweep: Sweep,
     pts: list[Point],
@@ -578,6 +427,7 @@ def run_sweep(
     progress: Callable[[Progress], None] | None = None,
     figure: bool = True,
     task: Callable[[Task], dict[str, Any]] = run_point,
+    pool: Workers | None = None,
 ) -> Summary:
     """Run the points not yet done into ``out``; write the tables, ``sweep.yaml`` and the figure.
 
@@ -591,11 +441,15 @@ def run_sweep(
         progress: called with the :class:`Progress` as points finish (and every second).
         figure: draw ``sweep.png``.
         task: what runs a point on a worker (:func:`run_point`; a test's stand-in).
+        pool: the cluster, already starting (:class:`~ftic.study.cluster.Workers`, made
+            before the points were validated, so that its workers start meanwhile); it is
+            closed, in the background, as soon as the points are done. ``None``: one is started
+            here from ``scheduler`` and ``workers``, if any point is left to run.
 
     Raises:
-        OutputExists, FileError: the folder cannot be used.
+        OutputExists, FileError: the folder cannot be used, or the cluster reached.
     """
-    with SweepFolder(out) as folder:
+    with SweepFolder(out) as folder, contextlib.ExitStack() as stack:
         text = yaml.safe_dump(sweep.resolved(), sort_keys=False, allow_unicode=True)
         header = f"# the resolved sweep: 'ftic sweep {out}/sweep.yaml' runs the same points\n"
         write_atomic(out / "sweep.yaml", (header + text).encode())
@@ -608,19 +462,24 @@ def run_sweep(
         startup = 0.0
         task_times: list[float] = []
         cpu_times: list[float] = []
+        if pool is None and todo:
+            pool = stack.enter_context(Workers(scheduler, workers))
         try:
             if todo:
-                with cluster(scheduler, workers) as client:
-                    client.run(_warm)
-                    state.workers = sum(
-                        w["nthreads"] for w in client.scheduler_info()["workers"].values()
-                    )
-                    startup = time.perf_counter() - start
-                    times = (task_times, cpu_times)
-                    _run(client, sweep, todo, folder, table, keep, state, progress, times, task)
+                assert pool is not None
+                client = pool.client()
+                state.workers = sum(
+                    w["nthreads"] for w in client.scheduler_info()["workers"].values()
+                )
+                startup = time.perf_counter() - start
+                times = (task_times, cpu_times)
+                _preload(figure)
+                _run(client, sweep, todo, folder, table, keep, state, progress, times, task)
             else:
                 startup = time.perf_counter() - start
         finally:  # the journal is the record: a point an interrupt caught half-noted is in it
+            if pool is not None:
+                pool.close_soon()  # its workers exit while the tables and figure are written
             journal = folder.journal()
             table.entries.update({p.digest: journal[p.digest] for p in pts if p.digest in journal})
             table.write(out, axes, parquet=True)
@@ -642,6 +501,20 @@ def run_sweep(
             cpu_times=cpu_times,
             out=out,
         )
+
+
+def _preload(figure: bool) -> None:
+    """Import, in a background thread, what the end of the sweep needs (matplotlib for the
+    figure, pyarrow for the Parquet table: 0.5 s), while the client waits for the points."""
+
+    names = ("matplotlib.figure", "matplotlib.backends.backend_agg") if figure else ()
+
+    def load() -> None:
+        for name in (*names, "pyarrow.parquet"):
+            with contextlib.suppress(ImportError):  # pyarrow is an extra
+                importlib.import_module(name)
+
+    threading.Thread(target=load, name="ftic-preload", daemon=True).start()
 
 
 def _answer(future: Any, killed: type[BaseException]) -> tuple[dict[str, Any], bool]:
