@@ -37,6 +37,7 @@ from ftic.study.sweep import (
     check_scheduler,
     load_sweep,
     points,
+    probe_scheduler,
     run_sweep,
 )
 
@@ -136,6 +137,8 @@ def main(args: argparse.Namespace) -> int:
             "--workers sets the size of the local cluster; a cluster at --scheduler has its own"
         )
     check_scheduler(args.scheduler)
+    if args.scheduler is not None:
+        probe_scheduler(args.scheduler)  # a second; the points can take minutes
     sweep = load_sweep(args.file, args.robot, args.samples, args.overrides)
     out: Path = args.out if args.out is not None else Path("results") / sweep.name
     SweepFolder.check(out)  # the cheap arguments first: validating can take minutes

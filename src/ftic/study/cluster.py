@@ -72,7 +72,7 @@ def probe_scheduler(scheduler: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
             waits for a request), or something that is not a Dask message (an SSH banner).
     """
     host, port = _host_port(scheduler)
-    where = f"the Dask scheduler at {brief(scheduler)}"
+    where = f"the --scheduler address {brief(scheduler)}"
     head = b""
     try:
         with socket.create_connection((host, port), timeout=timeout) as sock:
@@ -94,7 +94,7 @@ def probe_scheduler(scheduler: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
             raise FileError(f"{where} closed the connection at once: is it a Dask scheduler?")
         kind = {b"SSH-": "an SSH server", b"HTTP": "an HTTP server"}.get(head[:4], "")
         raise FileError(
-            f"{where} is not a Dask scheduler: it sent {brief(repr(head))}"
+            f"{where} is not a Dask scheduler: it sent {brief(head.decode('latin-1'))}"
             + (f" ({kind})" if kind else "")
         )
 

@@ -35,7 +35,7 @@ import yaml
 from ftic.errors import OutputExists
 from ftic.files import FileError, FolderLock, open_regular, show_path, write_atomic
 from ftic.outputs.run import RunFolder
-from ftic.study.cluster import Workers, check_scheduler, cluster
+from ftic.study.cluster import Workers, check_scheduler, cluster, probe_scheduler
 from ftic.study.point import KEEP, STATUSES, Keep, Task, run_point
 from ftic.study.sweep_file import (
     Point,
@@ -62,6 +62,7 @@ __all__ = [  # the sweep's API, for ``from ftic.study.sweep import …``
     "expand",
     "load_sweep",
     "points",
+    "probe_scheduler",
     "run_point",
     "run_sweep",
     "sweep_path",

@@ -30,7 +30,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,6 +53,9 @@ from ftic.version import version
 
 #: Most points a sweep may have.
 MAX_POINTS = 100_000
+#: The most ``key=value`` assignments a sweep's points may hold (points × keys: about 200 bytes
+#: each in memory, so 400 MB), as ``sim.max_work`` bounds a run.
+MAX_ASSIGNMENTS = 2_000_000
 #: The robot axis's column in the table.
 ROBOT_KEY = "robot"
 
@@ -142,9 +145,11 @@ class Point:
         """Its folder's name under ``points/``: the hash's first 12 hex digits."""
         return self.digest[:12]
 
-    def describe(self) -> str:
-        """``key=value, …`` of its swept values."""
-        return ", ".join(f"{k}={value_text(v)}" for k, v in self.values.items()) or "no axes"
+    def describe(self, most: int = 6) -> str:
+        """``key=value, …`` of its swept values: the first ``most``, then how many more."""
+        shown = [f"{k}={value_text(v)}" for k, v in itertools.islice(self.values.items(), most)]
+        more = len(self.values) - len(shown)
+        return ", ".join(shown + ([f"… and {more} more"] if more > 0 else [])) or "no axes"
 
 
 # --------------------------------------------------------------------------- the file
@@ -222,6 +227,13 @@ def load_sweep(
     if sweep.size > MAX_POINTS:
         raise ConfigError(
             f"{where}: {sweep.size:,} points, more than the {MAX_POINTS:,} a sweep may have"
+        )
+    keys = len(sweep.axes()) + len(spec.set)
+    if sweep.size * keys > MAX_ASSIGNMENTS:
+        raise ConfigError(
+            f"{where}: {sweep.size:,} points of {keys:,} keys each are "
+            f"{sweep.size * keys:,} assignments, more than the {MAX_ASSIGNMENTS:,} a sweep "
+            "holds in memory: split it into sweeps of fewer points, or sweep fewer keys"
         )
     return sweep
 
@@ -457,29 +469,39 @@ def _draw(draw: dict[str, Any], rng: Any) -> Any:
 
 def expand(sweep: Sweep) -> list[Point]:
     """The sweep's points, in order (their digests not yet computed: see :func:`points`)."""
-    import numpy as np
+    return list(_expand(sweep))
 
+
+def _expand(sweep: Sweep) -> Iterator[Point]:
+    """:func:`expand`, one point at a time: point 0 is checked before point 1 is drawn, so a
+    sweep whose points are all wrong costs one point's memory and time."""
     spec = sweep.spec
     fixed = [f"{k}={value_text(v)}" for k, v in spec.set.items()]
     robots: list[str | None] = list(sweep.robots) if sweep.robots is not None else [None]
-    grid = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
+    grid = itertools.product(*spec.grid.values()) if spec.grid else [()]
     zipped = list(zip(*spec.zip.values(), strict=True)) if spec.zip else [()]
-    draws: list[dict[str, Any]] = [{}]
-    if spec.random:
-        draws = []
-        for i in range(spec.random.samples):
-            rng = np.random.default_rng([spec.random.seed, i])
-            draws.append({k: _draw(d, rng) for k, d in spec.random.draw.items()})
-    out: list[Point] = []
-    for robot, cell, row, drawn in itertools.product(robots, grid, zipped, draws):
+    samples = range(spec.random.samples) if spec.random else range(1)
+    index = 0
+    for robot, cell, row, i in itertools.product(robots, grid, zipped, samples):
         values: dict[str, Any] = {ROBOT_KEY: robot} if robot is not None else {}
         values.update(zip(spec.grid, cell, strict=True))
         values.update(zip(spec.zip, row, strict=True))
-        values.update(drawn)
+        values.update(_drawn(spec.random, i))
         swept = [f"{k}={value_text(v)}" for k, v in values.items() if k != ROBOT_KEY]
         overrides = (*robot_overrides(robot), *fixed, *swept)
-        out.append(Point(len(out), values, overrides, robot))
-    return out
+        yield Point(index, values, overrides, robot)
+        index += 1
+
+
+def _drawn(random: RandomSpec | None, i: int) -> dict[str, Any]:
+    """Sample ``i``'s draws: ``numpy.random.default_rng([seed, i])``, the same whatever the
+    count of samples and the grid cell."""
+    if random is None:
+        return {}
+    import numpy as np  # numpy loads in 0.1 s: the CLI's other commands need none of this
+
+    rng = np.random.default_rng([random.seed, i])
+    return {k: _draw(d, rng) for k, d in random.draw.items()}
 
 
 def digest(scenario: Any) -> str:
@@ -505,7 +527,7 @@ def points(sweep: Sweep, on_point: Callable[[int], None] | None = None) -> list[
 
     out: list[Point] = []
     by_digest: dict[str, Point] = {}
-    for p in expand(sweep):
+    for p in _expand(sweep):
         try:
             scenario = load_scenario(sweep.base, list(p.overrides))
             build(scenario)
