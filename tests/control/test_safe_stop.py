@@ -14,6 +14,7 @@ import pytest
 
 from ftic.analysis.metrics import segment_metrics
 from ftic.control import Mode
+from ftic.control.multimodal import MultiModalController
 from ftic.resources import shipped_configs
 from ftic.scenario import load_scenario, robot_overrides
 from ftic.sim.builder import build
@@ -146,3 +147,21 @@ def test_without_the_hand_over_the_stop_integral_restarts_at_zero():
     sta = c.laws[2].sta
     np.testing.assert_allclose(sta.z, c.dt * (sta.l3 * np.sign(v) + sta.l4 * v), atol=1e-15)
     assert c.ramp_ticks == 0 and c.handover == frozenset()
+
+
+def test_a_controller_built_by_hand_stops_as_a_scenarios_does():
+    """``MultiModalController``'s own defaults are the scenario's safe stop (the integral handed
+    over, the force on a ramp), not the paper's literal law: the README's own loop and a user's
+    code that builds the class get the same torques, bit for bit, as ``ftic run``."""
+    s = load_scenario(shipped_configs()["paper_two_link"])
+    ours, theirs = build(s), build(s)
+    c = theirs.controller
+    by_hand = MultiModalController(
+        c.model, c.laws, c.continuity, c.supervisor, c.dt, effort_limit=c.effort_limit
+    )
+    assert by_hand.handover == ours.controller.handover == {Mode.SSM}
+    assert by_hand.ramp_ticks == ours.controller.ramp_ticks == 10
+    theirs.controller = by_hand
+    a, b = ours.run(), theirs.run()
+    assert [seg.mode for seg in a.segments] == [seg.mode for seg in b.segments]
+    np.testing.assert_array_equal(a.tau, b.tau)

@@ -119,6 +119,7 @@ class BaselineController(MultiModalController):
             Continuity(1.0, 1.0, n, enabled=False) if continuity is None else continuity,
             supervisor,
             dt,
+            handover=(),  # a baseline has no super-twisting integral to hand over
             force_ramp=force_ramp,
             stop_settle=stop_settle,
             angles=angles,

@@ -18,8 +18,8 @@ from numpy.typing import ArrayLike
 
 from ftic.control.admittance import AdmittanceModel
 from ftic.control.continuity import Continuity
-from ftic.control.modes import ActiveInteraction, Mode, PassiveTracking, SafetyStop
-from ftic.control.multimodal import MultiModalController
+from ftic.control.modes import ActiveInteraction, PassiveTracking, SafetyStop
+from ftic.control.multimodal import SAFE_FORCE_RAMP, SAFE_HANDOVER, MultiModalController
 from ftic.control.super_twisting import SuperTwisting
 from ftic.control.supervisor import Supervisor
 from ftic.scenario.signals import Constant, Signal
@@ -42,7 +42,7 @@ def controller_for(
     impedance: tuple[ArrayLike, ArrayLike, ArrayLike] = PAPER_IMPEDANCE,
     convention: Literal["paper", "compliant"] = "paper",
     phi: tuple[float, float] = (5.0, 5.0),
-    force_ramp: float = 0.01,
+    force_ramp: float = SAFE_FORCE_RAMP,
     effort_limit: ArrayLike | None = None,
 ) -> MultiModalController:
     """The paper's controller on ``model``: laws 0 AIM, 1 PIM, 2 SSM (module docstring).
@@ -100,7 +100,7 @@ def controller_for(
         Supervisor([0.0], R, stop=2),
         dt,
         effort_limit=effort_limit,
-        handover=(Mode.SSM,),
+        handover=SAFE_HANDOVER,
         force_ramp=force_ramp,
     )
 

@@ -171,6 +171,14 @@ class Switch:
     settling_time: float
 
 
+#: The modes whose entry hands the super-twisting integral over by default: the stop, whose
+#: literal restart at ``z = 0`` speeds the arm up (module docstring). A scenario's default too
+#: (``controller.ssm.handover: integral``).
+SAFE_HANDOVER: tuple[Mode, ...] = (Mode.SSM,)
+#: The force ramp ``T_r`` [s] by default, a scenario's too (``controller.phi.force_ramp``).
+SAFE_FORCE_RAMP = 0.01
+
+
 class MultiModalController:
     """The paper's controller, usable from any fixed-rate loop.
 
@@ -189,9 +197,12 @@ class MultiModalController:
         absorb: ``"command"`` (ϕ takes over the whole previous command) or ``"feedback"`` (only
             its feedback part; module docstring).
         handover: the modes on whose entry the super-twisting integral ``z`` is handed over
-            from the law before (module docstring); empty: it restarts at 0, the paper's law.
+            from the law before (module docstring); default the stop (:data:`SAFE_HANDOVER`,
+            as a scenario's); empty: it restarts at 0, the paper's law, whose stop speeds the
+            arm up.
         force_ramp: ``T_r`` [s], ``≥ 0``: the force's jump at a switch is carried on a linear
-            ramp this long instead of in ϕ (module docstring); 0: in ϕ, the paper's law.
+            ramp this long instead of in ϕ (module docstring); default
+            :data:`SAFE_FORCE_RAMP`, as a scenario's; 0: in ϕ, the paper's law.
         stop_settle: the longest ϕ transition [s] on entry to the stop (module docstring);
             ``None``: as any other switch's.
         admittance_components: ``None``: AIM's admittance model (7) is driven by ``τ_h = Jᵀ f_h``
@@ -245,8 +256,8 @@ class MultiModalController:
         absorb: str = "command",
         admittance_components: Sequence[int] | None = None,
         implicit_friction: bool | ArrayLike = False,
-        handover: Collection[Mode] = (),
-        force_ramp: float = 0.0,
+        handover: Collection[Mode] = SAFE_HANDOVER,
+        force_ramp: float = SAFE_FORCE_RAMP,
         stop_settle: float | None = None,
     ) -> None:
         nv = nominal.nv
