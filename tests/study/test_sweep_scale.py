@@ -6,8 +6,13 @@ writes only what the table needs, with the same metrics."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import socket
+import subprocess
+import sys
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -177,3 +182,61 @@ def test_a_point_not_kept_writes_no_log_and_gives_the_same_metrics() -> None:
     ours, theirs = json.loads(none["metrics"]), json.loads(kept["metrics"])
     assert ours.pop("provenance")["scenario_sha256"] == theirs.pop("provenance")["scenario_sha256"]
     assert ours == theirs
+
+
+# --------------------------------------------------------------------------- start-up
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from ``/proc``)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def test_the_workers_start_while_the_points_are_validated(tmp_path: Path) -> None:
+    """3,000 points take half a minute to validate; the cluster's worker processes are up
+    meanwhile. A SIGTERM then says that it came during the validation (nothing ran), and leaves
+    no worker behind."""
+    data = {"base": "paper_two_link", "set": {"sim.duration": 0.01}}
+    data["random"] = {"samples": 3000, "draw": {"controller.R": {"uniform": [10.0, 20.0]}}}
+    file = tmp_path / "s.yaml"
+    file.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    args = ["sweep", str(file), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ftic.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            workers = _children(proc.pid)
+            if len(workers) >= 2:
+                break
+            time.sleep(0.05)
+        assert len(workers) >= 2, "no worker processes started during the validation"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert "points validated" not in err  # the workers were up before the validation ended
+    assert err.splitlines()[-1] == "error: interrupted by SIGTERM while validating the points"
+    assert proc.returncode == 143
+    assert not (out / "results.csv").exists()
+    deadline = time.monotonic() + 20  # the resource tracker exits once its pipe is closed
+    while time.monotonic() < deadline and any(Path(f"/proc/{pid}").exists() for pid in workers):
+        time.sleep(0.05)
+    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()]

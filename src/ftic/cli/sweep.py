@@ -137,11 +137,12 @@ def main(args: argparse.Namespace) -> int:
             "--workers sets the size of the local cluster; a cluster at --scheduler has its own"
         )
     check_scheduler(args.scheduler)
-    if args.scheduler is not None:
-        probe_scheduler(args.scheduler)  # a second; the points can take minutes
     sweep = load_sweep(args.file, args.robot, args.samples, args.overrides)
     out: Path = args.out if args.out is not None else Path("results") / sweep.name
     SweepFolder.check(out)  # the cheap arguments first: validating can take minutes
+    if args.scheduler is not None:
+        probe_scheduler(args.scheduler)  # under a second when it answers
+    pts: list[Any] | None = None
     try:
         with Workers(args.scheduler, args.workers, start=False) as pool:
             pts = _validated(sweep, pool)
@@ -156,10 +157,13 @@ def main(args: argparse.Namespace) -> int:
             )
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", None)
-        print_error(
-            f"interrupted by {signal_name(signum)}; the points done are in {out}/results.csv: "
-            "rerun the same command to resume"
-        )
+        if pts is None:
+            print_error(f"interrupted by {signal_name(signum)} while validating the points")
+        else:
+            print_error(
+                f"interrupted by {signal_name(signum)}; the points done are in "
+                f"{out}/results.csv: rerun the same command to resume"
+            )
         return exit_code(signum)
     resumed = f" ({summary.skipped} done before)" if summary.skipped else ""
     plural = "s" if summary.workers != 1 else ""

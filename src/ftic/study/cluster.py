@@ -133,7 +133,10 @@ def cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
             processes=True,
             host="127.0.0.1",
             dashboard_address=None,
-            silence_logs=logging.ERROR,  # not Dask's warnings of tasks cancelled at the end
+            # not Dask's own reports of a shutdown (tasks cancelled at the end, a heartbeat cut
+            # short when a warming worker is closed): a point that fails is a row, a cluster
+            # that cannot start an exception
+            silence_logs=logging.CRITICAL,
         )
     with local, Client(local) as client:
         yield client
