@@ -458,11 +458,9 @@ def run_sweep(
         table = Table(pts, {p.digest: journal[p.digest] for p in pts if p.digest in journal})
         todo = [p for p in pts if p.digest not in table.entries]
         state = Progress(len(pts), skipped=len(pts) - len(todo))
-        axes = sweep.axes()
         start = time.perf_counter()
         startup = 0.0
-        task_times: list[float] = []
-        cpu_times: list[float] = []
+        times: tuple[list[float], list[float]] = ([], [])
         if pool is None and todo:
             pool = stack.enter_context(Workers(scheduler, workers))
         try:
@@ -473,21 +471,16 @@ def run_sweep(
                     w["nthreads"] for w in client.scheduler_info()["workers"].values()
                 )
                 startup = time.perf_counter() - start
-                times = (task_times, cpu_times)
                 _preload(figure)
                 _run(client, sweep, todo, folder, table, keep, state, progress, times, task)
-            else:
-                startup = time.perf_counter() - start
         finally:  # the journal is the record: a point an interrupt caught half-noted is in it
             if pool is not None:
                 pool.close_soon()  # its workers exit while the tables and figure are written
             journal = folder.journal()
             table.entries.update({p.digest: journal[p.digest] for p in pts if p.digest in journal})
-            table.write(out, axes, parquet=True)
+            table.write(out, sweep.axes(), parquet=True)
         if figure:
-            draws = sweep.spec.random.draw if sweep.spec.random else {}
-            continuous = tuple(k for k, d in draws.items() if "choice" not in d)
-            save_figure(out / "sweep.png", table.rows(), axes, sweep.name, continuous)
+            _figure(out / "sweep.png", sweep, table)
         statuses = [e["status"] for e in table.entries.values()]
         return Summary(
             total=len(pts),
@@ -498,10 +491,17 @@ def run_sweep(
             workers=state.workers,
             startup=startup,
             elapsed=state.elapsed,
-            task_times=task_times,
-            cpu_times=cpu_times,
+            task_times=times[0],
+            cpu_times=times[1],
             out=out,
         )
+
+
+def _figure(path: Path, sweep: Sweep, table: Table) -> None:
+    """Draw ``sweep.png``: random draws other than choices are binned, as continuous axes."""
+    draws = sweep.spec.random.draw if sweep.spec.random else {}
+    continuous = tuple(k for k, d in draws.items() if "choice" not in d)
+    save_figure(path, table.rows(), sweep.axes(), sweep.name, continuous)
 
 
 def _preload(figure: bool) -> None:
