@@ -1,7 +1,7 @@
-"""The certificate (ftic.analysis.certificate, ftic.analysis.gains.certificate): the SDP's P
-checked without the
-LMI's matrices, the run-side quantities checked against the log's own dynamics, the CLI as a
-user calls it, and tune ending certified (docs/controllers.md, "A certificate that holds")."""
+"""The certificate (ftic.analysis.certificate, ftic.analysis.run_certificate.certificate): the
+SDP's P checked without the LMI's matrices, the run-side quantities checked against the log's
+own dynamics, the CLI as a user calls it, and tune ending certified (docs/controllers.md, "A
+certificate that holds")."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from ftic.analysis import certificate as cert
-from ftic.analysis import gains
+from ftic.analysis import gains, run_certificate
 from ftic.cli.common import config_path
 from ftic.cli.tune import judged
 from ftic.scenario import load_scenario
@@ -120,7 +120,7 @@ def test_w_and_rho_reproduce_the_logged_sliding_dynamics(paper_run) -> None:
     experiment, result = paper_run
     robot = experiment.robot
     for seg in result.segments:
-        d = gains.sliding_data(experiment, result, seg)
+        d = run_certificate.sliding_data(experiment, result, seg)
         sl = slice(seg.first, seg.stop)
         q, r = result.q[sl], result.r[sl]
         mdata, ndata = robot.model.createData(), robot.nominal.createData()
@@ -140,7 +140,7 @@ def test_w_and_rho_reproduce_the_logged_sliding_dynamics(paper_run) -> None:
 
 def test_paper_gains_the_certificate_fails(paper_run) -> None:
     experiment, result = paper_run
-    doc = gains.certificate(experiment, result)
+    doc = run_certificate.certificate(experiment, result)
     lumped = {m["mode"]: m["d_c_estimated"] for m in gains.check(experiment, result)["modes"]}
     assert not doc["holds"] and doc["per"] == "joint"
     for mode in ("AIM", "PIM", "SSM"):
@@ -166,7 +166,7 @@ def test_the_literal_stop_is_not_certified_at_the_paper_gains() -> None:
     literal = ["controller.ssm.handover=none", "controller.phi.force_ramp=0"]
     experiment = build(load_scenario(path, literal))
     result = experiment.run()
-    m = gains.certificate(experiment, result)["modes"]["SSM"]
+    m = run_certificate.certificate(experiment, result)["modes"]["SSM"]
     assert not m["holds"] and m["C_certified"] < m["C_needed"]
 
 
@@ -236,7 +236,7 @@ def test_half_the_paper_gains_fail_the_certificate_and_the_run_misbehaves() -> N
             data["controller"]["phi"]["force_ramp"] = 0.0
         experiment = build(validate(data, path.parent))
         result = experiment.run()
-        doc = gains.certificate(experiment, result)
+        doc = run_certificate.certificate(experiment, result)
         pim, ssm = doc["modes"]["PIM"], doc["modes"]["SSM"]
         assert not pim["holds"] and pim["C_needed"] > 10 * pim["C_certified"]
         assert not ssm["holds"] and ssm["C_needed"] > 4 * ssm["C_certified"]

@@ -25,14 +25,8 @@ from typing import Any
 import numpy as np
 
 from ftic.analysis.certificate import CertificateUnavailable
-from ftic.analysis.gains import (
-    TRANSIENT,
-    certificate,
-    certificate_text,
-    check,
-    report_text,
-    result_from_log,
-)
+from ftic.analysis.gains import check, report_text, result_from_log
+from ftic.analysis.run_certificate import TRANSIENT, certificate, certificate_text
 from ftic.cli.common import config_path, held_warnings, release
 from ftic.errors import SimulationDiverged
 from ftic.files import show_path

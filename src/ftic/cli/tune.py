@@ -3,12 +3,10 @@
 names that arm).
 
 **Target ``certificate``** (the default; :mod:`ftic.analysis.certificate`). Runs the scenario,
-measures
-per mode and joint the range of ``G_jj`` and the ``C`` the run needs
-(:func:`ftic.analysis.gains.certificate`), and scales each joint's four STA gains of the scenario
-by the
-smallest factor that the certificate certifies for ``margin × C`` on that range
-(:func:`ftic.analysis.certificate.smallest_scale`), at least ``--min-scale`` (default 1: the
+measures per mode and joint the range of ``G_jj`` and the ``C`` the run needs
+(:func:`ftic.analysis.run_certificate.certificate`), and scales each joint's four STA gains of
+the scenario by the smallest factor that the certificate certifies for ``margin × C`` on that
+range (:func:`ftic.analysis.certificate.smallest_scale`), at least ``--min-scale`` (default 1: the
 certificate promises convergence in some time, not good tracking at 1 kHz; on UR5 the smallest
 certified gains, 0.05 times the scenario's, tracked 30 times worse) and never lower than the
 round before (a lower scale
@@ -45,16 +43,9 @@ import numpy as np
 import yaml
 
 from ftic.analysis.certificate import smallest_scale
-from ftic.analysis.gains import (
-    GAIN_KEYS,
-    MODE_KEY,
-    TRANSIENT,
-    certificate,
-    check,
-    joint_gains,
-    tuned,
-)
+from ftic.analysis.gains import MODE_KEY, check, tuned
 from ftic.analysis.metrics import window_max
+from ftic.analysis.run_certificate import GAIN_KEYS, TRANSIENT, certificate, joint_gains
 from ftic.cli.arguments import MARGIN
 from ftic.cli.common import StatusLine, config_path, held_warnings, release
 from ftic.errors import SimulationDiverged

@@ -106,7 +106,7 @@ class NominalInverse:
         self, robot: Robot, q: np.ndarray, v: np.ndarray, compensated: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Over logged ticks (rows), for the certificate
-        (:func:`ftic.analysis.gains.sliding_data`): the
+        (:func:`ftic.analysis.run_certificate.sliding_data`): the
         true and nominal inertia ``M(q)``, ``M0(q)`` (full symmetric matrices, ``(N, nv, nv)``)
         and ``Δh = h − h0`` (``(N, nv)``) with ``h = C q̇ + G + F q̇`` of the true model and
         ``h0 = C0 q̇ + G0 + D_c q̇``, ``D_c`` the friction the controller compensates."""
