@@ -68,14 +68,24 @@ def test_view_prints_its_url_within_two_seconds(short_run: Path) -> None:
 
 
 async def _browse(web_url: str, proc: subprocess.Popen[bytes], timeout: float) -> None:
-    """Connect to the viewer as a browser does, and stay until ``proc`` ends."""
+    """Connect to the viewer as a browser does, answer meshcat's ``capture_image`` (sent once
+    the scene is, to learn that the browser has it) as a browser does, and stay until ``proc``
+    ends."""
+    import umsgpack
     from tornado.websocket import websocket_connect
 
     url = urlparse(web_url)
     ws = await websocket_connect(f"ws://{url.hostname}:{url.port}/")
     deadline = time.monotonic() + timeout
     while proc.poll() is None and time.monotonic() < deadline:
-        await asyncio.sleep(0.1)  # the frames queue up in the client, unread
+        try:
+            message = await asyncio.wait_for(ws.read_message(), 0.1)
+        except TimeoutError:
+            continue
+        if message is None:
+            break
+        if isinstance(message, bytes) and umsgpack.unpackb(message).get("type") == "capture_image":
+            await ws.write_message('{"type": "img", "data": "data:image/png;base64,"}')
     ws.close()
 
 

@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 from ftic.errors import ConfigError
 from ftic.resources import scenario_path
+from ftic.viz.live import LOAD_TIMEOUT
 
 T = TypeVar("T")
 
@@ -98,7 +99,9 @@ def exit_code(signum: int | None) -> int:
 
 def show_viewer(viewer: Any, wait: bool | None) -> None:
     """Print the viewer's URL at once; then, if ``wait`` (default: in a terminal), wait for a
-    browser to connect."""
+    browser to connect and draw the scene (:meth:`~ftic.viz.live.LiveViewer.wait_for_browser`):
+    one line if it leaves first (the wait goes on), a warning if it takes over
+    :data:`~ftic.viz.live.LOAD_TIMEOUT` seconds (the playback starts)."""
     print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
     if wait if wait is not None else sys.stdin.isatty():
         print(
@@ -106,7 +109,11 @@ def show_viewer(viewer: Any, wait: bool | None) -> None:
             file=sys.stderr,
             flush=True,
         )
-        viewer.wait_for_browser()
+        left = "the browser left before it had drawn the scene; waiting for another browser"
+        if not viewer.wait_for_browser(on_left=lambda: print(left, file=sys.stderr, flush=True)):
+            print_warning(
+                f"the browser has not drawn the scene within {LOAD_TIMEOUT:g} s; starting anyway"
+            )
 
 
 class StatusLine:

@@ -468,8 +468,11 @@ class Scene:
             out[path] = {"visible": m == mode}
         return out
 
-    def camera(self, vis: Any, points: np.ndarray, aspect: float = 1.5) -> None:
-        """Frame ``points``, looking along the normal of their plane if they are coplanar."""
+    def camera(
+        self, vis: Any, points: np.ndarray, aspect: float = 1.5, elevation: float = 0.0
+    ) -> None:
+        """Frame ``points``, looking along the normal of their plane if they are coplanar,
+        from at least ``elevation`` degrees above the horizontal (looking down on them)."""
         centre = (points.min(axis=0) + points.max(axis=0)) / 2
         _, sv, vt = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
         n = vt[-1]
@@ -478,6 +481,10 @@ class Scene:
             d = n * (np.sign(-n[1]) if abs(n[1]) > 1e-3 else np.sign(n[0]))
         else:
             d = np.array([1.0, -1.2, 0.7]) / np.linalg.norm([1.0, -1.2, 0.7])
+        face, flat = d, np.array([d[0], d[1], 0.0])
+        low = math.radians(elevation)
+        if math.asin(min(max(d[2], -1.0), 1.0)) < low and np.linalg.norm(flat) > 1e-9:
+            d = math.cos(low) * flat / np.linalg.norm(flat) + math.sin(low) * _Z
         right = np.cross(-d, _Z) / np.linalg.norm(np.cross(-d, _Z))
         rel, tan = points - centre, math.tan(math.radians(_FOV) / 2)
         half_w, half_h = np.abs(rel @ right).max(), np.abs(rel @ np.cross(right, -d)).max()
@@ -488,8 +495,8 @@ class Scene:
         vis["/meshcat"].set_transform(shift)
         vis["/Axes"].set_transform(shift)
         if planar:  # the grid as graph paper behind the plane of motion
-            behind = -d * (depth + 0.15 * self.reach)
-            shift = pin.SE3(pin.Quaternion.FromTwoVectors(_Z, d).matrix(), behind).homogeneous
+            behind = -face * (np.abs(rel @ face).max() + 0.15 * self.reach)
+            shift = pin.SE3(pin.Quaternion.FromTwoVectors(_Z, face).matrix(), behind).homogeneous
         vis["/Grid"].set_transform(shift)
         vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
         vis["/Background"].set_property("bottom_color", [0.72, 0.75, 0.8])

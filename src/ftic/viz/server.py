@@ -84,7 +84,8 @@ class SpawnedServer:
 
     It runs in its own session (process group, so that :func:`stop_server` kills all of it), and
     gets SIGKILL when this process dies (:func:`die_with_parent`). Its output goes to an
-    unlinked file, opened for appending, which :meth:`urls` polls for the two URLs it prints.
+    unlinked file, opened for appending, which :meth:`urls` polls for the two URLs it prints
+    and :meth:`browsers` for the websockets it opens and closes (closed by :meth:`stop`).
 
     Raises:
         ViewerError: it cannot be started.
@@ -141,8 +142,24 @@ class SpawnedServer:
         except BaseException:
             self.stop()
             raise
-        finally:
-            log.close()
+
+    def browsers(self) -> int | None:
+        """How many browsers (websockets) are connected now, from the ``opened:`` and
+        ``closed:`` lines the server prints for each; ``None`` once the log is closed."""
+        if self._log.closed:
+            return None
+        with contextlib.suppress(OSError):
+            out, size = b"", os.fstat(self._log.fileno()).st_size
+            while len(out) < size:
+                more = os.pread(self._log.fileno(), 1 << 20, len(out))
+                if not more:
+                    break
+                out += more
+            lines = out.decode("utf-8", "replace").splitlines()
+            return sum(x.startswith("opened:") for x in lines) - sum(
+                x.startswith("closed:") for x in lines
+            )
+        return None
 
     def stop(self) -> None:
         """Kill the server; idempotent."""
@@ -166,4 +183,5 @@ def start_server(timeout: float) -> tuple[subprocess.Popen[bytes], str, str]:
     """
     server = SpawnedServer()
     zmq_url, web_url = server.urls(timeout)
+    server._log.close()  # nothing reads it now
     return server.proc, zmq_url, web_url
