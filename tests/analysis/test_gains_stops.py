@@ -119,5 +119,5 @@ def test_a_surge_warns_beyond_the_noise_of_the_command_tick() -> None:
     (line,) = surge_warnings(
         {**figures, "speed_at_command": 0.2313, "peak_speed": 0.2464, "surge_ratio": 1.065}
     )
-    assert line.startswith("the stop at t = 6 s sped the arm up: peak ‖q̇‖∞ 0.246 rad/s")
+    assert line.startswith("the stop at t = 6 s sped the arm up: peak ‖q̇‖∞ 0.246 (rad/s or m/s)")
     assert "(1.06×)" in line

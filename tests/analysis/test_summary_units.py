@@ -44,10 +44,14 @@ def test_the_summary_names_the_units_of_revolute_joints(metrics) -> None:
     assert named[0][2:4] == ["e_p", "rad"]
     (stop,) = [line for line in text.splitlines() if line.startswith("stop at")]
     assert re.search(r"joint path up to [0-9.e+-]+ rad(,|$)", stop), stop
+    assert re.search(r"peak ‖q̇‖∞ [0-9.e+-]+ rad/s \(from ", stop), stop
 
 
 def test_mixed_or_unknown_joints_keep_both_units(metrics) -> None:
     for kinds in (None, ["revolute", "prismatic"]):
         text = summary_table(metrics, kinds)
         assert " e_p [rad or m] " in text and "(rad or m)" in text
-    assert " e_p [m] " in summary_table(metrics, ["prismatic", "prismatic"])
+        assert re.search(r"peak ‖q̇‖∞ [0-9.e+-]+ \(rad/s or m/s\) \(from ", text), text
+    prismatic = summary_table(metrics, ["prismatic", "prismatic"])
+    assert " e_p [m] " in prismatic
+    assert re.search(r"peak ‖q̇‖∞ [0-9.e+-]+ m/s \(from .*joint path up to [0-9.e+-]+ m", prismatic)

@@ -193,6 +193,6 @@ def test_the_paper_stop_figures_show_the_surge_and_a_slow_phi_warns(
     assert err.count("warning: ϕ of the switch at t = ") == 2, err
     # and the stop, driven by the slow ϕ, carries joint 2 past its limit (max |q2| − π)
     beyond = np.abs(read_log(tmp_path / "b" / "log.npz")["q"][15_000:, 1]).max() - 3.14159
-    excursion = f"SSM at 15–20 s: joint 'joint2' went {beyond:.3g} (rad or m) past its position"
+    excursion = f"SSM at 15–20 s: joint 'joint2' went {beyond:.3g} rad past its position"
     assert f"warning: {excursion}" in err
     assert len(json.loads((tmp_path / "b" / "metrics.json").read_text())["warnings"]) == 4

@@ -145,6 +145,8 @@ class Limits:
         velocity: velocity limits (inf where none).
         q_index: column of each joint's position in the log's ``q``.
         names: the joints' names, for the warnings on excursions (``joint 3`` where none).
+        types: the joints' kinds (``"revolute"``, ``"prismatic"``, ``"continuous"``), for the
+            units of the warnings (``rad or m`` where not given).
     """
 
     lower: np.ndarray
@@ -152,6 +154,7 @@ class Limits:
     velocity: np.ndarray
     q_index: np.ndarray
     names: tuple[str, ...] = ()
+    types: tuple[str, ...] = ()
 
 
 def convergence_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
@@ -469,7 +472,7 @@ class SegmentAccumulator:
                 peak_speed=seg.peak,
                 speed_at_command=seg.speed_at_command,
             ).to_dict()
-            self.warnings += surge_warnings(figures)
+            self.warnings += surge_warnings(figures, limits.types if limits is not None else None)
         beyond_q = beyond_v = None
         if limits is not None:
             beyond_q = _beyond(seg.q_lo, seg.q_hi, limits.lower, limits.upper)
@@ -535,12 +538,15 @@ def excursion_warnings(
     out = []
     for j, (dq, dv) in enumerate(zip(position, velocity, strict=True)):
         name = repr(limits.names[j]) if j < len(limits.names) else f"{j}"
+        kind = limits.types[j : j + 1] or None  # this joint's kind decides its unit
+        unit, speed = known_unit("rad or m", kind), known_unit("rad/s or m/s", kind)
+        unit, speed = (f"({u})" if " or " in u else u for u in (unit, speed))
         past = []
         if dq > 0.0:
             lo, hi = limits.lower[j], limits.upper[j]
-            past.append(f"{dq:.3g} (rad or m) past its position limits [{lo:.4g}, {hi:.4g}]")
+            past.append(f"{dq:.3g} {unit} past its position limits [{lo:.4g}, {hi:.4g}]")
         if dv > 0.0:
-            past.append(f"{dv:.3g} (rad/s or m/s) past its velocity limit {limits.velocity[j]:.4g}")
+            past.append(f"{dv:.3g} {speed} past its velocity limit {limits.velocity[j]:.4g}")
         if past:
             out.append(f"{what}: joint {name} went {' and '.join(past)}")
     return out
@@ -622,9 +628,10 @@ def summary_table(metrics: list[SegmentMetrics], joint_types: Sequence[str] | No
             ratio = st.get("surge_ratio")
             surge = "" if ratio is None else f", {ratio:.3g}×"
             stops.append(
-                f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} rad/s "
-                f"(from {st['speed_at_command']:.3g}{surge}), joint path up to "
-                f"{st['max_joint_distance']:.3g} {_distance(joint_types)}{path}"
+                f"stop at {m.start:.2f} s: {took}, peak ‖q̇‖∞ {st['peak_speed']:.3g} "
+                f"{_distance(joint_types, 'rad/s or m/s')} (from {st['speed_at_command']:.3g}"
+                f"{surge}), joint path up to {st['max_joint_distance']:.3g} "
+                f"{_distance(joint_types)}{path}"
             )
     tol = metrics[0].tolerance if metrics else R_TOL
     lines.append(
@@ -635,10 +642,10 @@ def summary_table(metrics: list[SegmentMetrics], joint_types: Sequence[str] | No
     return "\n".join(lines + named_error_lines(metrics, joint_types) + stops)
 
 
-def _distance(joint_types: Sequence[str] | None) -> str:
-    """A joint path's unit in the stop line: ``rad``, ``m``, or ``(rad or m)`` for mixed or
-    unknown joints."""
-    unit = known_unit("rad or m", joint_types)
+def _distance(joint_types: Sequence[str] | None, unit: str = "rad or m") -> str:
+    """A joint path's unit (or that of ``unit``) in the stop line: ``rad``, ``m``, or
+    ``(rad or m)`` for mixed or unknown joints."""
+    unit = known_unit(unit, joint_types)
     return f"({unit})" if " or " in unit else unit
 
 

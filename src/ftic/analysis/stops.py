@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ftic.analysis.units import known_unit
 from ftic.control.continuity import settling_time, transition_gain
 
 #: ``‖q̇‖∞`` [rad/s] below which the arm counts as stopped.
@@ -82,19 +83,22 @@ def surge_ratio(peak: float, at_command: float) -> float | None:
 SURGE_NOISE = 1e-3
 
 
-def surge_warnings(figures: dict) -> list[str]:
+def surge_warnings(figures: dict, joint_types: Sequence[str] | None = None) -> list[str]:
     """A warning if a stop's :class:`StopFigures` (as a dict) peak after the command exceeds
     the speed at the command by more than :data:`SURGE_NOISE`: the stop first sped the arm
-    up."""
+    up. Its units are the joints' (``rad``, ``m``; ``(rad or m)`` for mixed or unknown
+    ``joint_types``, :func:`~ftic.analysis.units.known_unit`)."""
     peak, v0 = figures["peak_speed"], figures["speed_at_command"]
     if not peak > v0 + SURGE_NOISE:
         return []
     ratio = figures.get("surge_ratio")
     times = "" if ratio is None else f" ({ratio:.3g}×)"
+    speed, unit = (known_unit(u, joint_types) for u in ("rad/s or m/s", "rad or m"))
+    speed, unit = (f"({u})" if " or " in u else u for u in (speed, unit))
     return [
-        f"the stop at t = {figures['start']:g} s sped the arm up: peak ‖q̇‖∞ {peak:.3g} rad/s "
+        f"the stop at t = {figures['start']:g} s sped the arm up: peak ‖q̇‖∞ {peak:.3g} {speed} "
         f"after the command, from {v0:.3g} at it{times}; a joint travelled up to "
-        f"{figures['max_joint_distance']:.3g} (rad or m)"
+        f"{figures['max_joint_distance']:.3g} {unit}"
     ]
 
 

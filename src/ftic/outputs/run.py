@@ -404,7 +404,8 @@ def run_limits(experiment: Any) -> Any:
 
     robot = experiment.robot
     lower, upper = robot.position_limits
-    return Limits(lower, upper, robot.velocity_limit, robot.q_index, tuple(robot.joint_names))
+    names, types = tuple(robot.joint_names), tuple(robot.joint_types)
+    return Limits(lower, upper, robot.velocity_limit, robot.q_index, names, types)
 
 
 def write_outputs(
