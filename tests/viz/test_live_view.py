@@ -15,19 +15,22 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from browser import CHROMIUM, Page
+from ftic.resources import scenario_path
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import scenario_robot
 from ftic.sim.logfile import read_log
+from ftic.viz.live import LiveViewer
 from ftic.viz.scene import MODE_NAMES, frame_indices
 
 pytestmark = pytest.mark.skipif(
     not Path(CHROMIUM).is_file(), reason="no Chromium (apt-get install chromium)"
 )
 FTIC = [sys.executable, "-m", "ftic.cli"]
-HUD = "(document.getElementById('ftic-hud') || {}).textContent || ''"
+HUD = "((document.getElementById('ftic-hud') || {}).textContent || '')"
 #: Before the page's own scripts: record when the viewer handles each robot mesh, robot frame
 #: and overlay clock (``window.__seen``); with ``DROP`` true, ignore meshcat's ``capture_image``.
 RECORDER = """
@@ -165,3 +168,30 @@ def test_a_browser_that_leaves_before_drawing_the_scene_is_noticed(
     finally:
         first.kill()
         _end(proc)
+
+
+def test_a_browser_that_never_draws_the_scene_times_out_and_the_overlay_is_text(
+    tmp_path: Path,
+) -> None:
+    """``wait_for_browser`` gives up after ``load_timeout`` on a browser that stays but never
+    answers, answers meshcat's request in its place (so the server serves the next frames),
+    and a title that looks like HTML is shown as text."""
+    robot = scenario_robot(load_scenario(scenario_path("paper_two_link")))
+    title = '<img src=x onerror="document.title=1">arm & co'
+    viewer = LiveViewer(robot, rate=math.inf, title=title)
+    page = Page(viewer.url(), tmp_path / "profile", before=RECORDER.replace("DROP", "true"))
+    try:
+        start = time.monotonic()
+        assert viewer.wait_for_browser(load_timeout=10.0) is False
+        assert time.monotonic() - start >= 10.0
+        q = pin.neutral(robot.model)
+        assert viewer.update(1.25, q, mode=1)  # the server answers: this frame goes through
+        hud = page.until(f"{HUD}.indexOf('PIM') >= 0 && {HUD}")
+        assert hud.split("\n") == [title, "t = 1.25 s", "PIM"]
+        assert page.evaluate("document.images.length") == 0  # text, not an element
+        assert page.evaluate("document.title") == "MeshCat"
+        hide = "viewer.gui_controllers['hide the clock'].fire(), "  # the button in the controls
+        assert page.evaluate(hide + "document.getElementById('ftic-hud').style.display") == "none"
+    finally:
+        page.kill()
+        viewer.close()
