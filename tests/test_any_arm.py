@@ -298,14 +298,20 @@ def test_a_drake_gripper_runs_with_its_mimic_finger_where_its_leader_puts_it(
         np.testing.assert_allclose(data.oMf[a].rotation.T @ gap, [0, -0.01, 0], atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("kind", "unit", "limit"), [("revolute", "rad/s", 0.05), ("prismatic", "m/s", 0.005)]
+)
 def test_limit_excursions_and_missing_effort_limits_are_warned(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], kind: str, unit: str, limit: float
 ) -> None:
-    """A joint whose velocity limit (0.05 rad/s) PIM's sweep exceeds: each segment where it does
-    is a ``warning:`` line and a ``metrics.json`` warning, with the excursion the log shows; a
-    URDF's ``effort="0"`` (no limit, no clamp) is a warning too."""
-    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"], effort=0.0)
-    slow = '<limit lower="-3.14" upper="3.14" effort="0.0" velocity="0.05"/>'
+    """A joint whose velocity limit (0.05 rad/s, 0.005 m/s) PIM's sweep exceeds: each segment where
+    it does is a ``warning:`` line and a ``metrics.json`` warning, with the excursion the log
+    shows, in the joint's own unit; a URDF's ``effort="0"`` (no limit, no clamp) is a warning
+    too."""
+    kinds = ["revolute", kind, "revolute"]
+    axis = "0 1 0" if kind == "revolute" else "0 0 1"  # a prismatic joint lifting against gravity
+    text = chain_urdf(kinds, axes=["0 0 1", axis, "0 1 0"], effort=0.0)
+    slow = f'<limit lower="-3.14" upper="3.14" effort="0.0" velocity="{limit}"/>'
     head, sep, tail = text.partition('<joint name="j1"')
     tail = tail.replace('<limit lower="-3.14" upper="3.14" effort="0.0" velocity="10"/>', slow, 1)
     path = tmp_path / "slow.urdf"
@@ -319,10 +325,10 @@ def test_limit_excursions_and_missing_effort_limits_are_warned(
     log = read_log(out / "log.npz")
     pim = doc["segments"][1]
     first, stop = np.searchsorted(log["t"], [pim["start"], pim["end"]])
-    measured = np.abs(log["v"][first:stop, 1]).max() - 0.05
-    assert measured > 0.05  # PIM's sweep runs well past the limit
-    line = f"PIM at 3–7 s: joint 'j1' went {measured:.3g} (rad/s or m/s) past its velocity limit"
-    assert f"warning: {line} 0.05" in err
+    measured = np.abs(log["v"][first:stop, 1]).max() - limit
+    assert measured > limit  # PIM's sweep runs well past the limit
+    line = f"PIM at 3–7 s: joint 'j1' went {measured:.3g} {unit} past its velocity limit"
+    assert f"warning: {line} {limit:.4g}" in err
     assert any(w.startswith(line) for w in doc["warnings"]), doc["warnings"]
     assert not any("'j0' went" in w or "'j2' went" in w for w in doc["warnings"])
 
