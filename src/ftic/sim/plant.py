@@ -23,7 +23,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from ftic.control.multimodal import checked_vector
+from ftic.control.inputs import checked_vector
 from ftic.errors import ConfigError
 from ftic.jit import bound, kernel
 from ftic.robot.model import Robot
