@@ -86,7 +86,8 @@ def test_public_names_are_the_defining_modules_objects() -> None:
     from ftic.robot import Perturbation, Robot, load_robot
     from ftic.scenario.schema import Scenario, load_scenario
     from ftic.sim.builder import Experiment, build
-    from ftic.sim.loop import Result, simulate
+    from ftic.sim.loop import simulate
+    from ftic.sim.result import Result
 
     expected = {
         "Mode": Mode,

@@ -25,7 +25,8 @@ if TYPE_CHECKING:
     from ftic.robot import Perturbation, Robot, load_robot
     from ftic.scenario.schema import Scenario, load_scenario
     from ftic.sim.builder import Experiment, build
-    from ftic.sim.loop import Result, simulate
+    from ftic.sim.loop import simulate
+    from ftic.sim.result import Result
 
     __version__: str
 
@@ -42,7 +43,7 @@ _LAZY = {
     "Scenario": "scenario.schema",
     "load_scenario": "scenario.schema",
     "load_log": "outputs.export",
-    "Result": "sim.loop",
+    "Result": "sim.result",
     "simulate": "sim.loop",
 }
 

@@ -21,7 +21,7 @@ from fresh import fresh
 from ftic.control import Mode
 from ftic.outputs import plots
 from ftic.sim.logfile import read_log, write_log
-from ftic.sim.loop import Result, find_segments
+from ftic.sim.result import Result, find_segments
 
 
 def _fresh(code: str) -> list[str]:

@@ -32,7 +32,7 @@ from ftic.analysis.stops import phi_settling
 from ftic.control.continuity import shorter
 from ftic.robot.statics import NominalInverse
 from ftic.sim.logfile import ROW_ARRAYS, LogError
-from ftic.sim.loop import Result, find_segments
+from ftic.sim.result import Result, find_segments
 
 #: ``5^¼``, the factor of eq. (16)'s first condition.
 FIFTH_ROOT = 5.0**0.25

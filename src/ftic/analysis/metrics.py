@@ -45,7 +45,7 @@ from ftic.analysis.units import (
 from ftic.control import Mode
 from ftic.control.continuity import shorter
 from ftic.files import write_atomic
-from ftic.sim.loop import Result
+from ftic.sim.result import Result
 
 #: Default tolerance on ``‖r‖∞`` for the convergence time.
 R_TOL = 1e-3

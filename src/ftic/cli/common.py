@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 
 from ftic.errors import ConfigError
 from ftic.resources import scenario_path
-from ftic.viz.live import LOAD_TIMEOUT
+from ftic.viz.server import LOAD_TIMEOUT  # not ftic.viz.live: ftic --help loads no NumPy
 
 T = TypeVar("T")
 
@@ -101,7 +101,7 @@ def show_viewer(viewer: Any, wait: bool | None) -> None:
     """Print the viewer's URL at once; then, if ``wait`` (default: in a terminal), wait for a
     browser to connect and draw the scene (:meth:`~ftic.viz.live.LiveViewer.wait_for_browser`):
     one line if it leaves first (the wait goes on), a warning if it takes over
-    :data:`~ftic.viz.live.LOAD_TIMEOUT` seconds (the playback starts)."""
+    :data:`~ftic.viz.server.LOAD_TIMEOUT` seconds (the playback starts)."""
     print(f"viewer at {viewer.url()}", file=sys.stderr, flush=True)
     if wait if wait is not None else sys.stdin.isatty():
         print(

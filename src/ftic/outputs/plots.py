@@ -50,7 +50,7 @@ from ftic.outputs.png import canvas
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ftic.sim.loop import Result
+    from ftic.sim.result import Result
 
 #: Most points drawn per line (about five per pixel column of a figure 770 pixels wide).
 MAX_POINTS = 4000

@@ -30,8 +30,9 @@ from ftic.scenario.signals import Constant, Piecewise, Signal
 from ftic.scenario.specs import per_joint
 from ftic.sim.checks import check_mass_matrices, check_position
 from ftic.sim.laws import ScenarioLaws
-from ftic.sim.loop import Result, simulate
+from ftic.sim.loop import simulate
 from ftic.sim.plant import InteractionJacobian, Plant, choose_integrator
+from ftic.sim.result import Result
 from ftic.sim.tuning import Tuning, robot_tuning
 
 

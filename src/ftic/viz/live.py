@@ -28,7 +28,13 @@ from ftic.viz.scene import (
     meshcat_module,
     reference_path,
 )
-from ftic.viz.server import SERVER_START_TIMEOUT, SpawnedServer, ViewerError, spawn_server
+from ftic.viz.server import (
+    LOAD_TIMEOUT,
+    SERVER_START_TIMEOUT,
+    SpawnedServer,
+    ViewerError,
+    spawn_server,
+)
 from ftic.viz.server import stop_server as _stop_server
 
 __all__ = ["LiveViewer", "ViewerError", "replay_live"]
@@ -38,8 +44,6 @@ __all__ = ["LiveViewer", "ViewerError", "replay_live"]
 HUD_PATH = "ftic_hud"
 #: Degrees the live camera looks down on the robot at least (the floor seen from above).
 CAMERA_ELEVATION = 20.0
-#: Seconds a connected browser has to draw the scene before the playback starts anyway.
-LOAD_TIMEOUT = 30.0
 #: The overlay's script, sent once (meshcat's ``set_control`` evaluates a control's callback;
 #: this constant is the only script ftic sends): a ``<div>`` in the top left corner, and a
 #: setter of :data:`HUD_PATH`'s ``ftic_hud`` property that writes each value into it with

@@ -22,6 +22,9 @@ from typing import IO
 
 from ftic.errors import FticError
 
+#: Seconds a connected browser has to draw the scene before the playback starts anyway
+#: (:meth:`ftic.viz.live.LiveViewer.wait_for_browser`).
+LOAD_TIMEOUT = 30.0
 #: Seconds to wait for a meshcat server that :class:`LiveViewer` starts to print its URLs.
 SERVER_START_TIMEOUT = 30.0
 
