@@ -113,9 +113,11 @@ def test_the_tracking_relays_are_scaled_down_by_their_coupling(tmp_path: Path) -
     rate = damping_rate(exp.robot, q)
     kappa = relay_coupling(exp.robot, q, 1e-3, 8.0 * np.maximum(1.0, rate / 10.0))
     assert kappa > 1.05  # the links are coupled: the relays add up
+    light = _light_scale_by_hand(exp.robot, q)
     for mode in ("aim", "pim"):
         gains = exp.gains[mode]
-        np.testing.assert_allclose(gains["l3"], 8.0 * np.maximum(1.0, rate / (10.0 * kappa**2)))
+        relay = np.maximum(np.maximum(1.0, rate / (10.0 * kappa**2)), light)
+        np.testing.assert_allclose(gains["l3"], 8.0 * relay)
         np.testing.assert_allclose(gains["l4"], 4.0 * np.maximum(1.0, rate / 10.0))
     assert gains["l3"][2] > 8.0  # the damped tip keeps a scaled relay
 
@@ -228,16 +230,51 @@ def test_the_robots_impedance_is_written_and_reruns(tmp_path: Path) -> None:
 
 def test_implicitly_compensated_damping_leaves_the_papers_sta_gains(tmp_path: Path) -> None:
     """``friction_compensation: implicit`` (generic_arm's): the controller cancels the damping,
-    so ``tuning: robot`` fits none: every mode keeps the paper's ``l1..l4`` (and ``k = 4``)."""
+    so ``tuning: robot`` fits none: the stop keeps the paper's ``l1..l4``, AIM and PIM their
+    ``l2, l4`` (and ``k = 4``); their relays ``l3, l1`` scale with the light joints only
+    (:func:`~ftic.sim.tuning.light_scale`), not with the damping."""
     path = tmp_path / "damped.urdf"
     path.write_text(chain_urdf(["revolute"] * 3, mass=[2.0, 1.0, 0.1], damping=[0.0, 0.5, 2.0]))
     exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
     assert exp.scenario.controller.friction_compensation == "implicit"
     assert damping_rate(exp.robot, exp.plant.q)[2] > 100.0
+    light = _light_scale_by_hand(exp.robot, exp.plant.q)
     paper = {"l1": 3.0, "l2": 5.0, "l3": 8.0, "l4": 4.0}
     for mode in ("aim", "pim", "ssm"):
         for gain, value in paper.items():
-            np.testing.assert_array_equal(exp.gains[mode][gain], value, err_msg=f"{mode}.{gain}")
+            if mode != "ssm" and gain in ("l1", "l3"):
+                value = value * (np.sqrt(light) if gain == "l1" else light)
+            np.testing.assert_allclose(
+                exp.gains[mode][gain], value, rtol=1e-12, err_msg=f"{mode}.{gain}"
+            )
+
+
+def _light_scale_by_hand(robot, q: np.ndarray) -> np.ndarray:
+    """``max(1, (M0⁻¹)_jj / 5)^¼`` from the nominal mass matrix, inverted here."""
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M0 = np.triu(M0) + np.triu(M0, 1).T
+    return np.maximum(1.0, np.diag(np.linalg.inv(M0)) / 5.0) ** 0.25
+
+
+def test_light_joints_get_stronger_relays_in_aim_and_pim(tmp_path: Path) -> None:
+    """``tuning: robot``: a joint whose ``(M0⁻¹)_jj`` exceeds 5 (a light tip) gets AIM's and
+    PIM's ``l3 = 8·s_j``, ``l1 = 3·√s_j`` with ``s_j = ((M0⁻¹)_jj / 5)^¼``; the heavy joints,
+    the stop and ``tuning: paper`` keep the paper's."""
+    path = tmp_path / "light.urdf"
+    path.write_text(chain_urdf(["revolute"] * 3, mass=[5.0, 1.0, 0.02], inertia=[0.2, 0.02, 1e-5]))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    light = _light_scale_by_hand(exp.robot, exp.plant.q)
+    assert light[0] == 1.0 and light[2] > 3.0  # a heavy base, a light tip
+    for mode in ("aim", "pim"):
+        np.testing.assert_allclose(exp.gains[mode]["l3"], 8.0 * light, rtol=1e-12)
+        np.testing.assert_allclose(exp.gains[mode]["l1"], 3.0 * np.sqrt(light), rtol=1e-12)
+    np.testing.assert_array_equal(exp.gains["ssm"]["l3"], 8.0)
+    paper = build(
+        load_scenario(
+            scenario_path("generic_arm"), [f"robot.urdf={path}", "controller.tuning=paper"]
+        )
+    )
+    np.testing.assert_array_equal(paper.gains["aim"]["l3"], 8.0)
 
 
 def test_a_one_joint_pendulum_runs_and_converges(tmp_path: Path) -> None:

@@ -42,10 +42,7 @@ def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
 
 
 #: Random chains on which generic_arm does not yet meet every check (measured; strict).
-CHAIN_GAPS: dict[tuple[int, int], str] = {
-    (12, 3): "the first AIM (0-3 s) never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.247",
-    (24, 1): "the first AIM (0-3 s) never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.426",
-}
+CHAIN_GAPS: dict[tuple[int, int], str] = {}
 
 
 @pytest.mark.parametrize(
@@ -91,27 +88,31 @@ def check_all(segments: list[dict]) -> None:
 #: Chains of the wider family (:func:`urdf_chains.wide_chain`) on which generic_arm does not yet
 #: meet every check (measured; strict). What was measured (issue 23):
 #:
-#: * the model error, not the gains' fit to g: with ``robot.nominal.perturbation.random=0`` wide
-#:   12/0 passes every check (AIM ends with ‖r‖∞ 6e-6, e_im 0.004–0.013). With the 10 % error
-#:   the lumped disturbance on its light joints (``(M0⁻¹)_jj`` 1e4–3e4: j0, j6, j11) reaches
-#:   ``|d|`` 221 rad/s² and ``|ḋ|`` 5e3 rad/s³ in the first AIM, against ``l3 = 8``; ``r``
-#:   drifts (no sign change over AIM's last 0.5 s) while the effort used stays below 1.7 %;
-#: * the input gain is not it: ``g = (M⁻¹M0)_jj`` is 0.84–1.14 and the eigenvalues of ``M⁻¹M0``
-#:   0.94–1.12. The off-diagonal row sums of ``M⁻¹M0 − I`` reach 8 on the failing joints (4.6 on
-#:   random 12/3's j10, 3.9 on wide 6/1's j5), but 14–18 on random 24/0, 24/1, 24/4 and 48/5,
-#:   which pass: no refusal can be drawn from them;
-#: * gains do not fix it: AIM's ``l3`` ×10 to ×250 (with ``l1``, ``l4`` raised) brings ‖r‖∞ at
-#:   its end to 2e-3–5e-3 but e_im to 0.66–6.2 (the relays' chatter in ``q̈``); ``l1``, ``l2``,
-#:   ``l4`` ×10 or ``k = 1`` alone, or a home bent by 0.4 rad, do not either (the bent home
-#:   fixes random 12/3 but makes wide 24/0 diverge at 0.92 s);
+#: * ``tuning: robot`` raises AIM's and PIM's relays on light joints
+#:   (:func:`ftic.sim.tuning.light_scale`): with it every 3- to 12-joint chain here passes
+#:   (wide 6/1, 6/2, 12/0, 12/1, 12/2 and random 12/3, 24/1 did not before), and the 24-joint
+#:   chains' second AIM converges; their first AIM (0–3 s) does not;
+#: * the first AIM of the 24-joint chains: ``r`` slides by 1 s, then drifts again on joints of
+#:   moderate ``(M0⁻¹)_jj`` (wide 24/0's j16, 179: ``l3 = 19.6``) as the push's joint torque swings
+#:   fastest (2.6–3 s, ``τ_h`` on j16 from −0.1 to −4.2 N·m in 0.3 s); the drift
+#:   ``r ≈ (ḋ − l3)/l4`` puts the disturbance rate just above the relay. A larger power in the
+#:   light scale (1/3) or ``l4`` scaled with it (``s``, ``s²``) brings ‖r‖∞ down but lets the
+#:   relays chatter into ``e_im`` (0.34–0.58 at AIM's end, and the second AIM fails); a relay in the
+#:   inertia-weighted coordinates ``Lᵀr`` (``M0 = LLᵀ``, the input gain ``LᵀM⁻¹L`` symmetric
+#:   with eigenvalues 0.94–1.12) was worse on wide 12/0 (e_im 1.08–9.15 for scales 1–100);
+#: * with no model error (``robot.nominal.perturbation.random=0``) the chains converge: it is the
+#:   10 % model error's disturbance ``d ≈ M0⁻¹Δτ`` on light joints, not the gains' fit to g
+#:   (``g = (M⁻¹M0)_jj`` 0.84–1.14);
 #: * wide 48/0: the first tick saturates 15 joints with ``r = 0``: the admittance's own
 #:   acceleration ``M_d⁻¹τ_h``, on all 48 joints at once, needs ``M0·M_d⁻¹·Jᵀf`` up to 19 times
 #:   the effort margin over gravity for a push of ``PUSH_HELD`` units (baxter and tiago, which
-#:   pass, 5.8; wide 24/0 1.3).
+#:   pass, 5.8; wide 24/0 1.3). An impedance 40 times the paper's (``M_d = 40``,
+#:   ``B_d = 320``, ``K_d = 640``) keeps it from diverging, but PIM never converges (e_p 0.30)
+#:   and even with no model error the stops speed the arm up 15–19 times.
 WIDE_GAPS: dict[tuple[int, int], str] = {
-    (6, 1): "PIM ends with e_p 1.26e-3, above 1e-3",
-    (12, 0): "neither AIM converges: ‖r‖∞ above 1e-3 at their ends, e_im 3.18 and 0.165",
-    (24, 0): "neither AIM converges: ‖r‖∞ above 1e-3 at their ends, e_im 13.6 and 0.91",
+    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 5.14",
+    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 2.4",
+    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.24",
     (48, 0): "every joint saturates from the first ticks (the commanded M0·a, not gravity: |G| "
     "at home is 317 of 1000 N·m) and the run diverges at 3 ms",
 }
@@ -123,7 +124,7 @@ WIDE_GAPS: dict[tuple[int, int], str] = {
         pytest.param(n, seed, marks=pytest.mark.xfail(strict=True, reason=WIDE_GAPS[n, seed]))
         if (n, seed) in WIDE_GAPS
         else (n, seed)
-        for n, seed in [(3, 0), (6, 0), (6, 1), (12, 0), (24, 0), (48, 0)]
+        for n, seed in [*((n, seed) for n in (3, 6, 12, 24) for seed in (0, 1, 2)), (48, 0)]
     ],
 )
 def test_a_chain_of_the_wider_family_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:

@@ -47,20 +47,22 @@ def scenario_sta(
     standard: bool = False,
     input_gain: np.ndarray | None = None,
     damping: np.ndarray | float = 0.0,
+    scale_l1: np.ndarray | None = None,
 ) -> SuperTwisting:
     """The STA term of a mode; with ``scale`` (``tuning: robot``) the integral gain ``l3`` not
-    given in the scenario is the paper's times the joint's damping scale, and ``l4`` the paper's
-    times ``scale_l4`` (default ``scale``). ``None``: the paper's gain. ``standard``: the
-    standard super-twisting algorithm, ``l2 = l4 = 0`` (``controller.type: sta``). With
-    ``input_gain`` (``tuning: robot``), an ``l2`` not given is at least
-    :func:`~ftic.sim.tuning.damped_l2` of the mode's ``l4`` and the joint's ``damping`` (the
-    damping rule)."""
+    given in the scenario is the paper's times ``scale`` (the relay scale), ``l4`` the paper's
+    times ``scale_l4`` and ``l1`` the paper's times ``√scale_l1``. ``None``: the paper's gain.
+    ``standard``: the standard super-twisting algorithm, ``l2 = l4 = 0``
+    (``controller.type: sta``). With ``input_gain`` (``tuning: robot``), an ``l2`` not given
+    is at least :func:`~ftic.sim.tuning.damped_l2` of the mode's ``l4`` and the joint's
+    ``damping`` (the damping rule)."""
     defaults: dict[str, Any] = {"l1": None, "l2": None, "l3": None, "l4": None}
     if scale is not None:
         defaults["l3"] = 8.0 * scale
-    l4_scale = scale if scale_l4 is None else scale_l4
-    if l4_scale is not None:
-        defaults["l4"] = 4.0 * l4_scale
+    if scale_l4 is not None:
+        defaults["l4"] = 4.0 * scale_l4
+    if scale_l1 is not None:
+        defaults["l1"] = 3.0 * np.sqrt(scale_l1)
     values = {g: scenario_gain(spec, g, d, names, path) for g, d in defaults.items()}
     if input_gain is not None and "l2" not in spec.model_fields_set:
         values["l2"] = np.maximum(values["l2"], damped_l2(values["l4"], input_gain, damping))
@@ -133,6 +135,7 @@ class ScenarioLaws:
             self.standard,
             t.input_gain_j,
             t.damping_j,
+            t.light_j,
         )
         return k, sta
 
@@ -208,5 +211,6 @@ class ScenarioLaws:
             t.scale_j,
             input_gain=t.input_gain_j,
             damping=t.damping_j,
+            scale_l1=t.light_j,
         )
         return self.active(q_d, k, sta)

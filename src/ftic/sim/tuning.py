@@ -111,6 +111,12 @@ ROBOT_K = 4.0
 #: seconds (issue 22).
 DAMPING_ZETA = 0.7
 INPUT_GAIN_MARGIN = 0.8
+#: ``controller.tuning: robot``: the inverse inertia ``(M0⁻¹)_jj`` [1/(kg·m²), or 1/kg on a
+#: prismatic joint] up to which AIM's and PIM's relay ``l3`` and ``l1`` stay the paper's
+#: (:func:`light_scale`); the paper's two-link arm has 0.5–5.
+INVERSE_INERTIA_REF = 5.0
+#: The power of ``(M0⁻¹)_jj / INVERSE_INERTIA_REF`` in :func:`light_scale`.
+LIGHT_POWER = 0.25
 #: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
 #: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
 FRICTION_TICK_LIMIT = 0.5
@@ -135,6 +141,23 @@ def damped_l2(
     damping ratio ``zeta`` (:data:`DAMPING_ZETA`): ``(2ζ√(g·l4) − λ)/g``, at least 0."""
     g = np.asarray(g, dtype=float)
     return np.maximum(0.0, (2.0 * zeta * np.sqrt(g * np.asarray(l4)) - lam) / g)
+
+
+def light_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``s_j = max(1, ((M0(q)⁻¹)_jj / INVERSE_INERTIA_REF)^LIGHT_POWER)``: the factor on
+    AIM's and PIM's relay ``l3`` (and ``√s_j`` on ``l1``) under ``tuning: robot``.
+
+    A model error moves a light joint (a link spinning about its own axis, a light tip:
+    ``(M0⁻¹)_jj`` of 1e2–6e4 on the wider random chains) by ``d ≈ M0⁻¹·Δτ``: a torque error
+    of a fraction of a millinewton-metre is a disturbance of several rad/s², whose rate, as
+    the push and the sweep move the arm, exceeds the paper's ``l3 = 8``; ``r`` then drifts as
+    ``(ḋ − l3)/l4`` instead of sliding. The rate grows with ``(M0⁻¹)_jj`` (through the coupling
+    of ``M⁻¹M0``, not only the joint's own row), and the relays' chatter with ``l3·h²`` and that
+    same coupling: the fourth root keeps both within AIM's and PIM's tolerances on the chains
+    of ``tests/test_random_chains.py`` (the cube root or the square root let the relays
+    chatter into ``e_im``). Joints heavier than the reference keep the paper's gains."""
+    ratio = inverse_inertia_diagonal(robot.nominal, q) / INVERSE_INERTIA_REF
+    return np.maximum(1.0, ratio) ** LIGHT_POWER
 
 
 def inverse_inertia(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -185,8 +208,11 @@ class Tuning:
         home_q: the home as a configuration.
         robot_tuned: ``controller.tuning: robot``.
         scale_j: the damping scale of AIM's and PIM's ``l4`` (:func:`damping_scale`).
-        relay_j: AIM's and PIM's ``l3`` scale: the damping scale over the relays' coupling
-            (:func:`relay_coupling`).
+        relay_j: AIM's and PIM's ``l3`` scale: the larger of the damping scale over the relays'
+            coupling (:func:`relay_coupling`, where the damping is fitted) and the light-joint
+            scale (:func:`light_scale`).
+        light_j: under ``tuning: robot``, the light-joint scale (:func:`light_scale`): AIM's
+            and PIM's ``l1`` left out is the paper's times its square root; else ``None``.
         stop_l4: the stop's ``l4`` scale (:data:`STOP_RATE_REF`).
         k_default: the sliding-surface gain ``k`` where the scenario gives none.
         walls: the bounds AIM's reference bends within (a tenth of a span inside the limits),
@@ -208,6 +234,7 @@ class Tuning:
     walls: tuple[np.ndarray, np.ndarray] | None
     input_gain_j: np.ndarray | None = None
     damping_j: np.ndarray | float = 0.0
+    light_j: np.ndarray | None = None
 
     def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
         """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
@@ -246,6 +273,9 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
     if scale_j is not None:
         kappa = relay_coupling(robot, home_q, s.sim.dt, 8.0 * scale_j)
         relay_j = np.maximum(1.0, damping_rate(robot, home_q) / (DAMPING_RATE_REF * kappa**2))
+    light_j = light_scale(robot, home_q) if robot_tuned else None
+    if light_j is not None:
+        relay_j = light_j if relay_j is None else np.maximum(relay_j, light_j)
     stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if fitted else None
     walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
     if s.limits.position != "ignore":
@@ -263,4 +293,5 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
         walls,
         INPUT_GAIN_MARGIN * input_gain(robot, home_q) if robot_tuned else None,
         damping_rate(robot, home_q) if fitted else 0.0,
+        light_j,
     )
