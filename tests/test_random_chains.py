@@ -100,9 +100,10 @@ def check_all(segments: list[dict]) -> None:
 #:   relays chatter into ``e_im`` (0.34–0.58 at AIM's end, and the second AIM fails); a relay in the
 #:   inertia-weighted coordinates ``Lᵀr`` (``M0 = LLᵀ``, the input gain ``LᵀM⁻¹L`` symmetric
 #:   with eigenvalues 0.94–1.12) was worse on wide 12/0 (e_im 1.08–9.15 for scales 1–100);
-#: * with no model error (``robot.nominal.perturbation.random=0``) the chains converge: it is the
-#:   10 % model error's disturbance ``d ≈ M0⁻¹Δτ`` on light joints, not the gains' fit to g
-#:   (``g = (M⁻¹M0)_jj`` 0.84–1.14);
+#: * with no model error (``robot.nominal.perturbation.random=0``) wide 12/0 and 24/0 pass every
+#:   check (24/0's AIMs end with e_im 0.136 and 0.128): it is the 10 % model error's disturbance
+#:   ``d ≈ M0⁻¹Δτ`` on light joints, not the gains' fit to g (``g = (M⁻¹M0)_jj`` 0.84–1.14 on
+#:   wide 12/0);
 #: * wide 48/0: the first tick saturates 15 joints with ``r = 0``: the admittance's own
 #:   acceleration ``M_d⁻¹τ_h``, on all 48 joints at once, needs ``M0·M_d⁻¹·Jᵀf`` up to 19 times
 #:   the effort margin over gravity for a push of ``PUSH_HELD`` units (baxter and tiago, which

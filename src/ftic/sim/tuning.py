@@ -113,7 +113,7 @@ DAMPING_ZETA = 0.7
 INPUT_GAIN_MARGIN = 0.8
 #: ``controller.tuning: robot``: the inverse inertia ``(M0⁻¹)_jj`` [1/(kg·m²), or 1/kg on a
 #: prismatic joint] up to which AIM's and PIM's relay ``l3`` and ``l1`` stay the paper's
-#: (:func:`light_scale`); the paper's two-link arm has 0.5–5.
+#: (:func:`light_scale`); the paper's two-link arm has 0.7–8.3 (1.5–32 in its nominal model).
 INVERSE_INERTIA_REF = 5.0
 #: The power of ``(M0⁻¹)_jj / INVERSE_INERTIA_REF`` in :func:`light_scale`.
 LIGHT_POWER = 0.25
