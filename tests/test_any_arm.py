@@ -7,7 +7,8 @@ For each arm ``ftic robots`` lists, ``ftic run generic_arm --robot NAME`` must e
 * the torque step across each switch is no larger than the largest step inside the segments;
 * no joint leaves its position limits, and no applied torque exceeds its effort limit;
 * each AIM segment converges: its ``‖r‖∞`` settles below the tolerance within the segment, and
-  its final impedance error ``e_im`` is below ``urdf_chains.AIM_E_IM``.
+  its final impedance error ``e_im``, per joint over its ``M_d`` (the paper's units,
+  ``urdf_chains.final_e_im``), is below ``urdf_chains.AIM_E_IM``.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf
+from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf, final_e_im
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -66,9 +67,11 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
         assert s["switch_torque_step"] <= inside + 1e-12, s
     for s in segments:
         assert max(s["position_excursion"]) == 0.0, s
-    check_aim(segments)
     log = read_log(out / "log.npz")
-    limit = build(load_scenario(out / "scenario.yaml")).robot.effort_limit  # as the run had it
+    exp = build(load_scenario(out / "scenario.yaml"))  # as the run had it
+    M_d = np.diag(exp.controller.laws[0].admittance.M_d)
+    check_aim(segments, final_e_im(segments, log, M_d))
+    limit = exp.robot.effort_limit
     assert np.all(np.abs(log["tau"]) <= limit * (1 + 1e-12)), name
 
 
@@ -176,19 +179,33 @@ def _reach_by_finite_differences(robot, q: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.array(cols), axis=1)
 
 
+def _fitted_deflection(exp) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint, the paper's static deflection under a push of 0.15 weight units, and the
+    fitted impedance's, in spans, at the states the fit samples: the largest ``‖J_j‖`` over
+    them, each by finite differences of the frame's position (not ftic's Jacobian)."""
+    from ftic.sim.tuning import PUSH_HELD, reachable_states, robot_scale
+
+    scale = robot_scale(exp.robot)
+    states = reachable_states(exp.robot, scale)
+    reach = np.max([_reach_by_finite_differences(exp.robot, q) for q in states], axis=0)
+    paper = PUSH_HELD * scale.weight * reach / (16.0 * scale.span)
+    K = np.diag(exp.controller.laws[0].admittance.K_d)
+    return paper, PUSH_HELD * scale.weight * reach / K / scale.span
+
+
 @pytest.mark.parametrize("name", ["pr2", "ur10", "panda", "kinova"])
 def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
     """``tuning: robot`` with the impedance left out: per joint, ``M_d, B_d, K_d`` are the
     paper's times ``s_j = max(1, δ_j)``, ``δ_j = 0.15·w·‖J_j‖ / (16·span_j)`` the paper's static
-    deflection under a push of 0.15 weight units at home, in spans. The natural frequency and
-    damping ratio stay the paper's, and the push deflects no joint more than one span."""
+    deflection under a push of 0.15 weight units, in spans, with ``‖J_j‖`` the largest over the
+    states the run can reach (``reachable_states``: home, each joint a span off, random draws
+    within a span). The natural frequency and damping ratio stay the paper's, and the push
+    deflects no joint more than one span at any of those states."""
     from ftic.scenario.schema import robot_overrides
-    from ftic.sim.tuning import PUSH_HELD, robot_scale
 
     exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides(name)))
-    scale = robot_scale(exp.robot)
-    reach = _reach_by_finite_differences(exp.robot, exp.robot.to_configuration(scale.home))
-    expected = np.maximum(1.0, PUSH_HELD * scale.weight * reach / (16.0 * scale.span))
+    paper, fitted = _fitted_deflection(exp)
+    expected = np.maximum(1.0, paper)
     gains = exp.gains["aim"]
     np.testing.assert_allclose(gains["K_d"], 16.0 * expected, rtol=1e-5)
     np.testing.assert_allclose(gains["M_d"], expected, rtol=1e-5)
@@ -197,10 +214,36 @@ def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
     M, B, K = np.diag(adm.M_d), np.diag(adm.B_d), np.diag(adm.K_d)
     np.testing.assert_allclose(np.sqrt(K / M), 4.0, rtol=1e-12)  # the paper's √(16/1)
     np.testing.assert_allclose(B / (2 * np.sqrt(K * M)), 1.0, rtol=1e-12)  # 8/(2·4)
-    deflection = PUSH_HELD * scale.weight * reach / K / scale.span
-    assert np.all(deflection <= 1.0 + 1e-5)
+    assert np.all(fitted <= 1.0 + 1e-5)
     if name in ("pr2", "ur10"):
         assert expected.max() > 2.0  # the paper's impedance would yield several spans
+
+
+def test_a_wrist_singular_at_home_is_fitted_where_the_arm_goes(tmp_path: Path) -> None:
+    """KR210's case: at home the roll ``j3``'s axis passes through the tool, so ``‖J_j3‖ = 0``
+    and a fit at home alone leaves it the paper's ``K_d = 16``; with the wrist bent by a span
+    (1 rad) the push turns it by 0.15·w·0.5·sin(1)/16 = 1.55 spans. Fitted over the reachable
+    states, it yields at most one span at each of them, the wrist bent included."""
+    from ftic.robot.statics import Statics
+    from ftic.sim.tuning import PUSH_HELD, robot_scale
+    from urdf_chains import wrist_chain_urdf
+
+    path = tmp_path / "wrist.urdf"
+    path.write_text(wrist_chain_urdf())
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    robot = exp.robot
+    scale = robot_scale(robot)
+    np.testing.assert_allclose(scale.home, [0.0, 0.0, 1.5, 0.0, 0.0])
+    home = robot.to_configuration(scale.home)
+    assert np.linalg.norm(Statics(robot).linear_jacobian(home)[:, 3]) < 1e-12
+    bent = robot.to_configuration(scale.home + np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+    reach = _reach_by_finite_differences(robot, bent)[3]
+    np.testing.assert_allclose(reach, 0.5 * np.sin(1.0), rtol=1e-6)
+    assert PUSH_HELD * scale.weight * reach / 16.0 > 1.5  # the paper's K_d yields 1.5 spans
+    K = np.diag(exp.controller.laws[0].admittance.K_d)
+    assert PUSH_HELD * scale.weight * reach / K[3] <= 1.0 + 1e-5
+    _, fitted = _fitted_deflection(exp)
+    assert np.all(fitted <= 1.0 + 1e-5)
 
 
 def test_an_impedance_the_scenario_gives_is_kept(tmp_path: Path) -> None:

@@ -14,13 +14,30 @@ import pinocchio as pin
 AIM_E_IM = 0.3
 
 
-def check_aim(segments: list[dict]) -> None:
+def check_aim(segments: list[dict], final: Sequence[float] | None = None) -> None:
     """Every AIM segment of a run's ``metrics.json`` segments converges: its ``‖r‖∞`` settles
     below the tolerance within the segment, and its final ``e_im`` is below :data:`AIM_E_IM`
-    (a check of ``tests/test_any_arm.py`` and ``tests/test_random_chains.py``)."""
-    for aim in (s for s in segments if s["mode"] == "AIM"):
+    (a check of ``tests/test_any_arm.py`` and ``tests/test_random_chains.py``). ``final``: each
+    AIM's final ``e_im`` to check instead of ``metrics.json``'s (:func:`final_e_im`)."""
+    aims = [s for s in segments if s["mode"] == "AIM"]
+    finals = [s["final_error"] for s in aims] if final is None else list(final)
+    assert len(finals) == len(aims)
+    for aim, value in zip(aims, finals, strict=True):
         assert aim["convergence_time"] is not None, aim
-        assert aim["final_error"] < AIM_E_IM, aim
+        assert value < AIM_E_IM, (value, aim)
+
+
+def final_e_im(segments: list[dict], log: dict, M_d: np.ndarray) -> list[float]:
+    """Each AIM segment's ``‖e_im,j / M_d,jj‖∞`` at its last tick, from the run's log: the
+    impedance error in the paper's units (``M_d = 1``). ``e_im = M_d(q̈_d − q̈) + B_d(…) + K_d(…)
+    − τ_h`` grows with the impedance: on a joint whose impedance the robot's tuning scales by
+    ``s`` (PR2's torso lift, 26) the relays' chatter in ``q̈`` gives ``s`` times the error."""
+    t = log["t"]
+    out = []
+    for aim in (s for s in segments if s["mode"] == "AIM"):
+        last = int(np.searchsorted(t, aim["end"] - 1e-9)) - 1
+        out.append(float(np.max(np.abs(log["e_im"][last] / M_d))))
+    return out
 
 
 def chain_urdf(
@@ -221,3 +238,25 @@ def wide_chain(n: int, seed: int, *, fixed_every: int = 5) -> str:
         "</robot>",
     ]
     return "\n".join(parts)
+
+
+def wrist_chain_urdf(mass: float = 8.0) -> str:
+    """A 5-joint arm whose wrist is singular at home, as KR210's: base yaw, shoulder and elbow
+    pitch (the elbow within 0.5–2.5 rad, so its mid-range home is bent), a roll ``j3`` about the
+    forearm's own axis and a wrist pitch ``j4`` (home 0) with the tool on the forearm's axis
+    (:func:`chain_urdf`'s links, 0.5 m along x). At home the roll's axis passes through the tool,
+    so ``‖J_j3‖ = 0`` there; bending the wrist by ``θ`` gives it ``0.5·|sin θ|`` m of reach."""
+    text = chain_urdf(
+        ["revolute"] * 5,
+        axes=["0 0 1", "0 1 0", "0 1 0", "1 0 0", "0 1 0"],
+        mass=mass,
+        inertia=0.05,
+        effort=5000.0,
+    )
+    limit = '<limit lower="-3.14" upper="3.14" effort="5000.0" velocity="10"/>'
+    head, sep, tail = text.partition('<joint name="j2"')
+    return (
+        head
+        + sep
+        + tail.replace(limit, limit.replace('"-3.14"', '"0.5"').replace('"3.14"', '"2.5"'), 1)
+    )

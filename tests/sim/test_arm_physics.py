@@ -145,11 +145,15 @@ def test_convention_sets_which_way_a_push_moves_the_tool(name: str) -> None:
     J = pin.computeFrameJacobian(
         robot.model, robot.model.createData(), q0, robot.frame_id, pin.LOCAL_WORLD_ALIGNED
     )[:3]
-    U, S, _ = np.linalg.svd(J)
-    direction = U[:, 0]  # the tool's most mobile Cartesian direction at home
-    # the admittance model's static deflection along it: σ·|Jᵀ f|²/K_d, f = PUSH·m·g·direction
+    # the admittance's Cartesian compliance at home, J K_d⁻¹ Jᵀ, with the K_d the robot's tuning
+    # chose (the paper's 16 where it scales none); a push along its most compliant direction
+    # deflects the tool statically by PUSH·m·g·λ_max along it
+    K = np.diag(home.controller.laws[0].admittance.K_d)
+    assert np.all(K >= K_D)
+    compliance, vectors = np.linalg.eigh(J @ np.diag(1.0 / K) @ J.T)
+    direction = vectors[:, -1]
     weight = PUSH * robot_weight(robot)
-    static = S[0] ** 2 * weight / K_D
+    static = weight * compliance[-1]
     for convention, sign in (("compliant", 1.0), ("paper", -1.0)):
         data = push_scenario(name, convention, [float(x) for x in PUSH * direction])
         result = build(validate(data, base=CONFIGS)).run()

@@ -29,6 +29,15 @@ class Statics:
         )
         return np.array(np.reshape(J, (6, model.nv))[:3])
 
+    def jacobian(self, q: np.ndarray, rows: int = 3) -> np.ndarray:
+        """The interaction frame's Jacobian in world axes as a push of ``rows`` components uses
+        it: ``(3, nv)`` linear for a force, ``(6, nv)`` linear then angular for a wrench."""
+        model, frame = self.robot.model, self.robot.frame_id
+        J = pin.computeFrameJacobian(
+            model, self.data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(np.reshape(J, (6, model.nv))[:rows])
+
     def frame_positions(self, qs: np.ndarray) -> np.ndarray:
         """The interaction frame's origin in the world [m] at each configuration of ``qs``
         ``(N, nq)``: ``(N, 3)`` (for the Cartesian path length of :mod:`ftic.analysis.stops`)."""

@@ -71,19 +71,48 @@ def robot_weight(robot: Robot, q: np.ndarray | None = None) -> float:
 #: AIM's impedance of eq. (6), in the scenario's order.
 IMPEDANCE = ("M_d", "B_d", "K_d")
 #: ``controller.tuning: robot``: the largest static deflection of AIM's admittance (7), in
-#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units at home. Where the
-#: scenario leaves the impedance out and the paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a
-#: joint yield more, its ``M_d, B_d, K_d`` are multiplied by one factor (:func:`impedance_scale`):
-#: the deflection shrinks by it while the joint's natural frequency and damping ratio stay the
-#: paper's. On PR2 the paper's impedance let the torso lift yield 26 spans (2 m) to the push.
+#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units anywhere the run
+#: can take the arm (:func:`reachable_states`). Where the scenario leaves the impedance out and the
+#: paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a joint yield more, its ``M_d, B_d, K_d``
+#: are multiplied by one factor (:func:`impedance_scale`): the deflection shrinks by it while the
+#: joint's natural frequency and damping ratio stay the paper's. On PR2 the paper's impedance let
+#: the torso lift yield 26 spans (2 m) to the push.
 MAX_DEFLECTION = 1.0
+#: :func:`reachable_states`: how many configurations it draws at random, besides the home and
+#: the home with one joint a span off.
+REACHABLE_DRAWS = 32
 
 
-def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray) -> np.ndarray:
+def reachable_states(robot: Robot, scale: RobotScale) -> list[np.ndarray]:
+    """Configurations the run can take the arm to, for fitting what depends on the pose: the
+    home, the home with each joint one span (:func:`robot_scale`) off either way, and
+    :data:`REACHABLE_DRAWS` draws uniform within a span of the home on every joint at once
+    (seeded: the same on every run), each clipped into the position limits. A span is what
+    ``around_home`` offsets of ±1 and the admittance's deflection (:data:`MAX_DEFLECTION`)
+    reach: a singular home (a wrist whose axis passes through the tool) hides how far a push
+    turns a joint once the arm leaves it."""
+    lower, upper = robot.position_limits
+    n = robot.nv
+    offsets = [np.zeros(n), *np.eye(n), *(-np.eye(n))]
+    offsets += list(np.random.default_rng(0).uniform(-1.0, 1.0, (REACHABLE_DRAWS, n)))
+    angles = [np.clip(scale.home + scale.span * x, lower, upper) for x in offsets]
+    return [robot.to_configuration(a) for a in angles]
+
+
+def force_reach(robot: Robot, qs: list[np.ndarray], rows: int = 3) -> np.ndarray:
+    """Per joint, the largest ``‖J_j(q)‖`` over the configurations ``qs``, with ``J`` the
+    interaction frame's Jacobian as the push uses it (``rows`` 3: a force, linear; 6: a wrench):
+    the most joint torque a push of unit norm gives the joint there."""
+    statics = Statics(robot)
+    return np.max([np.linalg.norm(statics.jacobian(q, rows), axis=0) for q in qs], axis=0)
+
+
+def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray, rows: int = 3) -> np.ndarray:
     """Per joint, ``max(1, δ / MAX_DEFLECTION)`` with ``δ = PUSH_HELD·weight·‖J_j‖ / K_d,jj``
-    in spans: the factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
-    q = robot.to_configuration(scale.home)
-    reach = np.linalg.norm(Statics(robot).linear_jacobian(q), axis=0)
+    in spans and ``‖J_j‖`` the largest over the states the run can reach
+    (:func:`reachable_states`, :func:`force_reach` for a push of ``rows`` components): the
+    factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
+    reach = force_reach(robot, reachable_states(robot, scale), rows)
     deflection = PUSH_HELD * scale.weight * reach / np.diag(K_d) / scale.span
     return np.maximum(1.0, deflection / MAX_DEFLECTION)
 
@@ -236,14 +265,16 @@ class Tuning:
     damping_j: np.ndarray | float = 0.0
     light_j: np.ndarray | None = None
 
-    def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
+    def impedance(
+        self, aim: Any, gains: dict[str, dict[str, np.ndarray]], rows: int = 3
+    ) -> list[np.ndarray]:
         """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
-        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` (then
-        recorded in ``gains["aim"]``)."""
+        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` for a
+        push of ``rows`` components (then recorded in ``gains["aim"]``)."""
         names = self.robot.joint_names
         impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
         if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
-            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2]))
+            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], rows))
             impedance = [root[:, None] * m * root[None, :] for m in impedance]
             gains.setdefault("aim", {}).update(
                 {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
