@@ -429,3 +429,46 @@ def test_a_triangle_refusal_names_balance_inertia_which_runs(
     # the rerun from the folder balances again
     again = build(load_scenario(tmp_path / "b" / "scenario.yaml"))
     np.testing.assert_allclose(again.robot.model.inertias[1].inertia, 0.004 * np.eye(3))
+
+
+def _wrench_scenario(robot: str, force: list[float]) -> dict:
+    return {
+        "name": "wrench",
+        "robot": {"urdf": robot},
+        "controller": {"convention": "compliant", "tuning": "robot", "R": float("inf")},
+        "timeline": [
+            {
+                "mode": "aim",
+                "start": 0.0,
+                "end": 0.5,
+                "reference": {"around_home": 0.0},
+                "force": {"weight": force},
+            }
+        ],
+        "initial": {"q": "home"},
+    }
+
+
+def _full_jacobian_ratio(robot, q: np.ndarray) -> float:
+    J = pin.computeFrameJacobian(
+        robot.model, robot.model.createData(), q, robot.frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    s = np.linalg.svd(J, compute_uv=False)
+    return float(s[-1] / s[0])
+
+
+def test_a_wrench_starts_off_the_singularity_of_the_full_jacobian() -> None:
+    """UR5's home ``q = 0`` is fine for a force (its linear Jacobian has full rank) but its
+    full 6×6 Jacobian at ``tool0`` is singular there, so a 6-D wrench has directions that move no
+    joint. A scenario that pushes with wrenches starts (and refers ``around_home``) off it:
+    ``σ_6/σ_1 ≥ 0.01`` (a quarter of UR5's median over its range: the rows mix metres and
+    radians); one with forces keeps the catalogue's home."""
+    from ftic.scenario.schema import validate
+
+    force = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01])))
+    np.testing.assert_allclose(force.plant.q, np.zeros(6), atol=1e-12)  # the catalogue's home
+    assert _full_jacobian_ratio(force.robot, force.plant.q) < 1e-9  # singular for a wrench
+    wrench = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01, 0.0, 0.0, 0.0])))
+    assert _full_jacobian_ratio(wrench.robot, wrench.plant.q) >= 0.01
+    lower, upper = wrench.robot.position_limits
+    assert np.all((lower < wrench.plant.q) & (wrench.plant.q < upper))

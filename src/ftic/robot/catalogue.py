@@ -59,6 +59,10 @@ from ftic.robot.urdf_text import read_xml, urdf_info
 _SINGULAR_RATIO = (
     0.05  # σ_r / σ_1 of the frame's linear Jacobian below this: too near a singularity
 )
+#: :func:`off_singularity` for a wrench's ``6×n`` Jacobian, whose rows mix metres and radians:
+#: UR5's ``σ_6/σ_1`` has a median of 0.04 over its range (0.004 at the 10th percentile), so the
+#: linear Jacobian's 0.05 would call half of its configurations singular.
+_SINGULAR_RATIO_WRENCH = 0.01
 _NUDGES = 40
 #: The home's gravity torque must stay within this share of each joint's effort limit; the
 #: search aims a little below it, for at most so many steps.
@@ -119,8 +123,10 @@ def _into_range(value: float, lo: float, hi: float, revolute: bool) -> float:
     return float(np.clip(value, lo, hi))
 
 
-def _linear_jacobian_sv(robot: Robot, data: Statics, angles: np.ndarray) -> np.ndarray:
-    J = data.linear_jacobian(robot.to_configuration(angles))
+def _linear_jacobian_sv(
+    robot: Robot, data: Statics, angles: np.ndarray, rows: int = 3
+) -> np.ndarray:
+    J = data.jacobian(robot.to_configuration(angles), rows)
     return np.linalg.svd(J, compute_uv=False)
 
 
@@ -132,27 +138,30 @@ def _sample_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return np.where(np.isfinite(lo), lo, -span), np.where(np.isfinite(hi), hi, span)
 
 
-def _off_singularity(robot: Robot, home: np.ndarray) -> tuple[np.ndarray, bool]:
-    """``home``, or a nearby configuration where the interaction frame's linear Jacobian has its
-    full rank comfortably (``σ_r / σ_1 ≥ 0.05``, ``r`` its rank at generic configurations); the
-    search is seeded, so the result is the same on every run. Whether it moved."""
+def off_singularity(robot: Robot, home: np.ndarray, rows: int = 3) -> tuple[np.ndarray, bool]:
+    """``home``, or a nearby configuration where the interaction frame's Jacobian (``rows`` 3:
+    linear, as a force uses it; 6: linear and angular, as a wrench does) has its full rank
+    comfortably (``σ_r / σ_1 ≥ 0.05``, 0.01 for 6 rows; ``r`` its rank at generic
+    configurations); the search is seeded, so the result is the same on every run. Whether it
+    moved."""
+    floor = _SINGULAR_RATIO if rows == 3 else _SINGULAR_RATIO_WRENCH
     data = Statics(robot)
     lo, hi = _sample_ranges(robot)
     rng = np.random.default_rng(0)
     rank = 0
     for _ in range(8):
-        s = _linear_jacobian_sv(robot, data, rng.uniform(lo, hi))
+        s = _linear_jacobian_sv(robot, data, rng.uniform(lo, hi), rows)
         if s.size and s[0] > 0:
             rank = max(rank, int(np.sum(s > 1e-9 * s[0])))
     if rank == 0:
         return home, False
 
     def ratio(angles: np.ndarray) -> float:
-        s = _linear_jacobian_sv(robot, data, angles)
+        s = _linear_jacobian_sv(robot, data, angles, rows)
         return float(s[rank - 1] / s[0]) if s[0] > 0 else 0.0
 
     best, best_ratio = home, ratio(home)
-    if best_ratio >= _SINGULAR_RATIO:
+    if best_ratio >= floor:
         return home, False
     joint = robot.model.frames[robot.frame_id].parentJoint
     support = [robot.model.joints[j].idx_v for j in robot.model.supports[joint] if j != 0]
@@ -165,7 +174,7 @@ def _off_singularity(robot: Robot, home: np.ndarray) -> tuple[np.ndarray, bool]:
         delta[support] = rng.uniform(-1.0, 1.0, len(support)) * scale[support] * min(1.0, k / 10)
         candidate = np.clip(home + delta, low, high)
         r = ratio(candidate)
-        if r >= _SINGULAR_RATIO:
+        if r >= floor:
             return candidate, True
         if r > best_ratio:
             best, best_ratio = candidate, r
@@ -238,7 +247,7 @@ def home(robot: Robot) -> tuple[np.ndarray, str]:
             if name in values:
                 revolute = robot.joint_types[i] != "prismatic"
                 angles[i] = _into_range(values[name], lo[i], hi[i], revolute)
-    angles, moved = _off_singularity(robot, angles)
+    angles, moved = off_singularity(robot, angles)
     if moved:
         how += ", moved off a singularity"
     angles, moved, share = _gravity_feasible(robot, angles)

@@ -21,7 +21,6 @@ from ftic.control.modes import (
     SafetyStop,
 )
 from ftic.control.super_twisting import SuperTwisting
-from ftic.errors import ConfigError
 from ftic.robot.model import Robot
 from ftic.scenario.schema import Scenario, STASpec
 from ftic.scenario.signals import Piecewise, Signal
@@ -89,21 +88,7 @@ class ScenarioLaws:
         self.gains: dict[str, dict[str, np.ndarray]] = {}
         self.standard = s.controller.type == "sta"
         self.posture = self._posture()
-        self.impedance = tuning.impedance(s.controller.aim, self.gains, self._force_rows())
-
-    def _force_rows(self) -> int:
-        """The number of components of the timeline's pushes (3: forces, 6: wrenches), for the
-        impedance's fit; 3 where none is given or one does not parse (:meth:`segment` then
-        says why)."""
-        s = self.s
-        for i, seg in enumerate(s.timeline):
-            if seg.force is not None:
-                where = f"timeline.{i}.force"
-                try:
-                    return sized_signal(seg.force, (3, 6), where, "", self.tuning.scale, s.base).dim
-                except ConfigError:
-                    return 3
-        return 3
+        self.impedance = tuning.impedance(s.controller.aim, self.gains)
 
     def _posture(self) -> np.ndarray | None:
         """Remark 2: the stop drives the arm to this posture (angles) and holds it; ``None``:

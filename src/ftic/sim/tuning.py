@@ -13,27 +13,34 @@ from typing import Any
 
 import numpy as np
 
-from ftic.robot.catalogue import home_configuration
+from ftic.errors import ConfigError
+from ftic.robot.catalogue import home_configuration, off_singularity
 from ftic.robot.description import chain_mass
 from ftic.robot.model import Robot
 from ftic.robot.statics import Statics, input_gain, inverse_inertia_diagonal
 from ftic.scenario.schema import Scenario
-from ftic.scenario.specs import RobotScale, spd_matrix
+from ftic.scenario.specs import RobotScale, sized_signal, spd_matrix
 from ftic.sim.plant import Plant
 
 
-def robot_scale(robot: Robot) -> RobotScale:
+def robot_scale(robot: Robot, rows: int = 3) -> RobotScale:
     """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``).
 
     A joint's span is a quarter of its range, at most 1 rad (0.1 m for a prismatic joint); the
     home is moved, where it lies closer than a span to a limit (SRDF states often sit on one),
-    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits.
+    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits. With
+    ``rows = 6`` (the scenario pushes with wrenches) it is also moved off a singularity of the
+    frame's full ``6×n`` Jacobian (:func:`~ftic.robot.catalogue.off_singularity`), which the
+    catalogue's home, chosen for forces, may sit on (UR5's ``q = 0``: smallest singular value 0).
     """
     lower, upper = robot.position_limits
     cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
     with np.errstate(invalid="ignore"):
         span = np.minimum(np.where(np.isfinite(upper - lower), (upper - lower) / 4, np.inf), cap)
-    home = np.clip(home_configuration(robot), lower + span, upper - span)
+    home = home_configuration(robot)
+    if rows == 6:
+        home = off_singularity(robot, home, 6)[0]
+    home = np.clip(home, lower + span, upper - span)
     return RobotScale(home, span, robot_weight(robot, robot.to_configuration(home)))
 
 
@@ -240,6 +247,8 @@ class Tuning:
         relay_j: AIM's and PIM's ``l3`` scale: the larger of the damping scale over the relays'
             coupling (:func:`relay_coupling`, where the damping is fitted) and the light-joint
             scale (:func:`light_scale`).
+        force_rows: the components of the scenario's pushes (:func:`force_rows`): 3 forces,
+            6 wrenches (the Jacobian the home and the impedance are fitted with).
         light_j: under ``tuning: robot``, the light-joint scale (:func:`light_scale`): AIM's
             and PIM's ``l1`` left out is the paper's times its square root; else ``None``.
         stop_l4: the stop's ``l4`` scale (:data:`STOP_RATE_REF`).
@@ -264,17 +273,16 @@ class Tuning:
     input_gain_j: np.ndarray | None = None
     damping_j: np.ndarray | float = 0.0
     light_j: np.ndarray | None = None
+    force_rows: int = 3
 
-    def impedance(
-        self, aim: Any, gains: dict[str, dict[str, np.ndarray]], rows: int = 3
-    ) -> list[np.ndarray]:
+    def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
         """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
-        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` for a
-        push of ``rows`` components (then recorded in ``gains["aim"]``)."""
+        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` for the
+        scenario's pushes (:attr:`force_rows`; then recorded in ``gains["aim"]``)."""
         names = self.robot.joint_names
         impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
         if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
-            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], rows))
+            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], self.force_rows))
             impedance = [root[:, None] * m * root[None, :] for m in impedance]
             gains.setdefault("aim", {}).update(
                 {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
@@ -293,9 +301,25 @@ class Tuning:
         return None
 
 
+def force_rows(s: Scenario, scale: RobotScale) -> int:
+    """The number of components of the timeline's pushes: 3 (forces; also where none is given
+    or one does not parse, which the laws then report) or 6 (wrenches)."""
+    for i, seg in enumerate(s.timeline):
+        if seg.force is not None:
+            where = f"timeline.{i}.force"
+            try:
+                return sized_signal(seg.force, (3, 6), where, "the force", scale, s.base).dim
+            except ConfigError:
+                return 3
+    return 3
+
+
 def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
     """The :class:`Tuning` of scenario ``s`` on ``robot``."""
     scale = robot_scale(robot)
+    rows = force_rows(s, scale)
+    if rows == 6:
+        scale = robot_scale(robot, rows)
     robot_tuned = s.controller.tuning == "robot"
     home_q = robot.to_configuration(scale.home)
     fitted = robot_tuned and s.controller.friction_compensation != "implicit"  # damping to fit
@@ -325,4 +349,5 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
         INPUT_GAIN_MARGIN * input_gain(robot, home_q) if robot_tuned else None,
         damping_rate(robot, home_q) if fitted else 0.0,
         light_j,
+        rows,
     )
