@@ -472,3 +472,33 @@ def test_a_wrench_starts_off_the_singularity_of_the_full_jacobian() -> None:
     assert _full_jacobian_ratio(wrench.robot, wrench.plant.q) >= 0.01
     lower, upper = wrench.robot.position_limits
     assert np.all((lower < wrench.plant.q) & (wrench.plant.q < upper))
+
+
+def test_a_chain_without_a_tool_frame_is_pushed_at_its_last_links_far_end(
+    tmp_path: Path,
+) -> None:
+    """No tool frame: the tip's link frame sits on its joint's axis, where a push never turns
+    that joint. The default interaction frame is ``<link>_far_end``, twice the link's centre of
+    mass from the joint (its end, for :func:`chain_urdf`'s uniform links: 0.5 m along x); the
+    push then turns the last joint, and a rerun from the folder finds the same frame."""
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    head, _, _ = text.partition('  <link name="tool"/>')
+    path = tmp_path / "bare.urdf"
+    path.write_text(head + "</robot>")
+    robot = load_robot(path)
+    assert robot.frame == "link2_far_end"
+    frame = robot.model.frames[robot.frame_id]
+    assert robot.model.names[frame.parentJoint] == "j2"
+    np.testing.assert_allclose(frame.placement.translation, [0.5, 0.0, 0.0], atol=1e-12)
+    q = robot.neutral()
+    assert _reach_by_finite_differences(robot, q)[2] == pytest.approx(0.5, rel=1e-6)
+    on_axis = load_robot(path, frame="link2")  # the link frame: the last joint cannot turn
+    assert _reach_by_finite_differences(on_axis, q)[2] < 1e-9
+    out = tmp_path / "run"
+    argv = ["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--no-replay"]) == 0
+    again = build(load_scenario(out / "scenario.yaml")).robot
+    assert again.frame == "link2_far_end"
+    np.testing.assert_allclose(
+        again.model.frames[again.frame_id].placement.translation, [0.5, 0.0, 0.0], atol=1e-12
+    )

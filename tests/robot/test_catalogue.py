@@ -34,7 +34,7 @@ ARMS = {
     "so101": "gripper_frame_link",
     "talos_left_arm": "wrist_left_ft_tool_link",
     "baxter": "left_gripper",
-    "double_pendulum_continuous": "link2",
+    "double_pendulum_continuous": "link2_far_end",  # link2 sits on its joint's axis
 }
 
 

@@ -256,6 +256,28 @@ def _tool_rank(name: str) -> int | None:
     return min(ranks) if ranks else None
 
 
+def _movable_frames(model: pin.Model) -> list[int]:
+    """The link and operational frames some joint moves."""
+    return [
+        i
+        for i, f in enumerate(model.frames)
+        if f.parentJoint != 0 and f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+    ]
+
+
+def _tool_frame(model: pin.Model) -> int | None:
+    """Rule 1 of :func:`default_frame`: the best tool frame, ``None`` where there is none."""
+    depth = _joint_depths(model)
+    frames = list(model.frames)
+    tools = []
+    for i in _movable_frames(model):
+        rank = _tool_rank(frames[i].name)
+        if rank is not None:
+            reach = float(np.linalg.norm(frames[i].placement.translation))
+            tools.append((-depth[frames[i].parentJoint], rank, -reach, i))
+    return min(tools)[3] if tools else None
+
+
 def default_frame(model: pin.Model) -> int:
     """The default interaction frame of a model, never one on the fixed base.
 
@@ -272,21 +294,12 @@ def default_frame(model: pin.Model) -> int:
     Returns:
         The frame's index in ``model.frames``.
     """
+    tool = _tool_frame(model)
+    if tool is not None:
+        return tool
     depth = _joint_depths(model)
     frames = list(model.frames)
-    movable = [
-        i
-        for i, f in enumerate(frames)
-        if f.parentJoint != 0 and f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
-    ]
-    tools = []
-    for i in movable:
-        rank = _tool_rank(frames[i].name)
-        if rank is not None:
-            reach = float(np.linalg.norm(frames[i].placement.translation))
-            tools.append((-depth[frames[i].parentJoint], rank, -reach, i))
-    if tools:
-        return min(tools)[3]
+    movable = _movable_frames(model)
     tip = min(range(1, model.njoints), key=lambda j: (-depth[j], j))
     bodies = [i for i in movable if frames[i].parentJoint == tip]
     if bodies:
@@ -575,11 +588,60 @@ def _friction(model: pin.Model, what: str) -> np.ndarray:
     return friction
 
 
+#: The suffix of the frame :func:`far_end_frame` adds.
+FAR_END = "_far_end"
+
+
+def _far_end(model: pin.Model, frame_id: int) -> pin.Frame | None:
+    """The frame at the far end of the inertia of ``frame_id``'s link (twice its centre of mass
+    from the joint: a uniform link's end), where the link frame sits on its revolute joint's
+    axis (a push there cannot turn the joint) and that end does not; else ``None``."""
+    frame = model.frames[frame_id]
+    joint = frame.parentJoint
+    data = model.createData()
+    J = pin.computeJointJacobian(model, data, pin.neutral(model), joint)  # in the joint's frame
+    J = np.reshape(J, (6, model.nv))  # (6,) where nv = 1
+    idx = model.joints[joint].idx_v
+    v, w = J[:3, idx], J[3:, idx]
+    if np.linalg.norm(w) < 1e-12 or np.linalg.norm(v) > 1e-12:
+        return None  # a prismatic joint, or an axis off the joint's origin: any point moves
+
+    def off_axis(p: np.ndarray) -> float:
+        return float(np.linalg.norm(np.cross(w / np.linalg.norm(w), p)))
+
+    end = 2.0 * np.asarray(model.inertias[joint].lever, dtype=float)
+    if off_axis(frame.placement.translation) > 1e-9 or off_axis(end) < 1e-6:
+        return None
+    name = f"{frame.name}{FAR_END}"
+    if model.existFrame(name):
+        return None
+    return pin.Frame(name, joint, frame_id, pin.SE3(np.eye(3), end), pin.FrameType.OP_FRAME)
+
+
+def far_end_frame(model: pin.Model) -> int:
+    """:func:`default_frame`, but where it is a chain's tip (no tool frame) whose link frame
+    sits on its revolute joint's axis, an operational frame ``<link>_far_end`` added to
+    ``model`` at the far end of the link's inertia (:func:`_far_end`): a push at the joint's
+    origin never turns the last joint. Its index."""
+    frame_id = default_frame(model)
+    if _tool_frame(model) is not None:
+        return frame_id
+    far = _far_end(model, frame_id)
+    return frame_id if far is None else model.addFrame(far)
+
+
 def _interaction_frame(model: pin.Model, frame: str | None, name: str) -> tuple[str, int]:
-    """The interaction frame's name and index: ``frame``, or :func:`default_frame`."""
+    """The interaction frame's name and index: ``frame``, or :func:`far_end_frame` (also for
+    the ``<link>_far_end`` it names, which a rerun's ``scenario.yaml`` gives)."""
     if frame is None or frame == "":
-        frame_id = default_frame(model)
+        frame_id = far_end_frame(model)
         return str(model.frames[frame_id].name), frame_id
+    if isinstance(frame, str) and frame.endswith(FAR_END) and frame not in frame_names(model):
+        tip = default_frame(model)
+        if _tool_frame(model) is None and f"{model.frames[tip].name}{FAR_END}" == frame:
+            frame_id = far_end_frame(model)
+            if model.frames[frame_id].name == frame:
+                return frame, frame_id
     if not isinstance(frame, str) or frame not in frame_names(model):
         raise FrameNotFound(abridged(str(frame)), name, frame_names(model))
     frame_id = find_frame(model, frame, name)
