@@ -94,7 +94,8 @@ def check_all(segments: list[dict]) -> None:
 #:   chains' second AIM converges; their first AIM (0–3 s) does not;
 #: * the first AIM of the 24-joint chains: ``r`` slides by 1 s, then drifts again on joints of
 #:   moderate ``(M0⁻¹)_jj`` (wide 24/0's j16, 179: ``l3 = 19.6``) as the push's joint torque swings
-#:   fastest (2.6–3 s, ``τ_h`` on j16 from −0.1 to −4.2 N·m in 0.3 s); the drift
+#:   fastest (2.6–3 s, ``τ_h`` on j16 from −0.1 to −4.2 N·m in 0.3 s; measured before the
+#:   impedance was fitted over the reachable states, which leaves it so); the drift
 #:   ``r ≈ (ḋ − l3)/l4`` puts the disturbance rate just above the relay. A larger power in the
 #:   light scale (1/3) or ``l4`` scaled with it (``s``, ``s²``) brings ‖r‖∞ down but lets the
 #:   relays chatter into ``e_im`` (0.34–0.58 at AIM's end, and the second AIM fails); a relay in the
@@ -111,9 +112,9 @@ def check_all(segments: list[dict]) -> None:
 #:   ``B_d = 320``, ``K_d = 640``) keeps it from diverging, but PIM never converges (e_p 0.30)
 #:   and even with no model error the stops speed the arm up 15–19 times.
 WIDE_GAPS: dict[tuple[int, int], str] = {
-    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 5.14",
-    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 2.4",
-    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.24",
+    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 3.8",
+    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.19",
+    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.42",
     (48, 0): "every joint saturates from the first ticks (the commanded M0·a, not gravity: |G| "
     "at home is 317 of 1000 N·m) and the run diverges at 3 ms",
 }
