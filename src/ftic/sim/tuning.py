@@ -190,8 +190,9 @@ def light_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
     ``(ḋ − l3)/l4`` instead of sliding. The rate grows with ``(M0⁻¹)_jj`` (through the coupling
     of ``M⁻¹M0``, not only the joint's own row), and the relays' chatter with ``l3·h²`` and that
     same coupling: the fourth root keeps both within AIM's and PIM's tolerances on the chains
-    of ``tests/test_random_chains.py`` (the cube root or the square root let the relays
-    chatter into ``e_im``). Joints heavier than the reference keep the paper's gains."""
+    of ``tests/test_random_chains.py`` (the square root lets the relays chatter into ``e_im``;
+    the cube root fails the 24-joint chains' second AIM). Joints heavier than the reference keep
+    the paper's gains."""
     ratio = inverse_inertia_diagonal(robot.nominal, q) / INVERSE_INERTIA_REF
     return np.maximum(1.0, ratio) ** LIGHT_POWER
 
