@@ -7,7 +7,8 @@ For each arm ``ftic robots`` lists, ``ftic run generic_arm --robot NAME`` must e
 * the torque step across each switch is no larger than the largest step inside the segments;
 * no joint leaves its position limits, and no applied torque exceeds its effort limit;
 * each AIM segment converges: its ``‖r‖∞`` settles below the tolerance within the segment, and
-  its final impedance error ``e_im`` is below ``urdf_chains.AIM_E_IM``.
+  its final impedance error ``e_im``, per joint over its ``M_d`` (the paper's units,
+  ``urdf_chains.final_e_im``), is below ``urdf_chains.AIM_E_IM``.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf
+from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf, final_e_im
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -66,9 +67,11 @@ def test_generic_arm_runs_on(name: str, runs: Path) -> None:
         assert s["switch_torque_step"] <= inside + 1e-12, s
     for s in segments:
         assert max(s["position_excursion"]) == 0.0, s
-    check_aim(segments)
     log = read_log(out / "log.npz")
-    limit = build(load_scenario(out / "scenario.yaml")).robot.effort_limit  # as the run had it
+    exp = build(load_scenario(out / "scenario.yaml"))  # as the run had it
+    M_d = np.diag(exp.controller.laws[0].admittance.M_d)
+    check_aim(segments, final_e_im(segments, log, M_d))
+    limit = exp.robot.effort_limit
     assert np.all(np.abs(log["tau"]) <= limit * (1 + 1e-12)), name
 
 
@@ -113,9 +116,11 @@ def test_the_tracking_relays_are_scaled_down_by_their_coupling(tmp_path: Path) -
     rate = damping_rate(exp.robot, q)
     kappa = relay_coupling(exp.robot, q, 1e-3, 8.0 * np.maximum(1.0, rate / 10.0))
     assert kappa > 1.05  # the links are coupled: the relays add up
+    light = _light_scale_by_hand(exp.robot, q)
     for mode in ("aim", "pim"):
         gains = exp.gains[mode]
-        np.testing.assert_allclose(gains["l3"], 8.0 * np.maximum(1.0, rate / (10.0 * kappa**2)))
+        relay = np.maximum(np.maximum(1.0, rate / (10.0 * kappa**2)), light)
+        np.testing.assert_allclose(gains["l3"], 8.0 * relay)
         np.testing.assert_allclose(gains["l4"], 4.0 * np.maximum(1.0, rate / 10.0))
     assert gains["l3"][2] > 8.0  # the damped tip keeps a scaled relay
 
@@ -174,19 +179,33 @@ def _reach_by_finite_differences(robot, q: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.array(cols), axis=1)
 
 
+def _fitted_deflection(exp) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint, the paper's static deflection under a push of 0.15 weight units, and the
+    fitted impedance's, in spans, at the states the fit samples: the largest ``‖J_j‖`` over
+    them, each by finite differences of the frame's position (not ftic's Jacobian)."""
+    from ftic.sim.tuning import PUSH_HELD, reachable_states, robot_scale
+
+    scale = robot_scale(exp.robot)
+    states = reachable_states(exp.robot, scale)
+    reach = np.max([_reach_by_finite_differences(exp.robot, q) for q in states], axis=0)
+    paper = PUSH_HELD * scale.weight * reach / (16.0 * scale.span)
+    K = np.diag(exp.controller.laws[0].admittance.K_d)
+    return paper, PUSH_HELD * scale.weight * reach / K / scale.span
+
+
 @pytest.mark.parametrize("name", ["pr2", "ur10", "panda", "kinova"])
 def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
     """``tuning: robot`` with the impedance left out: per joint, ``M_d, B_d, K_d`` are the
     paper's times ``s_j = max(1, δ_j)``, ``δ_j = 0.15·w·‖J_j‖ / (16·span_j)`` the paper's static
-    deflection under a push of 0.15 weight units at home, in spans. The natural frequency and
-    damping ratio stay the paper's, and the push deflects no joint more than one span."""
+    deflection under a push of 0.15 weight units, in spans, with ``‖J_j‖`` the largest over the
+    states the run can reach (``reachable_states``: home, each joint a span off, random draws
+    within a span). The natural frequency and damping ratio stay the paper's, and the push
+    deflects no joint more than one span at any of those states."""
     from ftic.scenario.schema import robot_overrides
-    from ftic.sim.tuning import PUSH_HELD, robot_scale
 
     exp = build(load_scenario(scenario_path("generic_arm"), robot_overrides(name)))
-    scale = robot_scale(exp.robot)
-    reach = _reach_by_finite_differences(exp.robot, exp.robot.to_configuration(scale.home))
-    expected = np.maximum(1.0, PUSH_HELD * scale.weight * reach / (16.0 * scale.span))
+    paper, fitted = _fitted_deflection(exp)
+    expected = np.maximum(1.0, paper)
     gains = exp.gains["aim"]
     np.testing.assert_allclose(gains["K_d"], 16.0 * expected, rtol=1e-5)
     np.testing.assert_allclose(gains["M_d"], expected, rtol=1e-5)
@@ -195,10 +214,36 @@ def test_the_robots_impedance_bounds_the_push_deflection(name: str) -> None:
     M, B, K = np.diag(adm.M_d), np.diag(adm.B_d), np.diag(adm.K_d)
     np.testing.assert_allclose(np.sqrt(K / M), 4.0, rtol=1e-12)  # the paper's √(16/1)
     np.testing.assert_allclose(B / (2 * np.sqrt(K * M)), 1.0, rtol=1e-12)  # 8/(2·4)
-    deflection = PUSH_HELD * scale.weight * reach / K / scale.span
-    assert np.all(deflection <= 1.0 + 1e-5)
+    assert np.all(fitted <= 1.0 + 1e-5)
     if name in ("pr2", "ur10"):
         assert expected.max() > 2.0  # the paper's impedance would yield several spans
+
+
+def test_a_wrist_singular_at_home_is_fitted_where_the_arm_goes(tmp_path: Path) -> None:
+    """KR210's case: at home the roll ``j3``'s axis passes through the tool, so ``‖J_j3‖ = 0``
+    and a fit at home alone leaves it the paper's ``K_d = 16``; with the wrist bent by a span
+    (1 rad) the push turns it by 0.15·w·0.5·sin(1)/16 = 1.55 spans. Fitted over the reachable
+    states, it yields at most one span at each of them, the wrist bent included."""
+    from ftic.robot.statics import Statics
+    from ftic.sim.tuning import PUSH_HELD, robot_scale
+    from urdf_chains import wrist_chain_urdf
+
+    path = tmp_path / "wrist.urdf"
+    path.write_text(wrist_chain_urdf())
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    robot = exp.robot
+    scale = robot_scale(robot)
+    np.testing.assert_allclose(scale.home, [0.0, 0.0, 1.5, 0.0, 0.0])
+    home = robot.to_configuration(scale.home)
+    assert np.linalg.norm(Statics(robot).linear_jacobian(home)[:, 3]) < 1e-12
+    bent = robot.to_configuration(scale.home + np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+    reach = _reach_by_finite_differences(robot, bent)[3]
+    np.testing.assert_allclose(reach, 0.5 * np.sin(1.0), rtol=1e-6)
+    assert PUSH_HELD * scale.weight * reach / 16.0 > 1.5  # the paper's K_d yields 1.5 spans
+    K = np.diag(exp.controller.laws[0].admittance.K_d)
+    assert PUSH_HELD * scale.weight * reach / K[3] <= 1.0 + 1e-5
+    _, fitted = _fitted_deflection(exp)
+    assert np.all(fitted <= 1.0 + 1e-5)
 
 
 def test_an_impedance_the_scenario_gives_is_kept(tmp_path: Path) -> None:
@@ -228,16 +273,51 @@ def test_the_robots_impedance_is_written_and_reruns(tmp_path: Path) -> None:
 
 def test_implicitly_compensated_damping_leaves_the_papers_sta_gains(tmp_path: Path) -> None:
     """``friction_compensation: implicit`` (generic_arm's): the controller cancels the damping,
-    so ``tuning: robot`` fits none: every mode keeps the paper's ``l1..l4`` (and ``k = 4``)."""
+    so ``tuning: robot`` fits none: the stop keeps the paper's ``l1..l4``, AIM and PIM their
+    ``l2, l4`` (and ``k = 4``); their relays ``l3, l1`` scale with the light joints only
+    (:func:`~ftic.sim.tuning.light_scale`), not with the damping."""
     path = tmp_path / "damped.urdf"
     path.write_text(chain_urdf(["revolute"] * 3, mass=[2.0, 1.0, 0.1], damping=[0.0, 0.5, 2.0]))
     exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
     assert exp.scenario.controller.friction_compensation == "implicit"
     assert damping_rate(exp.robot, exp.plant.q)[2] > 100.0
+    light = _light_scale_by_hand(exp.robot, exp.plant.q)
     paper = {"l1": 3.0, "l2": 5.0, "l3": 8.0, "l4": 4.0}
     for mode in ("aim", "pim", "ssm"):
         for gain, value in paper.items():
-            np.testing.assert_array_equal(exp.gains[mode][gain], value, err_msg=f"{mode}.{gain}")
+            if mode != "ssm" and gain in ("l1", "l3"):
+                value = value * (np.sqrt(light) if gain == "l1" else light)
+            np.testing.assert_allclose(
+                exp.gains[mode][gain], value, rtol=1e-12, err_msg=f"{mode}.{gain}"
+            )
+
+
+def _light_scale_by_hand(robot, q: np.ndarray) -> np.ndarray:
+    """``max(1, (M0⁻¹)_jj / 5)^¼`` from the nominal mass matrix, inverted here."""
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M0 = np.triu(M0) + np.triu(M0, 1).T
+    return np.maximum(1.0, np.diag(np.linalg.inv(M0)) / 5.0) ** 0.25
+
+
+def test_light_joints_get_stronger_relays_in_aim_and_pim(tmp_path: Path) -> None:
+    """``tuning: robot``: a joint whose ``(M0⁻¹)_jj`` exceeds 5 (a light tip) gets AIM's and
+    PIM's ``l3 = 8·s_j``, ``l1 = 3·√s_j`` with ``s_j = ((M0⁻¹)_jj / 5)^¼``; the heavy joints,
+    the stop and ``tuning: paper`` keep the paper's."""
+    path = tmp_path / "light.urdf"
+    path.write_text(chain_urdf(["revolute"] * 3, mass=[5.0, 1.0, 0.02], inertia=[0.2, 0.02, 1e-5]))
+    exp = build(load_scenario(scenario_path("generic_arm"), [f"robot.urdf={path}"]))
+    light = _light_scale_by_hand(exp.robot, exp.plant.q)
+    assert light[0] == 1.0 and light[2] > 3.0  # a heavy base, a light tip
+    for mode in ("aim", "pim"):
+        np.testing.assert_allclose(exp.gains[mode]["l3"], 8.0 * light, rtol=1e-12)
+        np.testing.assert_allclose(exp.gains[mode]["l1"], 3.0 * np.sqrt(light), rtol=1e-12)
+    np.testing.assert_array_equal(exp.gains["ssm"]["l3"], 8.0)
+    paper = build(
+        load_scenario(
+            scenario_path("generic_arm"), [f"robot.urdf={path}", "controller.tuning=paper"]
+        )
+    )
+    np.testing.assert_array_equal(paper.gains["aim"]["l3"], 8.0)
 
 
 def test_a_one_joint_pendulum_runs_and_converges(tmp_path: Path) -> None:
@@ -355,3 +435,76 @@ def test_a_triangle_refusal_names_balance_inertia_which_runs(
     # the rerun from the folder balances again
     again = build(load_scenario(tmp_path / "b" / "scenario.yaml"))
     np.testing.assert_allclose(again.robot.model.inertias[1].inertia, 0.004 * np.eye(3))
+
+
+def _wrench_scenario(robot: str, force: list[float]) -> dict:
+    return {
+        "name": "wrench",
+        "robot": {"urdf": robot},
+        "controller": {"convention": "compliant", "tuning": "robot", "R": float("inf")},
+        "timeline": [
+            {
+                "mode": "aim",
+                "start": 0.0,
+                "end": 0.5,
+                "reference": {"around_home": 0.0},
+                "force": {"weight": force},
+            }
+        ],
+        "initial": {"q": "home"},
+    }
+
+
+def _full_jacobian_ratio(robot, q: np.ndarray) -> float:
+    J = pin.computeFrameJacobian(
+        robot.model, robot.model.createData(), q, robot.frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    s = np.linalg.svd(J, compute_uv=False)
+    return float(s[-1] / s[0])
+
+
+def test_a_wrench_starts_off_the_singularity_of_the_full_jacobian() -> None:
+    """UR5's home ``q = 0`` is fine for a force (its linear Jacobian has full rank) but its
+    full 6×6 Jacobian at ``tool0`` is singular there, so a 6-D wrench has directions that move no
+    joint. A scenario that pushes with wrenches starts (and refers ``around_home``) off it:
+    ``σ_6/σ_1 ≥ 0.01`` (a quarter of UR5's median over its range: the rows mix metres and
+    radians); one with forces keeps the catalogue's home."""
+    from ftic.scenario.schema import validate
+
+    force = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01])))
+    np.testing.assert_allclose(force.plant.q, np.zeros(6), atol=1e-12)  # the catalogue's home
+    assert _full_jacobian_ratio(force.robot, force.plant.q) < 1e-9  # singular for a wrench
+    wrench = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01, 0.0, 0.0, 0.0])))
+    assert _full_jacobian_ratio(wrench.robot, wrench.plant.q) >= 0.01
+    lower, upper = wrench.robot.position_limits
+    assert np.all((lower < wrench.plant.q) & (wrench.plant.q < upper))
+
+
+def test_a_chain_without_a_tool_frame_is_pushed_at_its_last_links_far_end(
+    tmp_path: Path,
+) -> None:
+    """No tool frame: the tip's link frame sits on its joint's axis, where a push never turns
+    that joint. The default interaction frame is ``<link>_far_end``, twice the link's centre of
+    mass from the joint (its end, for :func:`chain_urdf`'s uniform links: 0.5 m along x); the
+    push then turns the last joint, and a rerun from the folder finds the same frame."""
+    text = chain_urdf(["revolute"] * 3, axes=["0 0 1", "0 1 0", "0 1 0"])
+    head, _, _ = text.partition('  <link name="tool"/>')
+    path = tmp_path / "bare.urdf"
+    path.write_text(head + "</robot>")
+    robot = load_robot(path)
+    assert robot.frame == "link2_far_end"
+    frame = robot.model.frames[robot.frame_id]
+    assert robot.model.names[frame.parentJoint] == "j2"
+    np.testing.assert_allclose(frame.placement.translation, [0.5, 0.0, 0.0], atol=1e-12)
+    q = robot.neutral()
+    assert _reach_by_finite_differences(robot, q)[2] == pytest.approx(0.5, rel=1e-6)
+    on_axis = load_robot(path, frame="link2")  # the link frame: the last joint cannot turn
+    assert _reach_by_finite_differences(on_axis, q)[2] < 1e-9
+    out = tmp_path / "run"
+    argv = ["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--no-replay"]) == 0
+    again = build(load_scenario(out / "scenario.yaml")).robot
+    assert again.frame == "link2_far_end"
+    np.testing.assert_allclose(
+        again.model.frames[again.frame_id].placement.translation, [0.5, 0.0, 0.0], atol=1e-12
+    )

@@ -13,27 +13,34 @@ from typing import Any
 
 import numpy as np
 
-from ftic.robot.catalogue import home_configuration
+from ftic.errors import ConfigError
+from ftic.robot.catalogue import home_configuration, off_singularity
 from ftic.robot.description import chain_mass
 from ftic.robot.model import Robot
 from ftic.robot.statics import Statics, input_gain, inverse_inertia_diagonal
 from ftic.scenario.schema import Scenario
-from ftic.scenario.specs import RobotScale, spd_matrix
+from ftic.scenario.specs import RobotScale, sized_signal, spd_matrix
 from ftic.sim.plant import Plant
 
 
-def robot_scale(robot: Robot) -> RobotScale:
+def robot_scale(robot: Robot, rows: int = 3) -> RobotScale:
     """The units of robot-relative signals: home, joint spans, weight (see ``RobotScale``).
 
     A joint's span is a quarter of its range, at most 1 rad (0.1 m for a prismatic joint); the
     home is moved, where it lies closer than a span to a limit (SRDF states often sit on one),
-    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits.
+    to a span inside it, so ``around_home`` offsets of up to ±1 stay within the limits. With
+    ``rows = 6`` (the scenario pushes with wrenches) it is also moved off a singularity of the
+    frame's full ``6×n`` Jacobian (:func:`~ftic.robot.catalogue.off_singularity`), which the
+    catalogue's home, chosen for forces, may sit on (UR5's ``q = 0``: smallest singular value 0).
     """
     lower, upper = robot.position_limits
     cap = np.where([kind == "prismatic" for kind in robot.joint_types], 0.1, 1.0)
     with np.errstate(invalid="ignore"):
         span = np.minimum(np.where(np.isfinite(upper - lower), (upper - lower) / 4, np.inf), cap)
-    home = np.clip(home_configuration(robot), lower + span, upper - span)
+    home = home_configuration(robot)
+    if rows == 6:
+        home = off_singularity(robot, home, 6)[0]
+    home = np.clip(home, lower + span, upper - span)
     return RobotScale(home, span, robot_weight(robot, robot.to_configuration(home)))
 
 
@@ -71,19 +78,48 @@ def robot_weight(robot: Robot, q: np.ndarray | None = None) -> float:
 #: AIM's impedance of eq. (6), in the scenario's order.
 IMPEDANCE = ("M_d", "B_d", "K_d")
 #: ``controller.tuning: robot``: the largest static deflection of AIM's admittance (7), in
-#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units at home. Where the
-#: scenario leaves the impedance out and the paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a
-#: joint yield more, its ``M_d, B_d, K_d`` are multiplied by one factor (:func:`impedance_scale`):
-#: the deflection shrinks by it while the joint's natural frequency and damping ratio stay the
-#: paper's. On PR2 the paper's impedance let the torso lift yield 26 spans (2 m) to the push.
+#: spans (:func:`robot_scale`), under a push of :data:`PUSH_HELD` weight units anywhere the run
+#: can take the arm (:func:`reachable_states`). Where the scenario leaves the impedance out and the
+#: paper's (``M_d = 1, B_d = 8, K_d = 16``) would let a joint yield more, its ``M_d, B_d, K_d``
+#: are multiplied by one factor (:func:`impedance_scale`): the deflection shrinks by it while the
+#: joint's natural frequency and damping ratio stay the paper's. On PR2 the paper's impedance let
+#: the torso lift yield 26 spans (2 m) to the push.
 MAX_DEFLECTION = 1.0
+#: :func:`reachable_states`: how many configurations it draws at random, besides the home and
+#: the home with one joint a span off.
+REACHABLE_DRAWS = 32
 
 
-def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray) -> np.ndarray:
+def reachable_states(robot: Robot, scale: RobotScale) -> list[np.ndarray]:
+    """Configurations the run can take the arm to, for fitting what depends on the pose: the
+    home, the home with each joint one span (:func:`robot_scale`) off either way, and
+    :data:`REACHABLE_DRAWS` draws uniform within a span of the home on every joint at once
+    (seeded: the same on every run), each clipped into the position limits. A span is what
+    ``around_home`` offsets of ±1 and the admittance's deflection (:data:`MAX_DEFLECTION`)
+    reach: a singular home (a wrist whose axis passes through the tool) hides how far a push
+    turns a joint once the arm leaves it."""
+    lower, upper = robot.position_limits
+    n = robot.nv
+    offsets = [np.zeros(n), *np.eye(n), *(-np.eye(n))]
+    offsets += list(np.random.default_rng(0).uniform(-1.0, 1.0, (REACHABLE_DRAWS, n)))
+    angles = [np.clip(scale.home + scale.span * x, lower, upper) for x in offsets]
+    return [robot.to_configuration(a) for a in angles]
+
+
+def force_reach(robot: Robot, qs: list[np.ndarray], rows: int = 3) -> np.ndarray:
+    """Per joint, the largest ``‖J_j(q)‖`` over the configurations ``qs``, with ``J`` the
+    interaction frame's Jacobian as the push uses it (``rows`` 3: a force, linear; 6: a wrench):
+    the most joint torque a push of unit norm gives the joint there."""
+    statics = Statics(robot)
+    return np.max([np.linalg.norm(statics.jacobian(q, rows), axis=0) for q in qs], axis=0)
+
+
+def impedance_scale(robot: Robot, scale: RobotScale, K_d: np.ndarray, rows: int = 3) -> np.ndarray:
     """Per joint, ``max(1, δ / MAX_DEFLECTION)`` with ``δ = PUSH_HELD·weight·‖J_j‖ / K_d,jj``
-    in spans: the factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
-    q = robot.to_configuration(scale.home)
-    reach = np.linalg.norm(Statics(robot).linear_jacobian(q), axis=0)
+    in spans and ``‖J_j‖`` the largest over the states the run can reach
+    (:func:`reachable_states`, :func:`force_reach` for a push of ``rows`` components): the
+    factor on AIM's impedance under ``tuning: robot`` (:data:`MAX_DEFLECTION`)."""
+    reach = force_reach(robot, reachable_states(robot, scale), rows)
     deflection = PUSH_HELD * scale.weight * reach / np.diag(K_d) / scale.span
     return np.maximum(1.0, deflection / MAX_DEFLECTION)
 
@@ -111,6 +147,12 @@ ROBOT_K = 4.0
 #: seconds (issue 22).
 DAMPING_ZETA = 0.7
 INPUT_GAIN_MARGIN = 0.8
+#: ``controller.tuning: robot``: the inverse inertia ``(M0⁻¹)_jj`` [1/(kg·m²), or 1/kg on a
+#: prismatic joint] up to which AIM's and PIM's relay ``l3`` and ``l1`` stay the paper's
+#: (:func:`light_scale`); the paper's two-link arm has 0.7–8.3 (1.5–32 in its nominal model).
+INVERSE_INERTIA_REF = 5.0
+#: The power of ``(M0⁻¹)_jj / INVERSE_INERTIA_REF`` in :func:`light_scale`.
+LIGHT_POWER = 0.25
 #: ``controller.friction_compensation: urdf`` compensates a joint's URDF damping where one tick
 #: of it, ``dt·D_j·(M0⁻¹)_jj``, is at most this (beyond, compensating it would itself oscillate).
 FRICTION_TICK_LIMIT = 0.5
@@ -135,6 +177,24 @@ def damped_l2(
     damping ratio ``zeta`` (:data:`DAMPING_ZETA`): ``(2ζ√(g·l4) − λ)/g``, at least 0."""
     g = np.asarray(g, dtype=float)
     return np.maximum(0.0, (2.0 * zeta * np.sqrt(g * np.asarray(l4)) - lam) / g)
+
+
+def light_scale(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per joint, ``s_j = max(1, ((M0(q)⁻¹)_jj / INVERSE_INERTIA_REF)^LIGHT_POWER)``: the factor on
+    AIM's and PIM's relay ``l3`` (and ``√s_j`` on ``l1``) under ``tuning: robot``.
+
+    A model error moves a light joint (a link spinning about its own axis, a light tip:
+    ``(M0⁻¹)_jj`` of 1e2–6e4 on the wider random chains) by ``d ≈ M0⁻¹·Δτ``: a torque error
+    of a fraction of a millinewton-metre is a disturbance of several rad/s², whose rate, as
+    the push and the sweep move the arm, exceeds the paper's ``l3 = 8``; ``r`` then drifts as
+    ``(ḋ − l3)/l4`` instead of sliding. The rate grows with ``(M0⁻¹)_jj`` (through the coupling
+    of ``M⁻¹M0``, not only the joint's own row), and the relays' chatter with ``l3·h²`` and that
+    same coupling: the fourth root keeps both within AIM's and PIM's tolerances on the chains
+    of ``tests/test_random_chains.py`` (the square root lets the relays chatter into ``e_im``;
+    the cube root fails the 24-joint chains' second AIM). Joints heavier than the reference keep
+    the paper's gains."""
+    ratio = inverse_inertia_diagonal(robot.nominal, q) / INVERSE_INERTIA_REF
+    return np.maximum(1.0, ratio) ** LIGHT_POWER
 
 
 def inverse_inertia(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -185,8 +245,13 @@ class Tuning:
         home_q: the home as a configuration.
         robot_tuned: ``controller.tuning: robot``.
         scale_j: the damping scale of AIM's and PIM's ``l4`` (:func:`damping_scale`).
-        relay_j: AIM's and PIM's ``l3`` scale: the damping scale over the relays' coupling
-            (:func:`relay_coupling`).
+        relay_j: AIM's and PIM's ``l3`` scale: the larger of the damping scale over the relays'
+            coupling (:func:`relay_coupling`, where the damping is fitted) and the light-joint
+            scale (:func:`light_scale`).
+        force_rows: the components of the scenario's pushes (:func:`force_rows`): 3 forces,
+            6 wrenches (the Jacobian the home and the impedance are fitted with).
+        light_j: under ``tuning: robot``, the light-joint scale (:func:`light_scale`): AIM's
+            and PIM's ``l1`` left out is the paper's times its square root; else ``None``.
         stop_l4: the stop's ``l4`` scale (:data:`STOP_RATE_REF`).
         k_default: the sliding-surface gain ``k`` where the scenario gives none.
         walls: the bounds AIM's reference bends within (a tenth of a span inside the limits),
@@ -208,15 +273,17 @@ class Tuning:
     walls: tuple[np.ndarray, np.ndarray] | None
     input_gain_j: np.ndarray | None = None
     damping_j: np.ndarray | float = 0.0
+    light_j: np.ndarray | None = None
+    force_rows: int = 3
 
     def impedance(self, aim: Any, gains: dict[str, dict[str, np.ndarray]]) -> list[np.ndarray]:
         """AIM's ``M_d, B_d, K_d`` of eq. (6) as matrices: the scenario's, or, where it leaves
-        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` (then
-        recorded in ``gains["aim"]``)."""
+        them out under ``tuning: robot``, the paper's scaled by :func:`impedance_scale` for the
+        scenario's pushes (:attr:`force_rows`; then recorded in ``gains["aim"]``)."""
         names = self.robot.joint_names
         impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
         if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
-            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2]))
+            root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], self.force_rows))
             impedance = [root[:, None] * m * root[None, :] for m in impedance]
             gains.setdefault("aim", {}).update(
                 {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
@@ -235,9 +302,25 @@ class Tuning:
         return None
 
 
+def force_rows(s: Scenario, scale: RobotScale) -> int:
+    """The number of components of the timeline's pushes: 3 (forces; also where none is given
+    or one does not parse, which the laws then report) or 6 (wrenches)."""
+    for i, seg in enumerate(s.timeline):
+        if seg.force is not None:
+            where = f"timeline.{i}.force"
+            try:
+                return sized_signal(seg.force, (3, 6), where, "the force", scale, s.base).dim
+            except ConfigError:
+                return 3
+    return 3
+
+
 def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
     """The :class:`Tuning` of scenario ``s`` on ``robot``."""
     scale = robot_scale(robot)
+    rows = force_rows(s, scale)
+    if rows == 6:
+        scale = robot_scale(robot, rows)
     robot_tuned = s.controller.tuning == "robot"
     home_q = robot.to_configuration(scale.home)
     fitted = robot_tuned and s.controller.friction_compensation != "implicit"  # damping to fit
@@ -246,6 +329,9 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
     if scale_j is not None:
         kappa = relay_coupling(robot, home_q, s.sim.dt, 8.0 * scale_j)
         relay_j = np.maximum(1.0, damping_rate(robot, home_q) / (DAMPING_RATE_REF * kappa**2))
+    light_j = light_scale(robot, home_q) if robot_tuned else None
+    if light_j is not None:
+        relay_j = light_j if relay_j is None else np.maximum(relay_j, light_j)
     stop_l4 = damping_scale(robot, home_q, STOP_RATE_REF) if fitted else None
     walls = None  # AIM's reference bends over 0.15 span to stop a tenth of a span in
     if s.limits.position != "ignore":
@@ -263,4 +349,6 @@ def robot_tuning(robot: Robot, s: Scenario) -> Tuning:
         walls,
         INPUT_GAIN_MARGIN * input_gain(robot, home_q) if robot_tuned else None,
         damping_rate(robot, home_q) if fitted else 0.0,
+        light_j,
+        rows,
     )
