@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ftic import build, load_scenario
-from ftic.resources import default_scenario
 
-experiment = build(load_scenario(default_scenario()))
+experiment = build(load_scenario("paper_two_link"))  # a shipped scenario, or a YAML file
 controller, plant = experiment.controller, experiment.plant
 controller.warm_up(plant.q, plant.v)  # before a real-time loop: no first-use stalls in it
 largest_step = 0.0

@@ -5,11 +5,9 @@ Shows a scenario written in Python instead of YAML, and the metrics of the run.
 
 from __future__ import annotations
 
-from ftic.analysis.metrics import segment_metrics, summary_table
-from ftic.scenario.schema import validate
-from ftic.sim.builder import build
+from ftic import build, load_scenario, segment_metrics, summary_table
 
-scenario = validate(
+scenario = load_scenario(
     {
         "name": "panda_perturbed",
         "robot": {

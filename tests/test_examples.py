@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 import runpy
 from pathlib import Path
@@ -35,3 +36,23 @@ def test_example_runs(path, capsys):
         rows = [line.split() for line in out.splitlines() if line[:3] in ("AIM", "PIM", "SSM")]
         assert [r[0] for r in rows] == ["AIM", "PIM", "SSM"]
         assert all(r[3] != "never" for r in rows)  # every segment converged
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_examples_need_only_top_level_names(path):
+    """What a user copies from an example imports from ``ftic`` itself, not its stage modules
+    (issue 24): ``from ftic import build, load_scenario, …``."""
+    tree = ast.parse(path.read_text())
+    deep = [
+        node.module
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("ftic.")
+    ]
+    deep += [
+        alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import)
+        for alias in node.names
+        if alias.name.startswith("ftic.")
+    ]
+    assert deep == []

@@ -82,6 +82,7 @@ def test_public_names_resolve_on_first_access() -> None:
 
 
 def test_public_names_are_the_defining_modules_objects() -> None:
+    from ftic.analysis.metrics import segment_metrics, summary_table
     from ftic.control import Mode, MultiModalController
     from ftic.robot import Perturbation, Robot, load_robot
     from ftic.scenario.schema import Scenario, load_scenario
@@ -101,6 +102,8 @@ def test_public_names_are_the_defining_modules_objects() -> None:
         "load_scenario": load_scenario,
         "Result": Result,
         "simulate": simulate,
+        "segment_metrics": segment_metrics,
+        "summary_table": summary_table,
     }
     for name, obj in expected.items():
         assert getattr(ftic, name) is obj, name

@@ -19,6 +19,7 @@ from ftic import _compat
 from ftic.errors import ConfigError, FticError, RobotError, SimulationDiverged
 
 if TYPE_CHECKING:
+    from ftic.analysis.metrics import segment_metrics, summary_table
     from ftic.control import Mode, MultiModalController
     from ftic.control.factory import controller_for
     from ftic.outputs.export import load_log
@@ -45,6 +46,8 @@ _LAZY = {
     "load_log": "outputs.export",
     "Result": "sim.result",
     "simulate": "sim.loop",
+    "segment_metrics": "analysis.metrics",
+    "summary_table": "analysis.metrics",
 }
 
 __all__ = [
@@ -64,7 +67,9 @@ __all__ = [
     "load_log",
     "load_robot",
     "load_scenario",
+    "segment_metrics",
     "simulate",
+    "summary_table",
 ]
 
 
