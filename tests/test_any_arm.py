@@ -29,7 +29,7 @@ from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.tuning import STOP_RATE_REF, damping_rate, inverse_inertia, relay_coupling
-from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf, final_e_im
+from urdf_chains import chain_urdf, check_aim, drake_gripper_urdf, final_e_im, push_scenario
 
 #: Arms on which generic_arm does not yet meet every check, and why (measured; see the
 #: closing note of the any-arm issue). Strict: a fix makes the test fail until it is removed.
@@ -437,24 +437,6 @@ def test_a_triangle_refusal_names_balance_inertia_which_runs(
     np.testing.assert_allclose(again.robot.model.inertias[1].inertia, 0.004 * np.eye(3))
 
 
-def _wrench_scenario(robot: str, force: list[float]) -> dict:
-    return {
-        "name": "wrench",
-        "robot": {"urdf": robot},
-        "controller": {"convention": "compliant", "tuning": "robot", "R": float("inf")},
-        "timeline": [
-            {
-                "mode": "aim",
-                "start": 0.0,
-                "end": 0.5,
-                "reference": {"around_home": 0.0},
-                "force": {"weight": force},
-            }
-        ],
-        "initial": {"q": "home"},
-    }
-
-
 def _full_jacobian_ratio(robot, q: np.ndarray) -> float:
     J = pin.computeFrameJacobian(
         robot.model, robot.model.createData(), q, robot.frame_id, pin.LOCAL_WORLD_ALIGNED
@@ -471,10 +453,12 @@ def test_a_wrench_starts_off_the_singularity_of_the_full_jacobian() -> None:
     radians); one with forces keeps the catalogue's home."""
     from ftic.scenario.schema import validate
 
-    force = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01])))
+    force = build(validate(push_scenario("ur5", "compliant", [0.0, 0.0, 0.01], end=0.5)))
     np.testing.assert_allclose(force.plant.q, np.zeros(6), atol=1e-12)  # the catalogue's home
     assert _full_jacobian_ratio(force.robot, force.plant.q) < 1e-9  # singular for a wrench
-    wrench = build(validate(_wrench_scenario("ur5", [0.0, 0.0, 0.01, 0.0, 0.0, 0.0])))
+    wrench = build(
+        validate(push_scenario("ur5", "compliant", [0.0, 0.0, 0.01, 0.0, 0.0, 0.0], end=0.5))
+    )
     assert _full_jacobian_ratio(wrench.robot, wrench.plant.q) >= 0.01
     lower, upper = wrench.robot.position_limits
     assert np.all((lower < wrench.plant.q) & (wrench.plant.q < upper))

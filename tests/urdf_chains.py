@@ -1,10 +1,12 @@
 """Serial chains as URDF text: small ones for tests that need a particular arm, and random ones
-(:func:`random_chain`) for the tests and benchmarks that need any arm."""
+(:func:`random_chain`) for the tests and benchmarks that need any arm; and the push scenario
+that tests of an arm's response run on it (:func:`push_scenario`)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -260,3 +262,25 @@ def wrist_chain_urdf(mass: float = 8.0) -> str:
         + sep
         + tail.replace(limit, limit.replace('"-3.14"', '"0.5"').replace('"3.14"', '"2.5"'), 1)
     )
+
+
+def push_scenario(
+    robot: str, convention: str, force: list[float], end: float = 1.5
+) -> dict[str, Any]:
+    """AIM about the robot's home under a constant push ``force`` (3-D, or a 6-D wrench) in the
+    interaction frame, robot-relative tuning, no stop: a scenario as a dict."""
+    return {
+        "name": f"push_{convention}",
+        "robot": {"urdf": robot},
+        "controller": {"convention": convention, "tuning": "robot", "R": float("inf")},
+        "timeline": [
+            {
+                "mode": "aim",
+                "start": 0.0,
+                "end": end,
+                "reference": {"around_home": 0.0},
+                "force": {"weight": force},
+            }
+        ],
+        "initial": {"q": "home"},
+    }

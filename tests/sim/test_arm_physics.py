@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -28,6 +27,7 @@ from ftic.sim.builder import build
 from ftic.sim.logfile import read_log
 from ftic.sim.plant import InteractionJacobian
 from ftic.sim.tuning import robot_weight
+from urdf_chains import push_scenario
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
@@ -114,24 +114,6 @@ def test_interaction_torque_is_the_virtual_work(robot: Robot, dim: int) -> None:
 
 PUSH = 0.02  # of the chain's weight
 K_D = 16.0  # AIM's default desired stiffness (scenario.AIMSpec)
-
-
-def push_scenario(name: str, convention: str, force: list[float]) -> dict[str, Any]:
-    return {
-        "name": f"push_{convention}",
-        "robot": {"urdf": name},
-        "controller": {"convention": convention, "tuning": "robot", "R": float("inf")},
-        "timeline": [
-            {
-                "mode": "aim",
-                "start": 0.0,
-                "end": 1.5,
-                "reference": {"around_home": 0.0},
-                "force": {"weight": force},
-            }
-        ],
-        "initial": {"q": "home"},
-    }
 
 
 def tool_position(robot: Robot, q: np.ndarray) -> np.ndarray:

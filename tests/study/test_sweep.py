@@ -23,7 +23,7 @@ from typing import Any
 import pytest
 import yaml
 
-from fresh import fresh
+from fresh import fresh, ftic_process, stop, until
 from ftic.cli import main
 from ftic.errors import ConfigError
 from ftic.scenario.schema import apply_override
@@ -359,17 +359,6 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
-    """End a process we started, and its children (its own session), by its id."""
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-
-
 @pytest.fixture
 def dask_cluster(tmp_path: Path) -> Iterator[str]:
     """``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1; yields the address."""
@@ -401,7 +390,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[str]:
         yield address
     finally:
         for proc in reversed(procs):
-            _stop(proc)
+            stop(proc)
 
 
 def test_a_running_cluster_gives_the_local_table(
@@ -443,7 +432,7 @@ def test_a_killed_sweep_resumes_without_running_a_point_twice(
             time.sleep(0.005)
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
-        _stop(proc)
+        stop(proc)
         proc.wait()
     done_before = len(journal(out))
     assert 2 <= done_before < 8, "the sweep should be killed mid-way"
@@ -527,23 +516,10 @@ def test_sigterm_stops_a_sweep_with_its_table_written(tmp_path: Path) -> None:
     file = write(tmp_path / "term.yaml", data)
     out = tmp_path / "out"
     args = ["sweep", str(file), "--out", str(out), "--workers", "1"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "ftic.cli", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            if (out / JOURNAL).is_file() and (out / JOURNAL).read_bytes().count(b"\n") >= 1:
-                break
-            time.sleep(0.005)
+    with ftic_process(args) as proc:
+        until(proc, lambda: (out / JOURNAL).is_file() and b"\n" in (out / JOURNAL).read_bytes())
         proc.send_signal(signal.SIGTERM)  # the ftic process only, as a user's kill would
         _, err = proc.communicate(timeout=60)
-    finally:
-        _stop(proc)
     assert proc.returncode == 143
     assert err.splitlines()[-1] == (
         f"error: interrupted by SIGTERM; the points done are in {out}/results.csv: "

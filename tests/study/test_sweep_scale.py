@@ -6,11 +6,8 @@ writes only what the table needs, with the same metrics."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import socket
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -20,6 +17,7 @@ import pytest
 import yaml
 
 import ftic.study.sweep_file as sweep_file
+from fresh import ftic_process, until
 from ftic.cli import main
 from ftic.errors import ConfigError
 from ftic.files import FileError
@@ -211,27 +209,12 @@ def test_the_workers_start_while_the_points_are_validated(tmp_path: Path) -> Non
     file.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
     args = ["sweep", str(file), "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "ftic.cli", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            workers = _children(proc.pid)
-            if len(workers) >= 2:
-                break
-            time.sleep(0.05)
-        assert len(workers) >= 2, "no worker processes started during the validation"
+    with ftic_process(args) as proc:
+        started = until(proc, lambda: len(_children(proc.pid)) >= 2)
+        workers = _children(proc.pid)
+        assert started, "no worker processes started during the validation"
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert "points validated" not in err  # the workers were up before the validation ended
     assert err.splitlines()[-1] == "error: interrupted by SIGTERM while validating the points"
     assert proc.returncode == 143
