@@ -15,9 +15,14 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ftic.cli import main
+from ftic.scenario.schema import load_scenario, robot_overrides
+from ftic.sim.builder import scenario_robot
+from ftic.sim.laws import ScenarioLaws
+from ftic.sim.tuning import robot_tuning
 from urdf_chains import check_aim, random_chain, wide_chain
 
 
@@ -110,13 +115,12 @@ def check_all(segments: list[dict]) -> None:
 #:   the effort margin over gravity for a push of ``PUSH_HELD`` units (baxter and tiago, which
 #:   pass, 5.8; wide 24/0 1.3). An impedance 40 times the paper's (``M_d = 40``,
 #:   ``B_d = 320``, ``K_d = 640``) keeps it from diverging, but PIM never converges (e_p 0.30)
-#:   and even with no model error the stops speed the arm up 15–19 times.
+#:   and even with no model error the stops speed the arm up 15–19 times. It is now refused
+#:   before the run (:func:`test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs`).
 WIDE_GAPS: dict[tuple[int, int], str] = {
     (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 3.8",
     (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.19",
     (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.42",
-    (48, 0): "every joint saturates from the first ticks (the commanded M0·a, not gravity: |G| "
-    "at home is 317 of 1000 N·m) and the run diverges at 3 ms",
 }
 
 
@@ -126,13 +130,58 @@ WIDE_GAPS: dict[tuple[int, int], str] = {
         pytest.param(n, seed, marks=pytest.mark.xfail(strict=True, reason=WIDE_GAPS[n, seed]))
         if (n, seed) in WIDE_GAPS
         else (n, seed)
-        for n, seed in [*((n, seed) for n in (3, 6, 12, 24) for seed in (0, 1, 2)), (48, 0)]
+        for n, seed in ((n, seed) for n in (3, 6, 12, 24) for seed in (0, 1, 2))
     ],
 )
 def test_a_chain_of_the_wider_family_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     """Random axes, joints spinning their own light link, fixed brackets, light tips, damping
     0.05, effort limits 1000: another generator's chains, as the any-arm issue drew them."""
     check_all(run_on(wide_chain(n, seed), tmp_path, f"wide{n}")["segments"])
+
+
+def test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Wide 48/0 cannot follow generic_arm's first push even at home (every joint saturated on
+    the first tick and the run diverged at 3 ms): it is refused before the run, with one line
+    naming the joint, the torque AIM's admittance needs there, the effort limit and the ways
+    out; the torque is checked against Pinocchio's ``M0·M_d⁻¹·Jᵀf + G − Jᵀf`` at the home."""
+    path = tmp_path / "wide48.urdf"
+    path.write_text(wide_chain(48, 0))
+    out = tmp_path / "wide48"
+    code = main(["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"])
+    assert code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: timeline.0.force: "), lines
+    message = lines[0]
+    for way_out in ("robot.locked_joints", "effort limits", "controller.aim", "push less"):
+        assert way_out in message
+    assert not (out / "metrics.json").exists()
+    # the numbers, independently: the first AIM's push (weight·0.03·(sin 2t, sin(2t + 1),
+    # cos 2t)) on every tick of [0, 3) s, at the tuning's home, with the nominal M0 and the
+    # true gravity
+    s = load_scenario("generic_arm", robot_overrides(str(path)))
+    robot = scenario_robot(s)
+    tuning = robot_tuning(robot, s)
+    M_d = ScenarioLaws(s, robot, tuning).impedance[0]
+    q = tuning.home_q
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M0 = np.triu(M0) + np.triu(M0, 1).T
+    data = robot.model.createData()
+    G = pin.computeGeneralizedGravity(robot.model, data, q)
+    J = pin.computeFrameJacobian(
+        robot.model, data, q, robot.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )[:3]
+    t = np.arange(3000) * 1e-3
+    f = tuning.scale.weight * 0.03 * np.stack([np.sin(2 * t), np.sin(2 * t + 1), np.cos(2 * t)])
+    tau_h = J.T @ f
+    tau = M0 @ np.linalg.solve(M_d, tau_h) + G[:, None] - tau_h
+    ratio = np.abs(tau) / robot.effort_limit[:, None]
+    j, k = np.unravel_index(np.argmax(ratio), ratio.shape)
+    assert ratio[j, k] > 1.0
+    assert f"needs {abs(tau[j, k]):.4g} N·m on joint {robot.joint_names[j]!r}" in message
+    assert f"at t = {t[k]:.6g} s" in message and f"effort limit of {1000:.4g}" in message
+    assert f"({abs(G[j]):.4g} of it holding gravity)" in message
 
 
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:

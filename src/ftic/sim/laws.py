@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ftic.control.admittance import AdmittanceModel
+from ftic.control.admittance import SIGN, AdmittanceModel
 from ftic.control.modes import (
     ActiveInteraction,
     ModeLaw,
@@ -26,7 +26,7 @@ from ftic.scenario.schema import Scenario, STASpec
 from ftic.scenario.signals import Piecewise, Signal
 from ftic.scenario.specs import per_joint, sized_signal
 from ftic.sim.checks import check_finite, check_position
-from ftic.sim.tuning import Tuning, damped_l2
+from ftic.sim.tuning import Tuning, check_push_held, damped_l2
 
 
 def scenario_gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
@@ -186,6 +186,12 @@ class ScenarioLaws:
             where = f"{path}.force"
             force = sized_signal(seg.force, (3, 6), where, "the force", self.tuning.scale, s.base)
             check_finite(force, seg.start, end, s.sim.dt, where, "the force")
+            if seg.mode == "aim" and self.tuning.robot_tuned:
+                yield_sign = -SIGN[s.controller.convention]
+                span = (seg.start, end)
+                check_push_held(
+                    self.tuning, force, self.impedance[0], yield_sign, span, s.sim.dt, where
+                )
         return law, force
 
     def intention_aim(self, timeline: list[ModeLaw]) -> ModeLaw:

@@ -7,6 +7,7 @@ Each function reads the robot's models only; the builder (:mod:`ftic.sim.builder
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -232,6 +233,65 @@ def relay_coupling(robot: Robot, q: np.ndarray, dt: float, l3: np.ndarray) -> fl
     if not diagonal > 0.0:
         return 1.0
     return max(1.0, float(np.max(np.abs(np.linalg.eigvals(step)))) / diagonal)
+
+
+#: :func:`check_push_held`: the ticks of a push evaluated at once.
+PUSH_CHUNK = 50_000
+
+
+def push_torque(
+    robot: Robot, q: np.ndarray, M_d: np.ndarray, yield_sign: float, f: np.ndarray
+) -> np.ndarray:
+    """The joint torque ``τ = M0(q)·a + G(q) − τ_h`` that AIM's admittance (7) commands at rest
+    at ``q`` (``δ = δ̇ = 0``, ``r = 0``) under the pushes ``f`` ``(N, rows)``: ``τ_h = Jᵀf``
+    (the interaction frame's Jacobian, :meth:`~ftic.robot.statics.Statics.jacobian`) and
+    ``a = yield_sign·M_d⁻¹τ_h`` (``+1`` with the compliant convention, the arm yields with the
+    push; ``−1`` with the paper's). ``(N, nv)``."""
+    statics = Statics(robot)
+    tau_h = f @ statics.jacobian(q, f.shape[1])
+    a = yield_sign * np.linalg.solve(M_d, tau_h.T)
+    return np.linalg.solve(inverse_inertia(robot, q), a).T + statics.gravity(q) - tau_h
+
+
+def check_push_held(
+    tuning: Tuning,
+    force: Any,
+    M_d: np.ndarray,
+    yield_sign: float,
+    span: tuple[float, float],
+    dt: float,
+    path: str,
+) -> None:
+    """Refuse, before the run, an AIM segment whose push the arm cannot follow even at home
+    (``controller.tuning: robot``, which chose the home and the impedance): where
+    :func:`push_torque` at the home exceeds a joint's effort limit on some tick of ``span``, the
+    joint saturates as soon as the push is that large, whatever the gains; with many joints at
+    once the run diverges (wide 48/0 of ``tests/test_random_chains.py``: 1.89 times the limit of
+    1000 N·m on ``j1`` in the first AIM, diverging at 3 ms, where the 34 catalogued arms need at
+    most 0.79 of their limits, ``ur10``, over both AIM segments of ``generic_arm``).
+    ``force``: the segment's push signal; ``M_d``: AIM's desired inertia; ``yield_sign`` as in
+    :func:`push_torque`; ``path``: the key the error names."""
+    robot, q = tuning.robot, tuning.home_q
+    limit = robot.effort_limit
+    first, stop = math.ceil(span[0] / dt - 1e-9), math.ceil(span[1] / dt - 1e-9)
+    for lo in range(first, stop, PUSH_CHUNK):
+        t = np.arange(lo, min(lo + PUSH_CHUNK, stop)) * dt
+        tau = np.abs(push_torque(robot, q, M_d, yield_sign, np.atleast_2d(force.value(t))))
+        over = tau / np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
+        if np.max(over, initial=0.0) <= 1.0:
+            continue
+        row, j = np.unravel_index(int(np.argmax(over)), over.shape)
+        gravity = abs(float(Statics(robot).gravity(q)[j]))
+        unit = "N" if robot.joint_types[j] == "prismatic" else "N·m"
+        raise ConfigError(
+            f"at the robot's home this push needs {tau[row, j]:.4g} {unit} on joint "
+            f"{robot.joint_names[j]!r} at t = {t[row]:.6g} s, {over[row, j]:.3g} times its "
+            f"effort limit of {limit[j]:.4g} ({gravity:.4g} of it holding gravity): AIM's "
+            "admittance asks M0·M_d⁻¹·τ_h − τ_h + G, so the joint saturates from the first "
+            "tick; push less, give the arm higher effort limits, lock joints "
+            "(robot.locked_joints) or give controller.aim a larger M_d",
+            path,
+        )
 
 
 @dataclass(frozen=True)
