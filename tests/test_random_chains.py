@@ -19,10 +19,12 @@ import pinocchio as pin
 import pytest
 
 from ftic.cli import main
+from ftic.errors import ConfigError
 from ftic.scenario.schema import load_scenario, robot_overrides
+from ftic.scenario.specs import sized_signal
 from ftic.sim.builder import scenario_robot
 from ftic.sim.laws import ScenarioLaws
-from ftic.sim.tuning import robot_tuning
+from ftic.sim.tuning import check_push_held, robot_tuning
 from urdf_chains import check_aim, random_chain, wide_chain
 
 
@@ -116,7 +118,13 @@ def check_all(segments: list[dict]) -> None:
 #:   pass, 5.8; wide 24/0 1.3). An impedance 40 times the paper's (``M_d = 40``,
 #:   ``B_d = 320``, ``K_d = 640``) keeps it from diverging, but PIM never converges (e_p 0.30)
 #:   and even with no model error the stops speed the arm up 15–19 times. It is now refused
-#:   before the run (:func:`test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs`).
+#:   before the run (:func:`test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs`:
+#:   its first push needs 1889 N·m, 1.89 times ``j1``'s limit, at home); with the refusal's
+#:   ``M_d`` way out (``controller.aim.M_d=100``) AIM runs and PIM diverges at 3.005 s;
+#: * the 24-joint chains' first AIM with ``l3`` sized on the disturbance rate measured along
+#:   the run's own log (an oracle): wide 24/0 passes (``e_im`` 0.298 and 0.274), the rate
+#:   predicted from the nominal model with sampled 10 % errors is 0.1–4.3 times the realised
+#:   one per joint and fails (0.833 / 0.413); ``docs/controllers.md`` has the numbers.
 WIDE_GAPS: dict[tuple[int, int], str] = {
     (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 3.8",
     (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.19",
@@ -182,6 +190,14 @@ def test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs(
     assert f"needs {abs(tau[j, k]):.4g} N·m on joint {robot.joint_names[j]!r}" in message
     assert f"at t = {t[k]:.6g} s" in message and f"effort limit of {1000:.4g}" in message
     assert f"({abs(G[j]):.4g} of it holding gravity)" in message
+    assert f"an M_d above this run's ({M_d[j, j]:.4g} on that joint)" in message
+    # at or above the stop's threshold R the stop takes over: those ticks are not the push's
+    force = sized_signal(s.timeline[0].force, (3, 6), "f", "the force", tuning.scale, s.base)
+    args = (tuning, force, M_d, 1.0, (0.0, 3.0), 1e-3, "timeline.0.force")
+    lowest = float(np.min(np.linalg.norm(f, axis=0)))
+    check_push_held(*args, R=0.5 * lowest)  # every tick at or above R: nothing to refuse
+    with pytest.raises(ConfigError, match="'j1'"):
+        check_push_held(*args)
 
 
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:

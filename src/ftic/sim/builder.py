@@ -32,7 +32,7 @@ from ftic.sim.checks import check_mass_matrices, check_position
 from ftic.sim.laws import ScenarioLaws
 from ftic.sim.loop import Result, simulate
 from ftic.sim.plant import InteractionJacobian, Plant, choose_integrator
-from ftic.sim.tuning import Tuning, robot_tuning
+from ftic.sim.tuning import Tuning, robot_tuning, stop_threshold
 
 
 @dataclass
@@ -147,9 +147,9 @@ def human_force(s: Scenario, forces: list[Signal | None]) -> tuple[int, Signal]:
 def scenario_supervisor(s: Scenario, n_laws: int, tuning: Tuning) -> SupervisorBase:
     """The timeline's supervisor, or the intention supervisor; either forces the stop (the last
     of ``n_laws`` laws; the intention's AIM law is the one before it) when ``‖f_h‖ ≥ R``."""
-    sup, c = s.supervisor, s.controller
+    sup = s.supervisor
     starts = [seg.start for seg in s.timeline]
-    R = c.R if isinstance(c.R, float) else c.R.weight * tuning.scale.weight
+    R = stop_threshold(s, tuning)
     if sup.type != "intention":
         return Supervisor(
             starts,

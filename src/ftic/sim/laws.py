@@ -26,7 +26,7 @@ from ftic.scenario.schema import Scenario, STASpec
 from ftic.scenario.signals import Piecewise, Signal
 from ftic.scenario.specs import per_joint, sized_signal
 from ftic.sim.checks import check_finite, check_position
-from ftic.sim.tuning import Tuning, check_push_held, damped_l2
+from ftic.sim.tuning import Tuning, check_push_held, damped_l2, stop_threshold
 
 
 def scenario_gain(spec: Any, name: str, default: Any, names: list[str], path: str) -> np.ndarray:
@@ -186,13 +186,17 @@ class ScenarioLaws:
             where = f"{path}.force"
             force = sized_signal(seg.force, (3, 6), where, "the force", self.tuning.scale, s.base)
             check_finite(force, seg.start, end, s.sim.dt, where, "the force")
-            if seg.mode == "aim" and self.tuning.robot_tuned:
-                yield_sign = -SIGN[s.controller.convention]
-                span = (seg.start, end)
-                check_push_held(
-                    self.tuning, force, self.impedance[0], yield_sign, span, s.sim.dt, where
-                )
+            if seg.mode == "aim" and self.tuning.fits_impedance(s.controller.aim):
+                self.check_push(force, (seg.start, end), where)
         return law, force
+
+    def check_push(self, force: Signal, span: tuple[float, float], where: str) -> None:
+        """``tuning: robot``: refuse an AIM push the arm cannot follow at home
+        (:func:`~ftic.sim.tuning.check_push_held`; ticks at or above the stop's ``R`` aside)."""
+        s, t = self.s, self.tuning
+        yield_sign = -SIGN[s.controller.convention]  # compliant: the arm yields with the push
+        R = stop_threshold(s, t)
+        check_push_held(t, force, self.impedance[0], yield_sign, span, s.sim.dt, where, R)
 
     def intention_aim(self, timeline: list[ModeLaw]) -> ModeLaw:
         """The AIM law the intention supervisor enters from the force: ``q_d`` is its own

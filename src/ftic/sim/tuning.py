@@ -261,37 +261,55 @@ def check_push_held(
     span: tuple[float, float],
     dt: float,
     path: str,
+    R: float = np.inf,
 ) -> None:
-    """Refuse, before the run, an AIM segment whose push the arm cannot follow even at home
-    (``controller.tuning: robot``, which chose the home and the impedance): where
-    :func:`push_torque` at the home exceeds a joint's effort limit on some tick of ``span``, the
-    joint saturates as soon as the push is that large, whatever the gains; with many joints at
-    once the run diverges (wide 48/0 of ``tests/test_random_chains.py``: 1.89 times the limit of
-    1000 N·m on ``j1`` in the first AIM, diverging at 3 ms, where the 34 catalogued arms need at
-    most 0.79 of their limits, ``ur10``, over both AIM segments of ``generic_arm``).
-    ``force``: the segment's push signal; ``M_d``: AIM's desired inertia; ``yield_sign`` as in
-    :func:`push_torque`; ``path``: the key the error names."""
+    """Refuse, before the run, an AIM segment whose push the arm cannot follow even at home,
+    where ``controller.tuning: robot`` chose the home and the impedance
+    (:meth:`Tuning.fits_impedance`; an impedance the scenario gives is the user's call): where
+    :func:`push_torque` at the home exceeds a joint's effort limit on some tick of ``span`` with
+    ``‖f‖ < R`` (at ``R`` the stop takes over), the joint saturates as soon as the push is that
+    large, whatever the gains; with many joints at once the run diverges (wide 48/0 of
+    ``tests/test_random_chains.py``: 1.89 times the limit of 1000 N·m on ``j1`` in the first
+    AIM, diverging at 3 ms, where the 34 catalogued arms need at most 0.73 of their limits,
+    ``ur10``, over both AIM segments of ``generic_arm``). ``force``: the segment's push signal;
+    ``M_d``: AIM's desired inertia; ``yield_sign`` as in :func:`push_torque`; ``path``: the key
+    the error names."""
     robot, q = tuning.robot, tuning.home_q
-    limit = robot.effort_limit
+    limit = np.where(np.isfinite(robot.effort_limit), robot.effort_limit, np.inf)
     first, stop = math.ceil(span[0] / dt - 1e-9), math.ceil(span[1] / dt - 1e-9)
     for lo in range(first, stop, PUSH_CHUNK):
         t = np.arange(lo, min(lo + PUSH_CHUNK, stop)) * dt
-        tau = np.abs(push_torque(robot, q, M_d, yield_sign, np.atleast_2d(force.value(t))))
-        over = tau / np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
+        f = np.atleast_2d(force.value(t))
+        below = np.linalg.norm(f, axis=1) < R
+        t, f = t[below], f[below]
+        over = np.abs(push_torque(robot, q, M_d, yield_sign, f)) / limit
         if np.max(over, initial=0.0) <= 1.0:
             continue
-        row, j = np.unravel_index(int(np.argmax(over)), over.shape)
-        gravity = abs(float(Statics(robot).gravity(q)[j]))
-        unit = "N" if robot.joint_types[j] == "prismatic" else "N·m"
-        raise ConfigError(
-            f"at the robot's home this push needs {tau[row, j]:.4g} {unit} on joint "
-            f"{robot.joint_names[j]!r} at t = {t[row]:.6g} s, {over[row, j]:.3g} times its "
-            f"effort limit of {limit[j]:.4g} ({gravity:.4g} of it holding gravity): AIM's "
-            "admittance asks M0·M_d⁻¹·τ_h − τ_h + G, so the joint saturates from the first "
-            "tick; push less, give the arm higher effort limits, lock joints "
-            "(robot.locked_joints) or give controller.aim a larger M_d",
-            path,
-        )
+        row, j = (int(x) for x in np.unravel_index(int(np.argmax(over)), over.shape))
+        raise ConfigError(push_refusal(tuning, j, float(t[row]), float(over[row, j]), M_d), path)
+
+
+def push_refusal(tuning: Tuning, j: int, t: float, over: float, M_d: np.ndarray) -> str:
+    """:func:`check_push_held`'s message: joint ``j`` needs ``over`` times its limit at ``t``."""
+    robot, q = tuning.robot, tuning.home_q
+    limit = float(robot.effort_limit[j])
+    gravity = abs(float(Statics(robot).gravity(q)[j]))
+    unit = "N" if robot.joint_types[j] == "prismatic" else "N·m"
+    return (
+        f"at the robot's home this push needs {over * limit:.4g} {unit} on joint "
+        f"{robot.joint_names[j]!r} at t = {t:.6g} s, {over:.3g} times its effort limit of "
+        f"{limit:.4g} ({gravity:.4g} of it holding gravity): AIM's admittance asks "
+        "M0·M_d⁻¹·τ_h − τ_h + G, so the joint saturates from the first tick; push less, give "
+        f"the arm higher effort limits, lock joints (robot.locked_joints) or give "
+        f"controller.aim an M_d above this run's ({M_d[j, j]:.4g} on that joint)"
+    )
+
+
+def stop_threshold(s: Scenario, tuning: Tuning) -> float:
+    """The force ``R`` [N] at which the supervisor forces the stop (``controller.R``: newtons,
+    or ``{weight: x}``, ``x`` robot weights, :func:`robot_weight`)."""
+    c = s.controller
+    return c.R if isinstance(c.R, float) else c.R.weight * tuning.scale.weight
 
 
 @dataclass(frozen=True)
@@ -342,13 +360,18 @@ class Tuning:
         scenario's pushes (:attr:`force_rows`; then recorded in ``gains["aim"]``)."""
         names = self.robot.joint_names
         impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
-        if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
+        if self.fits_impedance(aim):
             root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], self.force_rows))
             impedance = [root[:, None] * m * root[None, :] for m in impedance]
             gains.setdefault("aim", {}).update(
                 {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
             )
         return impedance
+
+    def fits_impedance(self, aim: Any) -> bool:
+        """Whether the tuning fits AIM's impedance (``tuning: robot`` and the scenario's
+        ``controller.aim`` gives none of ``M_d, B_d, K_d``)."""
+        return self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set
 
     def friction(self, compensation: str, dt: float) -> np.ndarray | None:
         """The damping the controller compensates (``controller.friction_compensation``):
