@@ -22,10 +22,11 @@ from ftic.cli import main
 from ftic.errors import ConfigError
 from ftic.scenario.schema import load_scenario, robot_overrides
 from ftic.scenario.specs import sized_signal
-from ftic.sim.builder import scenario_robot
+from ftic.sim.builder import build, scenario_robot
 from ftic.sim.laws import ScenarioLaws
+from ftic.sim.logfile import read_log
 from ftic.sim.tuning import check_push_held, robot_tuning
-from urdf_chains import check_aim, random_chain, wide_chain
+from urdf_chains import check_aim, final_e_im, random_chain, wide_chain
 
 
 def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
@@ -77,11 +78,15 @@ CHAIN_GAPS: dict[tuple[int, int], str] = {}
     ],
 )
 def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
-    check_all(run_on(random_chain(n, seed), tmp_path, f"chain{n}")["segments"])
+    run_on(random_chain(n, seed), tmp_path, f"chain{n}")
+    check_all(tmp_path / f"chain{n}")
 
 
-def check_all(segments: list[dict]) -> None:
-    """Every check of ``tests/test_any_arm.py`` on a run's segments."""
+def check_all(out: Path) -> None:
+    """Every check of ``tests/test_any_arm.py`` on a run's folder ``out``; AIM's final ``e_im``
+    per unit of each joint's ``M_d`` (the paper's units, :func:`urdf_chains.final_e_im`), as
+    there."""
+    segments = json.loads((out / "metrics.json").read_text())["segments"]
     assert [s["mode"] for s in segments] == ["AIM", "PIM", "SSM", "AIM", "SSM"]
     assert segments[-1]["forced"]
     assert segments[1]["final_error"] < 1e-3, segments[1]
@@ -89,7 +94,11 @@ def check_all(segments: list[dict]) -> None:
     inside = max(s["max_torque_step"] for s in segments)
     assert all(s["switch_torque_step"] <= inside + 1e-12 for s in segments[1:])
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
-    check_aim(segments)
+    exp = build(load_scenario(out / "scenario.yaml"))  # as the run had it
+    M_d = np.diag(exp.controller.laws[0].admittance.M_d)
+    log = read_log(out / "log.npz")
+    check_aim(segments, final_e_im(segments, log, M_d))
+    assert np.all(np.abs(log["tau"]) <= exp.robot.effort_limit * (1 + 1e-12))
 
 
 #: Chains of the wider family (:func:`urdf_chains.wide_chain`) on which generic_arm does not yet
@@ -126,9 +135,9 @@ def check_all(segments: list[dict]) -> None:
 #:   predicted from the nominal model with sampled 10 % errors is 0.1–4.3 times the realised
 #:   one per joint and fails (0.833 / 0.413); ``docs/controllers.md`` has the numbers.
 WIDE_GAPS: dict[tuple[int, int], str] = {
-    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 3.8",
-    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.19",
-    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.42",
+    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im/M_d 2.69",
+    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end (e_im/M_d 0.133)",
+    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end (e_im/M_d 0.245)",
 }
 
 
@@ -144,7 +153,8 @@ WIDE_GAPS: dict[tuple[int, int], str] = {
 def test_a_chain_of_the_wider_family_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     """Random axes, joints spinning their own light link, fixed brackets, light tips, damping
     0.05, effort limits 1000: another generator's chains, as the any-arm issue drew them."""
-    check_all(run_on(wide_chain(n, seed), tmp_path, f"wide{n}")["segments"])
+    run_on(wide_chain(n, seed), tmp_path, f"wide{n}")
+    check_all(tmp_path / f"wide{n}")
 
 
 def test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs(
