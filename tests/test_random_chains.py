@@ -15,10 +15,18 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ftic.cli import main
-from urdf_chains import check_aim, random_chain, wide_chain
+from ftic.errors import ConfigError
+from ftic.scenario.schema import load_scenario, robot_overrides
+from ftic.scenario.specs import sized_signal
+from ftic.sim.builder import build, scenario_robot
+from ftic.sim.laws import ScenarioLaws
+from ftic.sim.logfile import read_log
+from ftic.sim.tuning import check_push_held, robot_tuning
+from urdf_chains import check_aim, final_e_im, random_chain, wide_chain
 
 
 def run_on(urdf: str, tmp_path: Path, name: str) -> dict:
@@ -70,11 +78,15 @@ CHAIN_GAPS: dict[tuple[int, int], str] = {}
     ],
 )
 def test_random_chain_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
-    check_all(run_on(random_chain(n, seed), tmp_path, f"chain{n}")["segments"])
+    run_on(random_chain(n, seed), tmp_path, f"chain{n}")
+    check_all(tmp_path / f"chain{n}")
 
 
-def check_all(segments: list[dict]) -> None:
-    """Every check of ``tests/test_any_arm.py`` on a run's segments."""
+def check_all(out: Path) -> None:
+    """Every check of ``tests/test_any_arm.py`` on a run's folder ``out``; AIM's final ``e_im``
+    per unit of each joint's ``M_d`` (the paper's units, :func:`urdf_chains.final_e_im`), as
+    there."""
+    segments = json.loads((out / "metrics.json").read_text())["segments"]
     assert [s["mode"] for s in segments] == ["AIM", "PIM", "SSM", "AIM", "SSM"]
     assert segments[-1]["forced"]
     assert segments[1]["final_error"] < 1e-3, segments[1]
@@ -82,7 +94,11 @@ def check_all(segments: list[dict]) -> None:
     inside = max(s["max_torque_step"] for s in segments)
     assert all(s["switch_torque_step"] <= inside + 1e-12 for s in segments[1:])
     assert all(max(s["position_excursion"]) == 0.0 for s in segments)
-    check_aim(segments)
+    exp = build(load_scenario(out / "scenario.yaml"))  # as the run had it
+    M_d = np.diag(exp.controller.laws[0].admittance.M_d)
+    log = read_log(out / "log.npz")
+    check_aim(segments, final_e_im(segments, log, M_d))
+    assert np.all(np.abs(log["tau"]) <= exp.robot.effort_limit * (1 + 1e-12))
 
 
 #: Chains of the wider family (:func:`urdf_chains.wide_chain`) on which generic_arm does not yet
@@ -110,13 +126,18 @@ def check_all(segments: list[dict]) -> None:
 #:   the effort margin over gravity for a push of ``PUSH_HELD`` units (baxter and tiago, which
 #:   pass, 5.8; wide 24/0 1.3). An impedance 40 times the paper's (``M_d = 40``,
 #:   ``B_d = 320``, ``K_d = 640``) keeps it from diverging, but PIM never converges (e_p 0.30)
-#:   and even with no model error the stops speed the arm up 15–19 times.
+#:   and even with no model error the stops speed the arm up 15–19 times. It is now refused
+#:   before the run (:func:`test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs`:
+#:   its first push needs 1889 N·m, 1.89 times ``j1``'s limit, at home); with the refusal's
+#:   ``M_d`` way out (``controller.aim.M_d=100``) AIM runs and PIM diverges at 3.005 s;
+#: * the 24-joint chains' first AIM with ``l3`` sized on the disturbance rate measured along
+#:   the run's own log (an oracle): wide 24/0 passes (``e_im`` 0.298 and 0.274), the rate
+#:   predicted from the nominal model with sampled 10 % errors is 0.1–4.3 times the realised
+#:   one per joint and fails (0.833 / 0.413); ``docs/controllers.md`` has the numbers.
 WIDE_GAPS: dict[tuple[int, int], str] = {
-    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 3.8",
-    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.19",
-    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im 0.42",
-    (48, 0): "every joint saturates from the first ticks (the commanded M0·a, not gravity: |G| "
-    "at home is 317 of 1000 N·m) and the run diverges at 3 ms",
+    (24, 0): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end, e_im/M_d 2.69",
+    (24, 1): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end (e_im/M_d 0.133)",
+    (24, 2): "the first AIM never converges: ‖r‖∞ above 1e-3 at its end (e_im/M_d 0.245)",
 }
 
 
@@ -126,13 +147,67 @@ WIDE_GAPS: dict[tuple[int, int], str] = {
         pytest.param(n, seed, marks=pytest.mark.xfail(strict=True, reason=WIDE_GAPS[n, seed]))
         if (n, seed) in WIDE_GAPS
         else (n, seed)
-        for n, seed in [*((n, seed) for n in (3, 6, 12, 24) for seed in (0, 1, 2)), (48, 0)]
+        for n, seed in ((n, seed) for n in (3, 6, 12, 24) for seed in (0, 1, 2))
     ],
 )
 def test_a_chain_of_the_wider_family_runs_all_modes(n: int, seed: int, tmp_path: Path) -> None:
     """Random axes, joints spinning their own light link, fixed brackets, light tips, damping
     0.05, effort limits 1000: another generator's chains, as the any-arm issue drew them."""
-    check_all(run_on(wide_chain(n, seed), tmp_path, f"wide{n}")["segments"])
+    run_on(wide_chain(n, seed), tmp_path, f"wide{n}")
+    check_all(tmp_path / f"wide{n}")
+
+
+def test_a_48_joint_wide_chain_is_refused_with_the_torque_it_needs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Wide 48/0 cannot follow generic_arm's first push even at home (every joint saturated on
+    the first tick and the run diverged at 3 ms): it is refused before the run, with one line
+    naming the joint, the torque AIM's admittance needs there, the effort limit and the ways
+    out; the torque is checked against Pinocchio's ``M0·M_d⁻¹·Jᵀf + G − Jᵀf`` at the home."""
+    path = tmp_path / "wide48.urdf"
+    path.write_text(wide_chain(48, 0))
+    out = tmp_path / "wide48"
+    code = main(["run", "generic_arm", "--robot", str(path), "--out", str(out), "--no-figures"])
+    assert code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: timeline.0.force: "), lines
+    message = lines[0]
+    for way_out in ("robot.locked_joints", "effort limits", "controller.aim", "push less"):
+        assert way_out in message
+    assert not (out / "metrics.json").exists()
+    # the numbers, independently: the first AIM's push (weight·0.03·(sin 2t, sin(2t + 1),
+    # cos 2t)) on every tick of [0, 3) s, at the tuning's home, with the nominal M0 and the
+    # true gravity
+    s = load_scenario("generic_arm", robot_overrides(str(path)))
+    robot = scenario_robot(s)
+    tuning = robot_tuning(robot, s)
+    M_d = ScenarioLaws(s, robot, tuning).impedance[0]
+    q = tuning.home_q
+    M0 = pin.crba(robot.nominal, robot.nominal.createData(), q)
+    M0 = np.triu(M0) + np.triu(M0, 1).T
+    data = robot.model.createData()
+    G = pin.computeGeneralizedGravity(robot.model, data, q)
+    J = pin.computeFrameJacobian(
+        robot.model, data, q, robot.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )[:3]
+    t = np.arange(3000) * 1e-3
+    f = tuning.scale.weight * 0.03 * np.stack([np.sin(2 * t), np.sin(2 * t + 1), np.cos(2 * t)])
+    tau_h = J.T @ f
+    tau = M0 @ np.linalg.solve(M_d, tau_h) + G[:, None] - tau_h
+    ratio = np.abs(tau) / robot.effort_limit[:, None]
+    j, k = np.unravel_index(np.argmax(ratio), ratio.shape)
+    assert ratio[j, k] > 1.0
+    assert f"needs {abs(tau[j, k]):.4g} N·m on joint {robot.joint_names[j]!r}" in message
+    assert f"at t = {t[k]:.6g} s" in message and f"effort limit of {1000:.4g}" in message
+    assert f"({abs(G[j]):.4g} of it holding gravity)" in message
+    assert f"an M_d above this run's ({M_d[j, j]:.4g} on that joint)" in message
+    # at or above the stop's threshold R the stop takes over: those ticks are not the push's
+    force = sized_signal(s.timeline[0].force, (3, 6), "f", "the force", tuning.scale, s.base)
+    args = (tuning, force, M_d, 1.0, (0.0, 3.0), 1e-3, "timeline.0.force")
+    lowest = float(np.min(np.linalg.norm(f, axis=0)))
+    check_push_held(*args, R=0.5 * lowest)  # every tick at or above R: nothing to refuse
+    with pytest.raises(ConfigError, match="'j1'"):
+        check_push_held(*args)
 
 
 def test_a_48_joint_chain_runs(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ Each function reads the robot's models only; the builder (:mod:`ftic.sim.builder
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -234,6 +235,83 @@ def relay_coupling(robot: Robot, q: np.ndarray, dt: float, l3: np.ndarray) -> fl
     return max(1.0, float(np.max(np.abs(np.linalg.eigvals(step)))) / diagonal)
 
 
+#: :func:`check_push_held`: the ticks of a push evaluated at once.
+PUSH_CHUNK = 50_000
+
+
+def push_torque(
+    robot: Robot, q: np.ndarray, M_d: np.ndarray, yield_sign: float, f: np.ndarray
+) -> np.ndarray:
+    """The joint torque ``τ = M0(q)·a + G(q) − τ_h`` that AIM's admittance (7) commands at rest
+    at ``q`` (``δ = δ̇ = 0``, ``r = 0``) under the pushes ``f`` ``(N, rows)``: ``τ_h = Jᵀf``
+    (the interaction frame's Jacobian, :meth:`~ftic.robot.statics.Statics.jacobian`) and
+    ``a = yield_sign·M_d⁻¹τ_h`` (``+1`` with the compliant convention, the arm yields with the
+    push; ``−1`` with the paper's). ``(N, nv)``."""
+    statics = Statics(robot)
+    tau_h = f @ statics.jacobian(q, f.shape[1])
+    a = yield_sign * np.linalg.solve(M_d, tau_h.T)
+    return np.linalg.solve(inverse_inertia(robot, q), a).T + statics.gravity(q) - tau_h
+
+
+def check_push_held(
+    tuning: Tuning,
+    force: Any,
+    M_d: np.ndarray,
+    yield_sign: float,
+    span: tuple[float, float],
+    dt: float,
+    path: str,
+    R: float = np.inf,
+) -> None:
+    """Refuse, before the run, an AIM segment whose push the arm cannot follow even at home,
+    where ``controller.tuning: robot`` chose the home and the impedance
+    (:meth:`Tuning.fits_impedance`; an impedance the scenario gives is the user's call): where
+    :func:`push_torque` at the home exceeds a joint's effort limit on some tick of ``span`` with
+    ``‖f‖ < R`` (at ``R`` the stop takes over), the joint saturates as soon as the push is that
+    large, whatever the gains; with many joints at once the run diverges (wide 48/0 of
+    ``tests/test_random_chains.py``: 1.89 times the limit of 1000 N·m on ``j1`` in the first
+    AIM, diverging at 3 ms, where the 34 catalogued arms need at most 0.73 of their limits,
+    ``ur10``, over both AIM segments of ``generic_arm``). ``force``: the segment's push signal;
+    ``M_d``: AIM's desired inertia; ``yield_sign`` as in :func:`push_torque`; ``path``: the key
+    the error names."""
+    robot, q = tuning.robot, tuning.home_q
+    limit = np.where(np.isfinite(robot.effort_limit), robot.effort_limit, np.inf)
+    first, stop = math.ceil(span[0] / dt - 1e-9), math.ceil(span[1] / dt - 1e-9)
+    for lo in range(first, stop, PUSH_CHUNK):
+        t = np.arange(lo, min(lo + PUSH_CHUNK, stop)) * dt
+        f = np.atleast_2d(force.value(t))
+        below = np.linalg.norm(f, axis=1) < R
+        t, f = t[below], f[below]
+        over = np.abs(push_torque(robot, q, M_d, yield_sign, f)) / limit
+        if np.max(over, initial=0.0) <= 1.0:
+            continue
+        row, j = (int(x) for x in np.unravel_index(int(np.argmax(over)), over.shape))
+        raise ConfigError(push_refusal(tuning, j, float(t[row]), float(over[row, j]), M_d), path)
+
+
+def push_refusal(tuning: Tuning, j: int, t: float, over: float, M_d: np.ndarray) -> str:
+    """:func:`check_push_held`'s message: joint ``j`` needs ``over`` times its limit at ``t``."""
+    robot, q = tuning.robot, tuning.home_q
+    limit = float(robot.effort_limit[j])
+    gravity = abs(float(Statics(robot).gravity(q)[j]))
+    unit = "N" if robot.joint_types[j] == "prismatic" else "N·m"
+    return (
+        f"at the robot's home this push needs {over * limit:.4g} {unit} on joint "
+        f"{robot.joint_names[j]!r} at t = {t:.6g} s, {over:.3g} times its effort limit of "
+        f"{limit:.4g} ({gravity:.4g} of it holding gravity): AIM's admittance asks "
+        "M0·M_d⁻¹·τ_h − τ_h + G, so the joint saturates from the first tick; push less, give "
+        f"the arm higher effort limits, lock joints (robot.locked_joints) or give "
+        f"controller.aim an M_d above this run's ({M_d[j, j]:.4g} on that joint)"
+    )
+
+
+def stop_threshold(s: Scenario, tuning: Tuning) -> float:
+    """The force ``R`` [N] at which the supervisor forces the stop (``controller.R``: newtons,
+    or ``{weight: x}``, ``x`` robot weights, :func:`robot_weight`)."""
+    c = s.controller
+    return c.R if isinstance(c.R, float) else c.R.weight * tuning.scale.weight
+
+
 @dataclass(frozen=True)
 class Tuning:
     """What ``controller.tuning`` makes of one robot: the units of robot-relative values, and
@@ -282,13 +360,18 @@ class Tuning:
         scenario's pushes (:attr:`force_rows`; then recorded in ``gains["aim"]``)."""
         names = self.robot.joint_names
         impedance = [spd_matrix(getattr(aim, x), names, f"controller.aim.{x}") for x in IMPEDANCE]
-        if self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set:
+        if self.fits_impedance(aim):
             root = np.sqrt(impedance_scale(self.robot, self.scale, impedance[2], self.force_rows))
             impedance = [root[:, None] * m * root[None, :] for m in impedance]
             gains.setdefault("aim", {}).update(
                 {x: np.diag(m).copy() for x, m in zip(IMPEDANCE, impedance, strict=True)}
             )
         return impedance
+
+    def fits_impedance(self, aim: Any) -> bool:
+        """Whether the tuning fits AIM's impedance (``tuning: robot`` and the scenario's
+        ``controller.aim`` gives none of ``M_d, B_d, K_d``)."""
+        return self.robot_tuned and not set(IMPEDANCE) & aim.model_fields_set
 
     def friction(self, compensation: str, dt: float) -> np.ndarray | None:
         """The damping the controller compensates (``controller.friction_compensation``):
