@@ -309,7 +309,9 @@ def test_ftic_robots_lists_the_arms_in_a_table_that_fits(capsys, monkeypatch, co
     assert [line.split()[0] for line in rows] == [e.name for e in arms()]
     panda = next(line for line in rows if line.startswith("panda ")).split()
     # the finger and its mimic: the gripper's two joints
-    assert panda[1:7] == ["7", "7R", "panda_hand_tcp", "2", "gripper", "'default'"]
+    assert panda[1:3] + panda[4:7] == ["7", "7R", "2", "gripper", "'default'"]
+    # the frame in full, or cut (at 80 columns the layout may cut frames to cut fewer cells)
+    assert panda[3] == "panda_hand_tcp" or "panda_hand_tcp".startswith(panda[3][:-1]), panda[3]
     assert next(line for line in rows if line.startswith("kinova ")).split()[1:4] == [
         "6",
         "3R",

@@ -73,7 +73,7 @@ from ftic.robot.urdf_text import (
     _is_gripper,
     _lock_reason,
     _tokens,
-    urdf_info,
+    checked_urdf_info,
 )
 
 __all__ = ["default_frame", "default_locks", "find_frame", "frame_names", "load_robot"]
@@ -239,7 +239,9 @@ def default_locks(source: str | Path, base: Path | None = None) -> dict[str, flo
         RobotError: as :func:`resolve_urdf` and the URDF parser.
     """
     urdf, _ = resolve_urdf(source, base)
-    return _default_locks(_build_model(urdf), urdf_info(urdf))[0]
+    raw = _build_model(urdf)
+    info = _checked(raw, urdf)
+    return _default_locks(raw, _known_mimic(raw, info, None, raw.name or urdf.stem))[0]
 
 
 def _joint_depths(model: pin.Model) -> list[int]:
@@ -421,10 +423,10 @@ def load_robot(
     """
     urdf, own_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
+    info = _checked(raw, urdf)
     balanced = balance_inertias(raw) if balance_inertia else {}
     name, true_what = raw.name or urdf.stem, f"the true model ({quoted(urdf)})"
     _check_inertias(raw, true_what, links=True)
-    info = urdf_info(urdf)
     all_locked, reasons = _all_locks(raw, info, locked, name)
     floating = _floating_base(raw, info, urdf)
     if floating is not None and not fixed_base:
@@ -460,12 +462,65 @@ def _all_locks(
     mimic joints, where a free leader gets its warning), and why each is locked."""
     names = list(raw.names)[1:]
     requested = _requested_locks(names, locked, name)
+    info = _known_mimic(raw, info, requested, name)
     if requested is None:
         requested = {j: x for j, x in _default_locks(raw, info)[0].items() if j not in info.mimic}
     mimic = {f: m for f, m in info.mimic.items() if f in names}
     all_locked = _with_mimic_locks(requested, mimic, names, name)
     lowered = {n.lower() for n in names}
     return all_locked, {j: _lock_reason(j, mimic, lowered) for j in all_locked}
+
+
+def _checked(model: pin.Model, urdf: Path) -> UrdfInfo:
+    """What Pinocchio's parser accepts and ftic refuses (:func:`checked_urdf_info`,
+    :func:`_check_limits`); the URDF's :class:`UrdfInfo`."""
+    info = checked_urdf_info(urdf)
+    _check_limits(model, urdf)
+    return info
+
+
+def _check_limits(model: pin.Model, urdf: Path) -> None:
+    """Refuse a revolute or prismatic joint whose lower limit is above its upper one."""
+    for j in list(model.joints)[1:]:
+        if j.nq != 1:
+            continue
+        lo = float(model.lowerPositionLimit[j.idx_q])
+        hi = float(model.upperPositionLimit[j.idx_q])
+        if not lo <= hi:
+            raise RobotError(
+                f"joint {quoted(model.names[j.id])} of URDF {quoted(urdf)} has the limits "
+                f"lower {lo:.6g} > upper {hi:.6g}: expected lower ≤ upper (a <limit> tag)"
+            )
+
+
+def _known_mimic(
+    raw: pin.Model, info: UrdfInfo, requested: Mapping[str, float] | None, name: str
+) -> UrdfInfo:
+    """``info`` without the ``<mimic>`` tags whose leader is no moving joint of the robot,
+    when their follower's position is known anyway: ``requested`` names it, or (default locks)
+    its name makes it a gripper, wheel or suspension joint, locked as such (example-robot-data's
+    ``alex_psyonic_hands`` has eight such fingers). Any other such tag is refused: it gives
+    its follower no position."""
+    names = list(raw.names)[1:]
+    lowered = {n.lower() for n in names}
+    mimic = dict(info.mimic)
+    for follower, (leader, _, _) in info.mimic.items():
+        if leader in names or follower not in names:
+            continue
+        if requested is not None and follower in requested:
+            del mimic[follower]
+            continue
+        by_name = _lock_reason(follower, {}, lowered) != "requested"
+        if requested is None and by_name:
+            del mimic[follower]
+            continue
+        raise RobotError(
+            f"joint {quoted(follower)} of {name} mimics joint {quoted(leader)} (a <mimic> in "
+            f"its URDF), which is not a moving joint of {name}: expected the name of one of "
+            f"its joints ({abridged(', '.join(names), 200)}), or lock {quoted(follower)} at a "
+            "position (robot.locked_joints)"
+        )
+    return UrdfInfo(info.root, mimic, info.links)
 
 
 def _floating_refused(name: str, floating: str, urdf: Path) -> RobotError:
@@ -551,6 +606,7 @@ def _nominal_model(
         return pin.Model(model), f"the nominal model (a copy of {quoted(urdf)})"
     nominal_urdf, _ = resolve_urdf(nominal, base)
     nominal_raw = _build_model(nominal_urdf)
+    _checked(nominal_raw, nominal_urdf)
     nominal_what = f"the nominal model ({quoted(nominal_urdf)})"
     if balanced is not None:
         for link, change in balance_inertias(nominal_raw).items():

@@ -96,12 +96,141 @@ def _mimic_number(joint: str, tag: ET.Element, key: str, default: float) -> floa
 
 
 def urdf_info(urdf: Path) -> UrdfInfo:
-    """Root link, links and ``<mimic>`` tags of a URDF (an XML error gives an empty result:
-    Pinocchio's parser, which runs first, reports it)."""
+    """Root link, links and ``<mimic>`` tags of a URDF (an XML error gives an empty result;
+    :func:`checked_urdf_info` refuses it)."""
     try:
         root = read_xml(urdf)
     except (OSError, ValueError):
         return UrdfInfo()
+    return _info(root)
+
+
+#: The largest size, radius, length, mesh scale or visual offset ftic draws [m]: a visual of a
+#: thousand kilometres is a typo (``1e308``), and the replay stores 32-bit floats.
+MAX_GEOMETRY = 1e6
+#: XML 1.0 allows no C0 control character but tab, line feed and carriage return.
+_C0 = re.compile(rb"[\x00-\x08\x0b\x0c\x0e-\x1f]")
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f]")
+#: What :func:`checked_urdf_info` checks of each visual shape: attribute and how many numbers.
+_SHAPES = {
+    "box": (("size", 3),),
+    "sphere": (("radius", 1),),
+    "cylinder": (("radius", 1), ("length", 1)),
+    "capsule": (("radius", 1), ("length", 1)),
+    "mesh": (("scale", 3),),
+}
+
+
+def checked_urdf_info(urdf: Path) -> UrdfInfo:
+    """:func:`urdf_info`, refusing what Pinocchio's parser accepts but ftic cannot use: a file
+    that is not well-formed XML (a raw control character), a name of the robot, a link or a
+    joint with a control character (it would reach a terminal, ``nominal.urdf`` and the
+    replay), a visual whose size, radius, length, mesh scale or offset is not a finite number
+    of at most :data:`MAX_GEOMETRY`, and ``<mimic>`` tags that give no position: a joint that
+    mimics itself or a cycle of them (a leader that is no joint is :func:`mimic_problem`'s).
+
+    Raises:
+        RobotError: one line naming the URDF and what is wrong.
+    """
+    try:
+        data = read_regular(Path(urdf), MAX_XML_BYTES)
+    except OSError as exc:
+        raise RobotError(f"cannot read URDF {quoted(urdf)}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise RobotError(f"cannot read URDF {quoted(urdf)}: {exc}") from None
+    bad = _C0.search(data)
+    if bad is not None:
+        line = data.count(b"\n", 0, bad.start()) + 1
+        column = bad.start() - (data.rfind(b"\n", 0, bad.start()) + 1) + 1
+        raise RobotError(
+            f"URDF {quoted(urdf)} has the control character U+{bad.group()[0]:04X} at line "
+            f"{line}, column {column}: expected XML text (names, numbers and paths of "
+            "printable characters)"
+        )
+    try:
+        root = parse_xml(data, f"URDF {quoted(urdf)}")
+    except ValueError as exc:
+        raise RobotError(str(exc)) from None
+    _check_names(root, urdf)
+    for link in root.findall("link"):
+        for visual in link.findall("visual"):
+            _check_visual(visual, str(link.get("name")), urdf)
+    info = _info(root)
+    _check_mimic_cycles(info.mimic, urdf)
+    return info
+
+
+def _check_names(root: ET.Element, urdf: Path) -> None:
+    elements = [("robot", root), *(("link", e) for e in root.findall("link"))]
+    elements += [("joint", e) for e in root.findall("joint")]
+    for kind, element in elements:
+        name = element.get("name") or ""
+        bad = _CONTROL.search(name)
+        if bad is not None:
+            raise RobotError(
+                f"{kind} {quoted(name)} of URDF {quoted(urdf)} has the control character "
+                f"U+{ord(bad.group()):04X} in its name: expected a name of printable characters"
+            )
+
+
+def _numbers(text: str) -> list[float] | None:
+    try:
+        return [float(x) for x in text.split()]
+    except ValueError:
+        return None
+
+
+def _check_visual(visual: ET.Element, link: str, urdf: Path) -> None:
+    """A visual's offset and its first shape's sizes (the one URDF parsers read): finite,
+    at most :data:`MAX_GEOMETRY` (sizes ≥ 0)."""
+    origin = visual.find("origin")
+    checks: list[tuple[str, str, int, bool]] = []  # what, text, count, sign allowed
+    if origin is not None:
+        checks += [
+            (f"<origin> {key}", origin.get(key) or "0 0 0", 3, True) for key in ("xyz", "rpy")
+        ]
+    geometry = visual.find("geometry")
+    shape = next(iter(geometry), None) if geometry is not None else None
+    if shape is not None:
+        for key, count in _SHAPES.get(shape.tag, ()):
+            default = "1 1 1" if key == "scale" else None
+            text = shape.get(key, default)
+            if text is not None:
+                checks.append((f"<{shape.tag}> {key}", text, count, key == "scale"))
+    for what, text, count, signed in checks:
+        values = _numbers(text)
+        ok = values is not None and len(values) == count
+        ok = ok and all(abs(v) <= MAX_GEOMETRY and (signed or v >= 0) for v in values or ())
+        if not ok:
+            bound = f"-{MAX_GEOMETRY:g} to {MAX_GEOMETRY:g}" if signed else f"0 to {MAX_GEOMETRY:g}"
+            raise RobotError(
+                f"link {quoted(link)} of URDF {quoted(urdf)} has a visual {what} of "
+                f"{quoted(text)}: expected {count} finite number{'s' if count > 1 else ''} "
+                f"from {bound} [m]"
+            )
+
+
+def _check_mimic_cycles(mimic: Mapping[str, tuple[str, float, float]], urdf: Path) -> None:
+    """Refuse a joint that mimics itself, and a cycle of ``<mimic>`` tags."""
+    for follower in mimic:
+        chain = [follower]
+        while chain[-1] in mimic:
+            leader = mimic[chain[-1]][0]
+            if leader in chain:
+                loop = chain[chain.index(leader) :]
+                if len(loop) == 1:
+                    why = f"joint {quoted(leader)} of URDF {quoted(urdf)} mimics itself"
+                else:
+                    steps = " → ".join(quoted(j) for j in [*loop, leader])
+                    why = f"the <mimic> tags of URDF {quoted(urdf)} make a cycle: {steps}"
+                raise RobotError(
+                    f"{why} (a <mimic> tag): such joints have no position; expected each "
+                    "mimic joint to follow a chain that ends at a joint without a <mimic>"
+                )
+            chain.append(leader)
+
+
+def _info(root: ET.Element) -> UrdfInfo:
     links = tuple(str(link.get("name")) for link in root.findall("link"))
     children = set()
     mimic: dict[str, tuple[str, float, float]] = {}
