@@ -22,6 +22,10 @@ from ftic.errors import RobotError
 from ftic.files import quoted, read_regular
 
 
+class DoctypeRefused(ValueError):
+    """XML that declares a DOCTYPE or entities, which :func:`parse_xml` does not read."""
+
+
 def parse_xml(data: bytes, what: str) -> ET.Element:
     """Parse XML as TinyXML (URDF) sees it: names as written, no namespace processing (an
     undeclared prefix such as ``drake:`` is part of the name, as for urdfdom).
@@ -35,7 +39,7 @@ def parse_xml(data: bytes, what: str) -> ET.Element:
     builder = ET.TreeBuilder()
 
     def refuse(*_: Any) -> None:
-        raise ValueError(f"{what} declares a DOCTYPE or entities, which ftic does not read")
+        raise DoctypeRefused(f"{what} declares a DOCTYPE or entities, which ftic does not read")
 
     parser.StartDoctypeDeclHandler = refuse
     parser.EntityDeclHandler = refuse
@@ -127,7 +131,10 @@ def checked_urdf_info(urdf: Path) -> UrdfInfo:
     joint with a control character (it would reach a terminal, ``nominal.urdf`` and the
     replay), a visual whose size, radius, length, mesh scale or offset is not a finite number
     of at most :data:`MAX_GEOMETRY`, and ``<mimic>`` tags that give no position: a joint that
-    mimics itself or a cycle of them (a leader that is no joint is :func:`mimic_problem`'s).
+    mimics itself or a cycle of them (a leader that is no joint is refused by
+    :func:`ftic.robot.loading.load_robot`). A URDF that declares a DOCTYPE or entities is
+    checked for control characters only, and read as before: Pinocchio's parser alone, no
+    ``<mimic>`` seen, no mesh drawn (:mod:`ftic.viz.scene` refuses it).
 
     Raises:
         RobotError: one line naming the URDF and what is wrong.
@@ -149,6 +156,8 @@ def checked_urdf_info(urdf: Path) -> UrdfInfo:
         )
     try:
         root = parse_xml(data, f"URDF {quoted(urdf)}")
+    except DoctypeRefused:  # Pinocchio reads it without its entities; no mesh of it is drawn
+        return UrdfInfo()
     except ValueError as exc:
         raise RobotError(str(exc)) from None
     _check_names(root, urdf)

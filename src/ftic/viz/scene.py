@@ -26,8 +26,9 @@ A URDF (and a scenario) is untrusted input, and the page it becomes is opened in
   relative paths against the package dirs then the URDF's folder. Any other mesh (outside those
   folders, missing, a device or FIFO, too large, corrupt, another URL) is an
   :class:`~ftic.errors.FticWarning` and a grey box in its place; the replay is written anyway. The
-  URDF itself is read with entity declarations refused, and Pinocchio is given a copy in which
-  every mesh is a box, so it never opens a mesh file itself.
+  URDF itself is read with entity declarations refused, and its visuals are placed by ftic
+  (:class:`VisualGeometry`, as Pinocchio's URDF reader places them, in time linear in their
+  number), so Pinocchio never opens a mesh file.
 
 These rules hold for the replay page and the live viewer alike (both draw a ``Scene``); the
 mesh files themselves are read by :mod:`ftic.viz.meshes`.
@@ -208,12 +209,169 @@ def mesh_folders(robot: Robot) -> tuple[list[Path], list[Path]]:
     return search, list(dict.fromkeys(roots))
 
 
-def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[Mesh | None]]:
+class VisualObject:
+    """One visual of a link, as Pinocchio's ``GeometryObject`` names its fields: ``name``
+    (``<link>_<k>``), the ``parentJoint`` that moves it, its ``placement`` in that joint's
+    frame, its ``geometry`` (an hpp-fcl shape; a mesh's stand-in is a unit ``Box``, ``None``
+    for a shape ftic does not draw) and ``meshColor`` (RGBA)."""
+
+    __slots__ = ("geometry", "meshColor", "name", "parentJoint", "placement")
+
+    def __init__(
+        self, name: str, joint: int, placement: pin.SE3, geometry: Any, color: np.ndarray
+    ) -> None:
+        self.name, self.parentJoint, self.placement = name, joint, placement
+        self.geometry, self.meshColor = geometry, color
+
+
+class VisualGeometry:
+    """A robot's visual objects and their world placements.
+
+    Not Pinocchio's ``GeometryModel``: it keeps an ``ngeoms × ngeoms`` collision-pair matrix,
+    resized as each object is added, so 2,000 visuals took 3.3 s to add and 4,000 took 38 s
+    (and 20,000 would need a 1.6 GB matrix), where the scene needs only where each object is.
+    """
+
+    def __init__(self, objects: list[VisualObject]) -> None:
+        self.geometryObjects = objects
+        self.ngeoms = len(objects)
+
+    def placements(self, data: pin.Data) -> list[pin.SE3]:
+        """Each object's world placement, its joint's ``oMi`` (after forward kinematics) times
+        its placement, as ``pin.updateGeometryPlacements`` computes ``oMg``."""
+        oMi = list(data.oMi)
+        return [oMi[o.parentJoint] * o.placement for o in self.geometryObjects]
+
+
+#: Pinocchio's colour for a visual without a ``<material>``.
+_DEFAULT_COLOR = (0.9, 0.9, 0.9, 1.0)
+
+
+def _vector(element: ET.Element | None, key: str, count: int, default: str) -> list[float]:
+    text = default if element is None else element.get(key, default)
+    values = [float(x) for x in text.split()]
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{key}={text[:40]!r} is not {count} finite numbers")
+    return values
+
+
+def _origin(visual: ET.Element) -> pin.SE3:
+    origin = visual.find("origin")
+    xyz = _vector(origin, "xyz", 3, "0 0 0")
+    rpy = _vector(origin, "rpy", 3, "0 0 0")
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
+
+
+def _shape(shape: ET.Element | None) -> Any:
+    """The hpp-fcl shape of a URDF ``<geometry>``'s first element (``None``: not drawn)."""
+    fcl = pin.hppfcl
+    if shape is None:
+        return None
+    if shape.tag == "box":
+        return fcl.Box(*_vector(shape, "size", 3, ""))
+    if shape.tag == "sphere":
+        return fcl.Sphere(_vector(shape, "radius", 1, "")[0])
+    if shape.tag in ("cylinder", "capsule"):
+        radius, length = _vector(shape, "radius", 1, "")[0], _vector(shape, "length", 1, "")[0]
+        return (fcl.Cylinder if shape.tag == "cylinder" else fcl.Capsule)(radius, length)
+    if shape.tag == "mesh":
+        return fcl.Box(1.0, 1.0, 1.0)  # a stand-in: the mesh itself is read by load_mesh
+    return None
+
+
+def _colors(root: ET.Element) -> dict[str, np.ndarray]:
+    """The colours of the robot's named materials, as urdfdom registers them: the robot's own
+    ``<material>`` elements, then those of the visuals in file order; the first of a name wins."""
+    named: dict[str, np.ndarray] = {}
+    visuals = [m for link in root.findall("link") for m in link.iterfind("visual/material")]
+    for material in [*root.findall("material"), *visuals]:
+        color, name = material.find("color"), material.get("name")
+        if name and color is not None and name not in named:
+            named[name] = np.array(_vector(color, "rgba", 4, ""))
+    return named
+
+
+def _color(visual: ET.Element, named: Mapping[str, np.ndarray]) -> np.ndarray:
+    """A visual's colour: its material's by name (the first of that name wins), else its own, else
+    Pinocchio's default (an unknown name without a colour)."""
+    material = visual.find("material")
+    if material is None:
+        return np.array(_DEFAULT_COLOR)
+    if material.get("name") in named:
+        return named[str(material.get("name"))]
+    color = material.find("color")
+    return np.array(_DEFAULT_COLOR if color is None else _vector(color, "rgba", 4, ""))
+
+
+def _link_order(root: ET.Element) -> list[ET.Element]:
+    """The links in the order Pinocchio's URDF reader visits them: depth first from the root,
+    a link's children in the order of their joints' names (urdfdom keeps joints sorted)."""
+    links = {str(link.get("name")): link for link in root.findall("link")}
+    children: dict[str, list[tuple[str, str]]] = {}
+    has_parent = set()
+    for joint in root.findall("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue
+        pair = (str(joint.get("name")), str(child.get("link")))
+        children.setdefault(str(parent.get("link")), []).append(pair)
+        has_parent.add(pair[1])
+    order, stack = [], [n for n in links if n not in has_parent][::-1]
+    seen: set[str] = set()
+    while stack:
+        name = stack.pop()
+        if name in seen or name not in links:
+            continue
+        seen.add(name)
+        order.append(links[name])
+        stack += [child for _, child in sorted(children.get(name, []), reverse=True)]
+    return order
+
+
+def _visual_objects(
+    robot: Robot, root: ET.Element, load: Any
+) -> tuple[list[VisualObject], list[Mesh | None]]:
+    """Each visual of each link (:func:`_link_order`), placed on its link's body frame, and its
+    mesh (``load(filename, scale, link)``; ``None`` for a primitive)."""
+    model, named = robot.model, _colors(root)
+    frames: dict[str, int] = {}
+    for i, f in enumerate(model.frames):
+        if f.type == pin.FrameType.BODY:
+            frames.setdefault(f.name, i)
+    objects: list[VisualObject] = []
+    meshes: list[Mesh | None] = []
+    for link in _link_order(root):
+        name = str(link.get("name"))
+        visuals = link.findall("visual")
+        if not visuals:
+            continue
+        if name not in frames:
+            raise ValueError(f"link {name[:100]!r} is not a frame of the robot")
+        frame = model.frames[frames[name]]
+        for k, visual in enumerate(visuals):
+            geometry = visual.find("geometry")
+            shape = next(iter(geometry), None) if geometry is not None else None
+            placement = frame.placement * _origin(visual)
+            obj = VisualObject(
+                f"{name}_{k}", frame.parentJoint, placement, _shape(shape), _color(visual, named)
+            )
+            objects.append(obj)
+            is_mesh = shape is not None and shape.tag == "mesh"
+            meshes.append(
+                load(shape.get("filename", ""), shape.get("scale"), name)
+                if is_mesh and shape is not None
+                else None
+            )
+    return objects, meshes
+
+
+def _visual_geometry(robot: Robot) -> tuple[VisualGeometry, list[Mesh | None]]:
     """The robot's visual geometry, and for each object its mesh (``None``: a primitive).
 
     The URDF is read (entities refused), each visual mesh checked and read by
-    :func:`load_mesh`, and Pinocchio builds the geometry from a copy of the URDF whose meshes are
-    boxes and which has no collision elements: it places the objects, never opening a file.
+    :func:`load_mesh`, and each visual placed on its link's frame of ``robot.model`` as
+    Pinocchio's URDF reader places it (:class:`VisualGeometry`: in time linear in the number
+    of visuals; no file is opened but the URDF and the checked meshes).
     """
     urdf = Path(robot.urdf)
     try:
@@ -222,35 +380,21 @@ def _visual_geometry(robot: Robot) -> tuple[pin.GeometryModel, list[Mesh | None]
         )
     except (OSError, ValueError) as exc:
         _warn(f"cannot read the visual geometry of {str(urdf)!r} ({exc}); robot not drawn")
-        return pin.GeometryModel(), []
+        return VisualGeometry([]), []
     search, roots = mesh_folders(robot)
-    meshes: dict[str, Mesh] = {}
-    for link in root.findall("link"):
-        for child in [c for c in link if c.tag == "collision"]:
-            link.remove(child)
-        name = link.get("name", "")
-        for k, visual in enumerate(link.findall("visual")):
-            geometry = visual.find("geometry")
-            for i, shape in enumerate(list(geometry) if geometry is not None else []):
-                if shape.tag == "mesh" and geometry is not None:
-                    if i == 0:  # the shape that URDF parsers read; Pinocchio names it so
-                        filename, scale = shape.get("filename", ""), shape.get("scale")
-                        meshes[f"{name}_{k}"] = load_mesh(filename, scale, name, search, roots)
-                    geometry.remove(shape)
-                    geometry.insert(i, ET.Element("box", size="1 1 1"))
+
+    def load(filename: str, scale: str | None, link: str) -> Mesh:
+        return load_mesh(filename, scale, link, search, roots)
+
     try:
-        geom = pin.buildGeomFromUrdfString(
-            robot.model, ET.tostring(root, encoding="unicode"), pin.GeometryType.VISUAL
-        )
-    except (RuntimeError, ValueError) as exc:
+        objects, meshes = _visual_objects(robot, root, load)
+    except (ValueError, RuntimeError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
         _warn(
             f"cannot build the visual geometry of {str(urdf)!r} ({first}); the robot is not drawn"
         )
-        return pin.GeometryModel(), []
-    objects = geom.geometryObjects
-    found = [meshes.get(o.name) if type(o.geometry).__name__ == "Box" else None for o in objects]
-    return geom, found
+        return VisualGeometry([]), []
+    return VisualGeometry(objects), meshes
 
 
 def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
@@ -353,7 +497,6 @@ class Scene:
         self.robot, self.model = robot, robot.model
         self.data = self.model.createData()
         self.geom, self.meshes = _visual_geometry(robot)
-        self.gdata = pin.GeometryData(self.geom)
         objs = self.geom.geometryObjects
         self.nodes = [_node_name(i, o.name) for i, o in enumerate(objs)]
         # the paths :meth:`state` writes, made once (it runs for every frame of a replay)
@@ -434,8 +577,8 @@ class Scene:
         """Node properties for the robot at ``q``, force ``f`` (world), ``mode``, ``q_ref``."""
         out: State = {}
         pin.forwardKinematics(self.model, self.data, q)
-        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
-        out.update({p: _pose(m) for p, m in zip(self._robot_paths, self.gdata.oMg, strict=True)})
+        placed = self.geom.placements(self.data)
+        out.update({p: _pose(m) for p, m in zip(self._robot_paths, placed, strict=True)})
         tip = pin.updateFramePlacement(
             self.model, self.data, self.robot.frame_id
         ).translation.copy()
@@ -447,11 +590,9 @@ class Scene:
             )
             if ok:  # else the ghost stays hidden where the robot is
                 pin.forwardKinematics(self.model, self.data, q_ref)
-                pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
+                placed = self.geom.placements(self.data)
             out["ghost"] = {"visible": ok}
-            out.update(
-                {p: _pose(m) for p, m in zip(self._ghost_paths, self.gdata.oMg, strict=True)}
-            )
+            out.update({p: _pose(m) for p, m in zip(self._ghost_paths, placed, strict=True)})
         f = np.zeros(3) if f is None else np.nan_to_num(np.asarray(f, dtype=float)[:3])
         norm = float(np.linalg.norm(f))
         length = self.force_scale * norm
