@@ -115,9 +115,9 @@ def test_failed_write_keeps_the_previous_run(tmp_path: Path, capsys, monkeypatch
 
     monkeypatch.setattr("ftic.outputs.run.save_metrics", full_disk)
     line = refused(capsys, "run", "--out", str(out), *SHORT)
-    assert line == (
-        f"error: cannot write {str(tmp_path / '.run.partial' / 'metrics.json')!r}: "
-        "No space left on device"
+    assert line == (  # the user's path, not the staging folder's (issue 25, item 12)
+        f"error: cannot write {str(out / 'metrics.json')!r}: No space left on device (partial "
+        f"outputs in {str(tmp_path / '.run.partial')!r}; the previous run in {str(out)!r} is kept)"
     )
     assert (out / "log.npz").read_bytes() == before
     assert json.loads((out / MARKER).read_text())["status"] == "complete"
@@ -490,6 +490,9 @@ def test_a_full_disk_while_streaming_the_log_is_one_line(tmp_path: Path, capsys,
 
     monkeypatch.setattr("ftic.sim.logfile.write_atomic", full_disk)  # the chunks of a running log
     line = refused(capsys, "run", "--out", str(out), "--set", "sim.duration=1.5", *SHORT[2:])
-    chunk = tmp_path / ".run.partial" / "log.chunks" / "000000.npz"
-    assert line == f"error: cannot write {str(chunk)!r}: No space left on device"
+    chunk = out / "log.chunks" / "000000.npz"
+    assert line == (
+        f"error: cannot write {str(chunk)!r}: No space left on device (partial outputs in "
+        f"{str(tmp_path / '.run.partial')!r}; the previous run in {str(out)!r} is kept)"
+    )
     assert (out / "log.npz").read_bytes() == before

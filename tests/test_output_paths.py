@@ -175,3 +175,60 @@ def test_tune_checks_its_output_before_any_round(tmp_path, victim, capsys):
         line = refused(capsys, "tune", str(config), "--rounds", "2", "-o", out)
         assert message in line, line
     assert victim.read_bytes() == VICTIM
+
+
+# --------------------------------------------------------------------------- 12. --out, full disk
+
+
+def test_a_symlinked_out_is_refused_and_the_run_it_points_to_kept(tmp_path, capsys):
+    """The swap would replace the link with a folder and orphan the run at its target."""
+    target = tmp_path / "target"
+    assert main(["run", "paper_two_link", "--out", str(target), *SHORT]) == 0
+    before = (target / "log.npz").read_bytes()
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    capsys.readouterr()
+    line = refused(capsys, "run", "paper_two_link", "--out", str(link), *SHORT)
+    assert line == (
+        f"error: output folder {str(link)!r} is a symbolic link: a run replaces its folder whole, "
+        "which would replace the link and leave the run it points to; give --out the folder "
+        f"itself ({str(target)!r})"
+    )
+    assert link.is_symlink() and (target / "log.npz").read_bytes() == before
+    for dangling in (tmp_path / "dangling",):
+        dangling.symlink_to(tmp_path / "nowhere")
+        refused(capsys, "run", "paper_two_link", "--out", str(dangling), *SHORT)
+        assert dangling.is_symlink() and not (tmp_path / "nowhere").exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == [".target.lock"]
+
+
+@pytest.mark.parametrize("out", [".", "./", "..", "sub/..", "/"])
+def test_out_dot_is_refused_with_what_to_do(tmp_path, capsys, monkeypatch, out):
+    """A run is staged beside its folder and swapped in: the current folder cannot be swapped
+    (it was refused as "not empty" because of its own lock file)."""
+    monkeypatch.chdir(tmp_path)
+    line = refused(capsys, "run", "paper_two_link", "--out", out, *SHORT)
+    assert line.startswith(f"error: output folder {str(Path(out))!r} names no folder of its own")
+    assert line.endswith("give --out a folder name (e.g. --out run1)")
+    assert list(tmp_path.iterdir()) == []  # no lock file, no staging folder
+
+
+def test_a_full_disk_while_exporting_names_the_export(run_folder, tmp_path, capsys, monkeypatch):
+    """It said only "No space left on device"; the temporary file is removed."""
+    import errno
+
+    from ftic.files import atomic_file
+
+    def full(*args: object) -> bytes:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # as a full disk: no file name
+
+    with pytest.raises(OSError) as info, atomic_file(tmp_path / "x.bin") as f:
+        f.write(b"x")
+        full()
+    assert info.value.filename == str(tmp_path / "x.bin")  # not the temporary file, not none
+    assert list(tmp_path.iterdir()) == []
+    target = tmp_path / "exported.csv"
+    monkeypatch.setattr("ftic.outputs.export._csv_bytes", full)
+    line = refused(capsys, "export", str(run_folder), "--out", str(target))
+    assert line == f"error: cannot write {str(target)!r}: No space left on device"
+    assert list(tmp_path.iterdir()) == []

@@ -217,7 +217,8 @@ def atomic_file(path: Path) -> Iterator[BinaryIO]:
 
     It is a temporary file in the same folder, renamed over ``path`` at the end (with the
     permissions ``0o666 & ~umask`` a plain ``open`` would give), and deleted if the block
-    raises: a reader sees the old file or the new one, never half of one.
+    raises: a reader sees the old file or the new one, never half of one. An ``OSError`` of
+    the temporary file, or of no file (a full disk), is raised as one of ``path``.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -226,6 +227,12 @@ def atomic_file(path: Path) -> Iterator[BinaryIO]:
             yield f
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename not in (None, tmp) or isinstance(exc, FticError) or not exc.errno:
+            raise
+        # a full disk while writing names the file asked for, not the temporary one (or none)
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

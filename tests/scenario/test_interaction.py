@@ -99,6 +99,9 @@ def test_a_run_longer_than_the_recording_is_refused_at_build(sampled: Path, pape
         build(validate(data, base=sampled))
 
 
+#: What a bad number's error adds.
+NUMBER = ": expected a decimal number of digits 0-9 (as -2.5e-3), no '_'"
+
 BAD_CSV = [
     (
         "t,a,b\n0,1,2\n1,1,2\n1,3,4\n",
@@ -111,7 +114,13 @@ BAD_CSV = [
     ("t,a,b\n0,1,2\n1,nan,2\n", "line 3, column a: nan is NaN"),
     ("t,a,b\n0,1,2\n1,inf,2\n", "line 3, column a: inf is not finite"),
     ("t,a,b\n0,1,2\n# a comment\n\n1,2\n", "line 5: 2 cells, expected 3 as the header"),
-    ("t,a,b\n0,1,2\n1,x1,2\n", "line 3, column a: 'x1' is not a number"),
+    ("t,a,b\n0,1,2\n1,x1,2\n", "line 3, column a: 'x1' is not a number" + NUMBER),
+    # issue 25: float() takes these; lines end at \n or \r\n only, not at U+2028 or \x0c
+    ("t,a,b\n0,1,2\n1,1_000,2\n", "line 3, column a: '1_000' is not a number" + NUMBER),
+    ("t,a,b\n0,1,2\n1,\u0663,2\n", "line 3, column a: '\u0663' is not a number" + NUMBER),
+    ("t,a,b\n0,1,2\n1,\uff11,2\n", "line 3, column a: '\uff11' is not a number" + NUMBER),
+    ("t,a,b\n0,1\u2028,2\n1,1,2\n2,x,2\n", "line 4, column a: 'x' is not a number" + NUMBER),
+    ("t,a,b\r\n0,1,2\x0c\r\n1,1,2\r\n2,x,2\r\n", "line 4, column a: 'x' is not a number" + NUMBER),
     ("t,a,c\n0,1,2\n1,1,2\n", "no column 'b'; its columns are t, a, c"),
     ("t,a,b\n0,1,2\n", "1 rows of data, at least 2 needed"),
     ("t,a,b\n", "0 rows of data, at least 2 needed"),
@@ -189,6 +198,7 @@ def test_cli_reports_a_bad_recording_on_one_line(tmp_path: Path, paper_data, cap
     err = capsys.readouterr().err.strip()
     assert err == (
         "error: timeline.0.force.file: recording 'f.csv': line 3, column fy: 'zero' is not a number"
+        + NUMBER
     )
 
 

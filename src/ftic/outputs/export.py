@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ftic.errors import ConfigError, FticError
-from ftic.files import atomic_file, check_output_file, show_path
+from ftic.files import FileError, atomic_file, check_output_file, show_path
 from ftic.outputs.run import EXPORT_SUFFIXES, MARKER, OUTPUTS
 from ftic.scenario.schema import load_scenario
 from ftic.sim.builder import scenario_robot
@@ -191,6 +191,19 @@ def export_log(
     if joint_types is not None and len(joint_types) != len(log["joint_names"]):
         joint_types = None  # the scenario's robot is not the log's: units of unknown joints
     columns, units = table(log, joint_types)
+    try:
+        _write_table(target, fmt, lib, columns, units, log)
+    except OSError as exc:  # a full disk, or the library's own write error
+        if isinstance(exc, FticError):
+            raise
+        raise FileError(f"cannot write {show_path(target)}: {exc.strerror or exc}") from None
+    return target
+
+
+def _write_table(
+    target: Path, fmt: str, lib: Any, columns: Any, units: Any, log: Mapping[str, Any]
+) -> None:
+    """Write the table atomically as ``target`` in ``fmt``."""
     with atomic_file(target) as f:
         if fmt == "csv":
             f.write(_csv_bytes(columns, units))
@@ -213,7 +226,6 @@ def export_log(
             ]
             arrays = [pa.array(c) for c in columns.values()]
             pq.write_table(pa.Table.from_arrays(arrays, schema=pa.schema(fields)), f)
-    return target
 
 
 def _run_files(folder: Path) -> list[Path]:

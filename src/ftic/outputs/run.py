@@ -82,6 +82,34 @@ def read_status(folder: Path) -> str | None:
     return str(status) if status else "complete"
 
 
+def _check_replaceable(out: Path) -> None:
+    """Refuse an ``out`` that cannot be swapped whole: ``.``, ``..``, ``/`` (the current
+    folder, one above it, the root), and a symbolic link (the swap would replace the link
+    with a folder and leave the run it points to where it is).
+
+    Raises:
+        FileError: one line saying why and what to give instead.
+    """
+    name = os.path.basename(os.path.normpath(str(out)))
+    if name in ("", ".", ".."):
+        raise FileError(
+            f"output folder {show_path(out)} names no folder of its own ('.', '..' or '/'): a "
+            "run is written beside its folder, then swapped in whole, which cannot be done to "
+            "the current folder, one above it or the root; give --out a folder name (e.g. "
+            "--out run1)"
+        )
+    if out.is_symlink():
+        try:
+            target = os.path.realpath(out)
+        except (OSError, ValueError):  # pragma: no cover - realpath does not raise on Linux
+            target = "its target"
+        raise FileError(
+            f"output folder {show_path(out)} is a symbolic link: a run replaces its folder "
+            "whole, which would replace the link and leave the run it points to; give --out "
+            f"the folder itself ({show_path(target)})"
+        )
+
+
 class RunFolder:
     """The output folder of one run (a context manager that holds its lock).
 
@@ -95,7 +123,8 @@ class RunFolder:
     Raises:
         OutputExists: ``out`` is a file, or a non-empty folder not written by ftic (without
             ``overwrite``).
-        FileError: the folder is locked by another run, or cannot be created.
+        FileError: the folder is locked by another run, or cannot be created; ``out`` is a
+            symbolic link, or the current folder or one above it (it cannot be swapped).
     """
 
     def __init__(self, out: Path, overwrite: bool = False) -> None:
@@ -109,6 +138,7 @@ class RunFolder:
     def __enter__(self) -> RunFolder:
         out = self.out
         try:
+            _check_replaceable(out)
             if out.exists() and not out.is_dir():
                 raise OutputExists(f"output {show_path(out)} exists and is not a folder")
             self._lock.__enter__()
@@ -135,8 +165,23 @@ class RunFolder:
             raise FileError(f"cannot create output folder {show_path(out)}: {reason}") from None
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, exc: object, tb: object) -> None:
         self._lock.__exit__()
+        if isinstance(exc, FileError):
+            renamed = self.named(str(exc))
+            if renamed != str(exc):
+                raise FileError(renamed) from None
+
+    def named(self, message: str) -> str:
+        """``message`` with the staged files named where they belong, in ``out`` (the user's
+        path), and where the partial outputs are."""
+        staged, wanted = show_path(self.staging)[:-1], show_path(self.out)[:-1]
+        if staged + "/" not in message and show_path(self.staging) not in message:
+            return message
+        kept = f"; the previous run in {show_path(self.out)} is kept" if self.previous else ""
+        message = message.replace(staged + "/", wanted + "/")
+        message = message.replace(show_path(self.staging), show_path(self.out))
+        return f"{message} (partial outputs in {show_path(self.staging)}{kept})"
 
     def replaces(self, status: Status) -> bool:
         """Whether a run ending with ``status`` takes the place of what ``out`` holds."""

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import io
 import math
+import re
 import zipfile
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -139,6 +140,13 @@ def _column_list(columns: Column | Sequence[Column]) -> list[Column]:
     return [columns] if isinstance(columns, str | int) else list(columns)
 
 
+#: A number in a CSV cell: ASCII digits, an optional sign, point and exponent (and nan, inf,
+#: which are then refused by name).
+_DECIMAL = re.compile(
+    r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|inf(?:inity)?|nan)", re.ASCII | re.IGNORECASE
+)
+
+
 def _csv(
     data: bytes, name: str, time: Column, columns: Column | Sequence[Column], header: bool
 ) -> tuple[np.ndarray, np.ndarray, Any]:
@@ -147,9 +155,9 @@ def _csv(
     except UnicodeDecodeError as exc:
         raise RecordingError(f"recording {name}: not UTF-8 text (byte {exc.start})") from None
     wanted = [time, *_column_list(columns)]
-    lines = [
-        (n, line)
-        for n, line in enumerate(text.splitlines(), start=1)
+    lines = [  # lines end at \n (or \r\n) only: not at U+2028, \x0c… as str.splitlines() does
+        (n, line.removesuffix("\r"))
+        for n, line in enumerate(text.split("\n"), start=1)
         if line.strip() and not line.lstrip().startswith("#")
     ]
     if not lines:
@@ -198,10 +206,13 @@ def _csv(
         for j, i in enumerate(index):
             cell = cells[i].strip()
             try:
+                if not _DECIMAL.fullmatch(cell):  # float() takes '1_000' and other scripts' digits
+                    raise ValueError(cell)
                 x = float(cell)
             except ValueError:
                 raise RecordingError(
-                    f"recording {name}: line {n}, column {labels[j]}: {brief(cell)} is not a number"
+                    f"recording {name}: line {n}, column {labels[j]}: {brief(cell)} is not a "
+                    "number: expected a decimal number of digits 0-9 (as -2.5e-3), no '_'"
                 ) from None
             if not math.isfinite(x):
                 kind = "NaN" if math.isnan(x) else "not finite"
