@@ -232,3 +232,25 @@ def test_a_full_disk_while_exporting_names_the_export(run_folder, tmp_path, caps
     line = refused(capsys, "export", str(run_folder), "--out", str(target))
     assert line == f"error: cannot write {str(target)!r}: No space left on device"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_swap_still_names_the_staging_folder(tmp_path, capsys, monkeypatch):
+    """The renaming of staged paths into --out leaves alone the message that says where the
+    outputs are because they could not be moved."""
+    import errno
+
+    out = tmp_path / "run"
+    assert main(["run", "paper_two_link", "--out", str(out), *SHORT]) == 0
+    capsys.readouterr()
+
+    def no_swap(*args: object) -> None:
+        raise OSError(errno.EXDEV, os.strerror(errno.EXDEV))
+
+    monkeypatch.setattr("ftic.outputs.run.exchange", no_swap)
+    line = refused(capsys, "run", "paper_two_link", "--out", str(out), *SHORT)
+    staging = tmp_path / ".run.partial"
+    assert line == (
+        f"error: cannot move the outputs into {str(out)!r}: {os.strerror(errno.EXDEV)}; "
+        f"they are in {str(staging)!r}"
+    )
+    assert (staging / "log.npz").is_file() and (out / "log.npz").is_file()

@@ -167,7 +167,7 @@ class RunFolder:
 
     def __exit__(self, kind: object, exc: object, tb: object) -> None:
         self._lock.__exit__()
-        if isinstance(exc, FileError):
+        if isinstance(exc, FileError) and not getattr(exc, "staging_named", False):
             renamed = self.named(str(exc))
             if renamed != str(exc):
                 raise FileError(renamed) from None
@@ -210,10 +210,12 @@ class RunFolder:
                 self.out.parent.mkdir(parents=True, exist_ok=True)
                 os.rename(self.staging, self.out)
         except OSError as exc:
-            raise FileError(
+            error = FileError(
                 f"cannot move the outputs into {show_path(self.out)}: {exc.strerror or exc}; "
                 f"they are in {show_path(self.staging)}"
-            ) from None
+            )
+            error.staging_named = True  # type: ignore[attr-defined]  # said right: keep it
+            raise error from None
         return self.out
 
     def _move_into(self, out: Path) -> None:
