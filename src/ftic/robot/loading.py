@@ -31,8 +31,12 @@ rejects or only half reads (its ``Error:`` lines are captured and folded into th
 reaching the console), impossible inertial parameters (negative or non-finite masses, rotational
 inertias that are not positive semidefinite or break the triangle inequality, negative friction),
 a joint that moves nothing (its link and all it carries without mass and inertia), spherical,
-planar and floating joints, a robot with no movable joints, and a nominal model whose joints differ
-from the true one's. :func:`check_mass_matrix` checks ``M(q)`` at a given configuration.
+planar and floating joints, a robot with no movable joints, a nominal model whose joints differ
+from the true one's, and what Pinocchio's parser accepts but ftic cannot use
+(:func:`~ftic.robot.urdf_text.checked_urdf_info`): a control character in the file or in a name,
+a visual size, scale or offset that is not finite or beyond 1e6 m, lower > upper limits, and
+``<mimic>`` tags that give no position (a joint that mimics itself, a cycle, a missing leader).
+:func:`check_mass_matrix` checks ``M(q)`` at a given configuration.
 """
 
 from __future__ import annotations
@@ -419,7 +423,11 @@ def load_robot(
             movable joint left, a joint of the true model that moves nothing (its link and all
             it carries without mass and inertia), impossible inertial parameters or friction
             (in either model), or a nominal model whose joints differ from the true one's
-            (names, types, axes). :func:`check_mass_matrix` checks ``M(q)`` at a given ``q``.
+            (names, types, axes); a control character in the URDF or in a name, a visual
+            size, scale or offset not finite or beyond 1e6 m, lower > upper limits, a joint
+            that mimics itself, a cycle of mimics, or a mimic of a joint the robot lacks whose
+            follower is not locked anyway. :func:`check_mass_matrix` checks ``M(q)`` at a
+            given ``q``.
     """
     urdf, own_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
