@@ -423,11 +423,7 @@ def load_robot(
             movable joint left, a joint of the true model that moves nothing (its link and all
             it carries without mass and inertia), impossible inertial parameters or friction
             (in either model), or a nominal model whose joints differ from the true one's
-            (names, types, axes); a control character in the URDF or in a name, a visual
-            size, scale or offset not finite or beyond 1e6 m, lower > upper limits, a joint
-            that mimics itself, a cycle of mimics, or a mimic of a joint the robot lacks whose
-            follower is not locked anyway. :func:`check_mass_matrix` checks ``M(q)`` at a
-            given ``q``.
+            (names, types, axes), or as :func:`_checked`. :func:`check_mass_matrix` checks ``M(q)``.
     """
     urdf, own_dirs = resolve_urdf(source, base)
     raw = _build_model(urdf)
