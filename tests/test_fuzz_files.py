@@ -191,6 +191,8 @@ GOOD_F = np.array([[0.0, 0, 0], [1.5, 0, -2], [2, 1e-3, 0], [0, 0, 0]])
     columns=st.sampled_from(["f", ["f"], ["f", "f", "f"], "t", "missing"]),
 )
 @example(t=GOOD_T, f=GOOD_F, corrupt=None, cut=None, columns="f")
+# found by this test: "zip file version 6.4" in the central directory (NotImplementedError)
+@example(t=GOOD_T, f=GOOD_F, corrupt=(500, 64), cut=None, columns="f")
 def test_fuzzed_npz_recordings(t: Any, f: Any, corrupt: Any, cut: Any, columns: Any) -> None:
     buffer = io.BytesIO()
     np.savez(buffer, t=t, f=f)
@@ -338,9 +340,17 @@ def _stub_replay_live(robot: Any, log: Any, *args: Any, **kwargs: Any) -> _Viewe
     action=st.sampled_from(["replace", "replace", "delete", "extra"]),
     value=st.one_of(_arrays(), st.just(np.array(["a", "b"])), st.just(np.zeros((10**3, 0)))),
     scenario_edit=st.one_of(st.none(), st.tuples(st.integers(0, 10**4), _pieces)),
+    corrupt=st.one_of(
+        st.none(),
+        st.tuples(st.sampled_from(["any", "central"]), st.integers(0, 10**5), st.integers(0, 255)),
+    ),
 )
-@example(key=0, action="replace", value=np.zeros(()), scenario_edit=None)
-def test_fuzzed_run_folders(key: int, action: str, value: Any, scenario_edit: Any) -> None:
+@example(key=0, action="replace", value=np.zeros(()), scenario_edit=None, corrupt=None)
+# found by test_fuzzed_npz_recordings: "zip file version 6.4" (NotImplementedError) in read_log
+@example(key=0, action="extra", value=np.zeros(()), scenario_edit=None, corrupt=("central", 6, 64))
+def test_fuzzed_run_folders(
+    key: int, action: str, value: Any, scenario_edit: Any, corrupt: Any
+) -> None:
     """Each crafted folder goes through export, check-gains --from-run and view."""
     log, scenario = _good_run()
     log = dict(log)
@@ -357,6 +367,11 @@ def test_fuzzed_run_folders(key: int, action: str, value: Any, scenario_edit: An
         run = folder / "run"
         run.mkdir()
         np.savez(run / "log.npz", **log)
+        if corrupt is not None:  # a byte of the archive, or of its central directory
+            data = bytearray((run / "log.npz").read_bytes())
+            start = data.find(b"PK\x01\x02") if corrupt[0] == "central" else 0
+            data[(start + corrupt[1]) % len(data)] = corrupt[2]
+            (run / "log.npz").write_bytes(bytes(data))
         (run / "scenario.yaml").write_bytes(scenario.encode("utf-8", "surrogatepass"))
         _main(["export", str(run), "--out", str(folder / "log.csv")], said="wrote ")
         _main(["check-gains", str(run / "scenario.yaml"), "--from-run", str(run)])

@@ -223,6 +223,11 @@ def _csv(
     return out[:, 0], out[:, 1:], lambda r: f"line {int(line_numbers[r])}"
 
 
+#: What reading a corrupt NPZ raises: ``NotImplementedError`` (a RuntimeError) for a zip
+#: version or compression method zipfile lacks, ``RuntimeError`` for an encrypted member.
+_ZIP_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, RuntimeError)
+
+
 def _headers(z: zipfile.ZipFile) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     """The shape and dtype of each ``.npy`` member of an NPZ archive, read from its header
     alone (nothing allocated from it); a member without an npy header is left out."""
@@ -278,7 +283,7 @@ def _npz(
         archive = np.load(io.BytesIO(data), allow_pickle=False)
     except RecordingError:
         raise
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+    except _ZIP_ERRORS as exc:
         raise RecordingError(
             f"recording {name}: not a readable .npz archive ({type(exc).__name__})"
         ) from None
@@ -299,7 +304,7 @@ def _npz(
             )
         try:
             a = archive[key]
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        except _ZIP_ERRORS as exc:
             raise RecordingError(
                 f"recording {name}: array {key} cannot be read ({type(exc).__name__})"
             ) from None

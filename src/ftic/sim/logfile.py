@@ -103,7 +103,7 @@ def write_log_from_chunks(
                 return np.ascontiguousarray(data[name])
         except KeyError:
             raise LogError(f"{show_path(f)} has no {name!r}") from None
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, RuntimeError) as exc:
             raise LogError(f"cannot read {show_path(f)}: {type(exc).__name__}") from None
 
     rows = sum(len(array(f, "t")) for f in files)
@@ -175,7 +175,7 @@ def read_chunks(folder: str | Path) -> dict[str, np.ndarray]:
             with np.load(f, allow_pickle=False) as data:
                 for name in data.files:
                     parts.setdefault(name, []).append(data[name])
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, RuntimeError) as exc:
             raise LogError(f"cannot read {show_path(f)}: {type(exc).__name__}") from None
     return {name: np.concatenate(arrays) for name, arrays in parts.items()}
 
@@ -286,6 +286,14 @@ def read_log(path: str | Path, fps: float = 30.0, nq: int | None = None) -> dict
         raise LogError(f"{where} is not a valid ftic log: {exc}") from None
     except FileNotFoundError:
         raise LogError(f"{where} not found") from None
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+    except (
+        OSError,
+        ValueError,
+        EOFError,
+        KeyError,
+        zipfile.BadZipFile,
+        zlib.error,
+        RuntimeError,
+    ) as exc:
         raise LogError(f"cannot read {where}: {type(exc).__name__}: {str(exc)[:120]}") from None
     return log
