@@ -439,6 +439,8 @@ _urdf_pieces = st.one_of(
 @example(edits=[(546, "replace", "1e308")])
 @example(edits=[(374, "replace", 'lower="1" upper="-1"')])
 @example(edits=[(984, "insert", '<mimic joint="j1"/>')])
+# found by this test (random seed): a zero axis made M(q) singular, numpy's LinAlgError
+@example(edits=[(358, "replace", "0")])
 def test_fuzzed_urdfs(edits: list) -> None:
     text = _edited(URDF, edits)
     with _folder() as folder:

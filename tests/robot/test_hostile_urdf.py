@@ -87,6 +87,14 @@ CASES = {
         BASE.replace('lower="-3.14" upper="3.14"', 'lower="1" upper="-1"', 1),
         r"joint 'j0' of URDF .* limits lower 1 > upper -1: expected lower ≤ upper",
     ),
+    "zero axis": (
+        BASE.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', 1),
+        r"joint 'j0' of URDF .* has the axis \[0, 0, 0\] .*: expected a direction",
+    ),
+    "axis without xyz": (
+        BASE.replace('<axis xyz="0 0 1"/>', "<axis/>", 1),
+        r"joint 'j0' of URDF .* has the axis \[0, 0, 0\]",
+    ),
     "mimic of itself": (_mimic_last(BASE, "j1"), r"joint 'j1' of URDF .* mimics itself"),
     "mimic cycle": (_cycle(), r"make a cycle: 'j1' → 'j2' → 'j1'"),
     "unknown mimic leader": (

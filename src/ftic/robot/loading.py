@@ -34,7 +34,8 @@ a joint that moves nothing (its link and all it carries without mass and inertia
 planar and floating joints, a robot with no movable joints, a nominal model whose joints differ
 from the true one's, and what Pinocchio's parser accepts but ftic cannot use
 (:func:`~ftic.robot.urdf_text.checked_urdf_info`): a control character in the file or in a name,
-a visual size, scale or offset that is not finite or beyond 1e6 m, lower > upper limits, and
+a visual size, scale or offset that is not finite or beyond 1e6 m, lower > upper limits, a zero
+joint axis, and
 ``<mimic>`` tags that give no position (a joint that mimics itself, a cycle, a missing leader).
 :func:`check_mass_matrix` checks ``M(q)`` at a given configuration.
 """
@@ -477,10 +478,28 @@ def _all_locks(
 
 def _checked(model: pin.Model, urdf: Path) -> UrdfInfo:
     """What Pinocchio's parser accepts and ftic refuses (:func:`checked_urdf_info`,
-    :func:`_check_limits`); the URDF's :class:`UrdfInfo`."""
+    :func:`_check_limits`, :func:`_check_axes`); the URDF's :class:`UrdfInfo`."""
     info = checked_urdf_info(urdf)
     _check_limits(model, urdf)
+    _check_axes(model, urdf)
     return info
+
+
+def _check_axes(model: pin.Model, urdf: Path) -> None:
+    """Refuse a joint axis that is no direction: ``<axis xyz="0 0 0"/>``, an ``<axis/>``
+    without ``xyz`` or one too large to normalise (urdfdom leaves a zero vector: the joint
+    moves nothing, ``M(q)`` is singular)."""
+    for j in list(model.joints)[1:]:
+        axis = getattr(j.extract(), "axis", None)
+        if axis is None:
+            continue
+        axis = np.asarray(axis, dtype=float)
+        if not (np.isfinite(axis).all() and abs(float(np.linalg.norm(axis)) - 1.0) < 1e-6):
+            raise RobotError(
+                f"joint {quoted(model.names[j.id])} of URDF {quoted(urdf)} has the axis "
+                f"{_vec(axis)} (its <axis xyz=...>): expected a direction, 3 finite numbers not "
+                "all 0"
+            )
 
 
 def _check_limits(model: pin.Model, urdf: Path) -> None:
