@@ -59,15 +59,13 @@ def add_run_parser(sub: Any) -> argparse.ArgumentParser:
     return run
 
 
-def override_option(p: argparse.ArgumentParser) -> None:
+def override_option(
+    p: argparse.ArgumentParser,
+    help: str = "override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+) -> None:
     """``--set KEY=VALUE`` (repeatable), shared by the commands that load a scenario."""
     p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set controller.phi.k1=10 (repeatable)",
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help
     )
 
 
@@ -179,12 +177,8 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
         help="N random draws instead of the file's random.samples (a quick trial: the draws "
         "are the full sweep's first N)",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
+    override_option(
+        p,
         help="fix a scenario value for every point, e.g. --set sim.duration=9 (repeatable; "
         "added to the file's set)",
     )
