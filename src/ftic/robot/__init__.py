@@ -1,6 +1,7 @@
 """The robot stage: an arm loaded from a URDF into Pinocchio as a true and a nominal model.
 
-- :mod:`.loading`: :func:`load_robot` (locks, frames, the floating-base rule);
+- :mod:`.loading`: :func:`load_robot` (locks, the floating-base rule); :mod:`.frames`: a frame
+  by name, the default interaction frame;
 - :mod:`.model`: :class:`Robot`; :mod:`.angles`: joint coordinates and continuous joints;
 - :mod:`.source`: names and paths to a URDF; :mod:`.example_data`: example-robot-data's files;
 - :mod:`.urdf_text`: a URDF read as text; :mod:`.urdf_write`: ``nominal.urdf`` written out;
@@ -23,8 +24,9 @@ if TYPE_CHECKING:
         nominal_urdf_text,
         write_nominal_urdf,
     )
+    from ftic.robot.frames import default_frame, find_frame, frame_names
     from ftic.robot.inertia import Perturbation, check_mass_matrix, moving_links, perturbed
-    from ftic.robot.loading import default_frame, default_locks, find_frame, frame_names, load_robot
+    from ftic.robot.loading import default_locks, load_robot
     from ftic.robot.model import Robot, angle_map, joint_coordinates
     from ftic.robot.source import example_robot_names, resolve_urdf, shipped_robot
 
@@ -53,7 +55,7 @@ __all__ = [
 #: The modules the names above come from, loaded on first access (so that the robot's light
 #: modules, such as :mod:`.urdf_write` for the output worker, load without Pinocchio).
 _SOURCES = tuple(
-    f"{__name__}.{m}" for m in ("loading", "model", "description", "inertia", "source")
+    f"{__name__}.{m}" for m in ("loading", "frames", "model", "description", "inertia", "source")
 )
 
 
