@@ -32,7 +32,7 @@ from ftic.cli import main
 from ftic.cli import sweep as sweep_cli
 from ftic.cli import view as view_cli
 from ftic.viz.scene import log_arrays
-from test_fuzz import BASES, SETTINGS, _check_outcome, hostile
+from test_fuzz import BASES, SETTINGS, _check_outcome, _paths, hostile
 from urdf_chains import chain_urdf
 
 FILE_SETTINGS = settings(
@@ -233,17 +233,6 @@ def _few_points(real: Any) -> Any:
     return points
 
 
-def _sweep_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _sweep_paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _sweep_paths(v, (*prefix, i))
-    return out
-
-
 @settings(FILE_SETTINGS, max_examples=400)
 @given(
     choice=st.integers(0, 10**6),
@@ -270,7 +259,7 @@ def _sweep_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
 @example(choice=0, action="replace", value=True)
 def test_fuzzed_sweep_files(choice: int, action: str, value: Any) -> None:
     data = copy.deepcopy(SWEEP)
-    paths = _sweep_paths(data)
+    paths = _paths(data)
     path = paths[choice % len(paths)]
     node: Any = data
     for part in path[:-1]:
